@@ -1,0 +1,286 @@
+//! Argument parsing (clap, validation only) and dispatch to the library.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+use nalgebra::Vector3;
+
+use pcmm::identify::{Touch, predicted_covariance};
+
+/// Print to stdout; a closed pipe (`pcmm run … | head`) is not an error worth a panic.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($arg)*);
+    }};
+}
+macro_rules! sayln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+use pcmm::kinematics::{self, Params};
+use pcmm::report;
+use pcmm::scenario::{self, Scenario};
+
+/// Digital twin and kinematic calibration of a 3-DOF parallel CMM (linear delta).
+#[derive(Debug, Parser)]
+#[command(version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a scenario: simulate touches, identify every case, verify; print the tables and
+    /// write results.json and touches.csv.
+    Run(RunArgs),
+    /// Validate a scenario file and say what is wrong.
+    Check {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+    },
+    /// Kinematics of the virtual link model, in mm.
+    Kin {
+        #[command(subcommand)]
+        command: KinCommand,
+    },
+    /// Calibrate from measured touches (CSV: sphere,q0_mm,q1_mm,q2_mm[,dir_x,dir_y,dir_z]).
+    Identify(IdentifyArgs),
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Output folder (default: out/<scenario name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override the scenario's seed.
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+#[derive(Debug, Args)]
+struct IdentifyArgs {
+    /// Touches file (CSV).
+    touches: PathBuf,
+    /// Scenario giving the machine, the spheres and the unknowns.
+    #[arg(long)]
+    scenario: PathBuf,
+    /// Case of the scenario whose unknowns to identify (default: the first).
+    #[arg(long)]
+    case: Option<String>,
+    /// Output folder (default: out/<scenario name>-identify).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Debug, Subcommand)]
+enum KinCommand {
+    /// Inverse kinematics: tip X Y Z (mm) → encoder carriage positions q0 q1 q2 (mm).
+    #[command(allow_negative_numbers = true)]
+    Ik {
+        /// Tip x (mm).
+        x: f64,
+        /// Tip y (mm).
+        y: f64,
+        /// Tip z (mm).
+        z: f64,
+        /// Parameter file (TOML: rod_length_mm, carriage_offset_error_mm, probe_length_mm);
+        /// default: the nominal design.
+        #[arg(long)]
+        params: Option<PathBuf>,
+    },
+    /// Forward kinematics: encoder carriage positions Q0 Q1 Q2 (mm) → tip x y z (mm).
+    #[command(allow_negative_numbers = true)]
+    Fk {
+        /// Carriage 0 (mm).
+        q0: f64,
+        /// Carriage 1 (mm).
+        q1: f64,
+        /// Carriage 2 (mm).
+        q2: f64,
+        /// Parameter file, as for `ik`.
+        #[arg(long)]
+        params: Option<PathBuf>,
+    },
+}
+
+/// Run the parsed command.
+pub fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Run(a) => run_scenario(&a),
+        Command::Check { scenario } => {
+            let s = scenario::load_scenario(&scenario)?;
+            sayln!(
+                "{}: ok — scenario `{}`, {} artifact(s), {} case(s), {} repeat(s)",
+                scenario.display(),
+                s.name,
+                s.artifacts.len(),
+                s.cases.len(),
+                s.repeats
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Kin { command } => kin(command),
+        Command::Identify(a) => identify(&a),
+    }
+}
+
+fn load_params(path: Option<&Path>) -> Result<Params> {
+    match path {
+        None => Ok(Params::nominal()),
+        Some(p) => {
+            let text = fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+            Ok(scenario::parse_params_file(&text, &p.display().to_string())?)
+        }
+    }
+}
+
+fn kin(command: KinCommand) -> Result<ExitCode> {
+    match command {
+        KinCommand::Ik { x, y, z, params } => {
+            let p = load_params(params.as_deref())?;
+            let q = kinematics::inverse(&p, &(Vector3::new(x, y, z) * 1e-3))?;
+            sayln!("q0_mm {}\nq1_mm {}\nq2_mm {}", q[0] * 1e3, q[1] * 1e3, q[2] * 1e3);
+        }
+        KinCommand::Fk { q0, q1, q2, params } => {
+            let p = load_params(params.as_deref())?;
+            let q = [q0 * 1e-3, q1 * 1e-3, q2 * 1e-3];
+            let t = kinematics::forward(&p, &q)?;
+            sayln!("x_mm {}\ny_mm {}\nz_mm {}", t.x * 1e3, t.y * 1e3, t.z * 1e3);
+            let m = kinematics::singularity_measures(&p, &q)?;
+            sayln!(
+                "singular values of rod directions {:.6} {:.6} {:.6}; min rod elevation {:.6}; min rod/rail alignment {:.6}",
+                m.sigma[0],
+                m.sigma[1],
+                m.sigma[2],
+                m.min_elevation,
+                m.min_rail_alignment
+            );
+            if let Err(e) = m.check(&kinematics::SingularityLimits::default()) {
+                sayln!("warning: {e}");
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn out_dir(explicit: Option<&Path>, default: String) -> Result<PathBuf> {
+    let dir = explicit.map_or_else(|| PathBuf::from("out").join(default), Path::to_path_buf);
+    fs::create_dir_all(&dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
+    Ok(dir)
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
+    let mut s: Scenario = scenario::load_scenario(&a.scenario)?;
+    if let Some(seed) = a.seed {
+        s.seed = seed;
+    }
+    let dir = out_dir(a.out.as_deref(), s.name.clone())?;
+    let result = scenario::run(&s, &mut ());
+    say!("{}", report::run_table(&result));
+    let json = serde_json::to_string_pretty(&report::results_json(&result))?;
+    write_file(&dir.join("results.json"), json.as_bytes())?;
+    let rows: Vec<report::TouchRow<'_>> = result
+        .cases
+        .iter()
+        .flat_map(|c| {
+            c.touches.iter().map(|t| report::TouchRow {
+                case: &c.case.name,
+                touch: t,
+            })
+        })
+        .collect();
+    let mut csv = Vec::new();
+    report::write_touches(&mut csv, &rows)?;
+    write_file(&dir.join("touches.csv"), &csv)?;
+    sayln!(
+        "\nwrote {} and {}",
+        dir.join("results.json").display(),
+        dir.join("touches.csv").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
+    let s = scenario::load_scenario(&a.scenario)?;
+    let case = match &a.case {
+        None => &s.cases[0],
+        Some(name) => match s.cases.iter().find(|c| &c.name == name) {
+            Some(c) => c,
+            None => {
+                let names: Vec<&str> = s.cases.iter().map(|c| c.name.as_str()).collect();
+                bail!(
+                    "{}: no case named `{name}` (cases: {})",
+                    a.scenario.display(),
+                    names.join(", ")
+                )
+            }
+        },
+    };
+    let file = a.touches.display().to_string();
+    let text = fs::read_to_string(&a.touches).with_context(|| format!("cannot read {file}"))?;
+    let touches: Vec<Touch> = report::read_touches(&text, &file, Some(&case.name), s.artifacts.len())?;
+    for (j, t) in touches.iter().enumerate() {
+        if !case.spheres.contains(&t.sphere) {
+            bail!(
+                "{file}: touch {} is on sphere {}, which case `{}` does not use",
+                j + 1,
+                t.sphere + 1,
+                case.name
+            );
+        }
+    }
+    let n = touches.len();
+    let id = scenario::identify_case(&s, case, touches.clone(), &mut ());
+    say!("{}", report::identify_table(&s, &case.name, &id, &file));
+    let problem = pcmm::identify::Problem {
+        touches,
+        unknowns: case.unknowns.clone(),
+        base: s.nominal_model(),
+    };
+    let predicted = (s.sigma_q > 0.0)
+        .then(|| predicted_covariance(&problem, &id.model, s.sigma_q, 1e-9))
+        .flatten();
+    let case_json = report::case_json(&report::CaseInput {
+        case,
+        touches: n,
+        misses: &[],
+        id: &id,
+        truth: None,
+        predicted: predicted.as_ref(),
+        verification: None,
+        summary: None,
+    });
+    let json = report::ResultsJson {
+        scenario: s.name.clone(),
+        description: s.description.clone(),
+        source: format!("measured: {file}"),
+        seed: s.seed,
+        repeats: 1,
+        q_sigma_um: s.sigma_q * 1e6,
+        cases: vec![case_json],
+    };
+    let dir = out_dir(a.out.as_deref(), format!("{}-identify", s.name))?;
+    write_file(
+        &dir.join("results.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    sayln!("\nwrote {}", dir.join("results.json").display());
+    Ok(if id.converged() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

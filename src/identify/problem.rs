@@ -1,0 +1,202 @@
+use nalgebra::{DMatrix, DVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::Unknown;
+use crate::kinematics::{KinematicsError, Params, forward, param_jacobian};
+
+/// One touch of the probe on a sphere artifact, from any source (analytic simulation, the
+/// physics twin, a real machine's CSV).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Touch {
+    /// Encoder-derived carriage positions `q^m` at the trigger (m).
+    pub q: [f64; 3],
+    /// Index of the sphere touched (0-based).
+    pub sphere: usize,
+    /// Direction of the probe's motion at contact (unit vector, into the surface), if known.
+    pub approach: Option<[f64; 3]>,
+}
+
+/// Everything the evaluating equations depend on: kinematic parameters and the artifacts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    /// Kinematic parameters of the virtual link model.
+    pub params: Params,
+    /// Sphere centres (m).
+    pub centers: Vec<Vector3<f64>>,
+    /// Effective radius per sphere: sphere radius + probe-ball radius (m).
+    pub radii: Vec<f64>,
+}
+
+impl Model {
+    /// Current value of `u` in this model (m).
+    #[must_use]
+    pub fn get(&self, u: Unknown) -> f64 {
+        match u {
+            Unknown::Rod(i) => self.params.rod[i],
+            Unknown::Dq(i) => self.params.dq[i],
+            Unknown::Probe => self.params.probe,
+            Unknown::SphereX(k) => self.centers[k].x,
+            Unknown::SphereY(k) => self.centers[k].y,
+            Unknown::SphereZ(k) => self.centers[k].z,
+            Unknown::Radius => self.radii[0],
+        }
+    }
+
+    /// Set `u` to `v` (m). Setting [`Unknown::Radius`] sets every sphere's radius.
+    pub fn set(&mut self, u: Unknown, v: f64) {
+        match u {
+            Unknown::Rod(i) => self.params.rod[i] = v,
+            Unknown::Dq(i) => self.params.dq[i] = v,
+            Unknown::Probe => self.params.probe = v,
+            Unknown::SphereX(k) => self.centers[k].x = v,
+            Unknown::SphereY(k) => self.centers[k].y = v,
+            Unknown::SphereZ(k) => self.centers[k].z = v,
+            Unknown::Radius => self.radii.iter_mut().for_each(|r| *r = v),
+        }
+    }
+}
+
+/// An identification problem: the touches, the unknowns and the known (or starting) values of
+/// every parameter. Holds no solver state.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// The touches, one evaluating equation each.
+    pub touches: Vec<Touch>,
+    /// The parameters to estimate, in the order of the parameter vector.
+    pub unknowns: Vec<Unknown>,
+    /// Known values of the fixed parameters and starting values of the unknowns.
+    pub base: Model,
+}
+
+impl Problem {
+    /// The starting parameter vector (m).
+    #[must_use]
+    pub fn initial(&self) -> DVector<f64> {
+        DVector::from_iterator(
+            self.unknowns.len(),
+            self.unknowns.iter().map(|u| self.base.get(*u)),
+        )
+    }
+
+    /// The model with the unknowns set to `theta` (m).
+    #[must_use]
+    pub fn model(&self, theta: &DVector<f64>) -> Model {
+        let mut m = self.base.clone();
+        for (u, v) in self.unknowns.iter().zip(theta.iter()) {
+            m.set(*u, *v);
+        }
+        m
+    }
+
+    /// Evaluating equations (eq. 6) `f_j = ‖x_j − c_k‖² − R_k²` (m²) for every touch.
+    pub fn residuals(&self, model: &Model) -> Result<DVector<f64>, KinematicsError> {
+        let mut f = DVector::zeros(self.touches.len());
+        for (j, t) in self.touches.iter().enumerate() {
+            let x = forward(&model.params, &t.q)?;
+            let r = model.radii[t.sphere];
+            f[j] = (x - model.centers[t.sphere]).norm_squared() - r * r;
+        }
+        Ok(f)
+    }
+
+    /// Residuals and the analytic Jacobian `∂f/∂θ` (eq. 9; rows touches, columns unknowns; m).
+    pub fn linearize(&self, model: &Model) -> Result<(DVector<f64>, DMatrix<f64>), KinematicsError> {
+        let (m, n) = (self.touches.len(), self.unknowns.len());
+        let mut f = DVector::zeros(m);
+        let mut jac = DMatrix::zeros(m, n);
+        for (j, t) in self.touches.iter().enumerate() {
+            let pj = param_jacobian(&model.params, &t.q)?;
+            let k = t.sphere;
+            let e = pj.tip - model.centers[k];
+            let r = model.radii[k];
+            f[j] = e.norm_squared() - r * r;
+            for (c, u) in self.unknowns.iter().enumerate() {
+                jac[(j, c)] = match *u {
+                    Unknown::Rod(i) => 2.0 * e.dot(&pj.d_rod.column(i)),
+                    Unknown::Dq(i) => 2.0 * e.dot(&pj.d_q.column(i)),
+                    Unknown::Probe => 2.0 * e.dot(&pj.d_probe),
+                    Unknown::SphereX(s) if s == k => -2.0 * e.x,
+                    Unknown::SphereY(s) if s == k => -2.0 * e.y,
+                    Unknown::SphereZ(s) if s == k => -2.0 * e.z,
+                    Unknown::SphereX(_) | Unknown::SphereY(_) | Unknown::SphereZ(_) => 0.0,
+                    Unknown::Radius => -2.0 * r,
+                };
+            }
+        }
+        Ok((f, jac))
+    }
+
+    /// ∂f_j/∂q^m (m) for every touch: how encoder noise enters each evaluating equation.
+    pub fn noise_gradients(&self, model: &Model) -> Result<Vec<Vector3<f64>>, KinematicsError> {
+        self.touches
+            .iter()
+            .map(|t| {
+                let pj = param_jacobian(&model.params, &t.q)?;
+                let e = pj.tip - model.centers[t.sphere];
+                Ok(2.0 * pj.d_q.transpose() * e)
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::inverse;
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let params = Params {
+            rod: [0.2902, 0.2901, 0.29005],
+            dq: [-0.001, 0.0008, 0.0003],
+            probe: 0.02,
+        };
+        let centers = vec![
+            Vector3::new(0.0003, -0.1195, 0.2209),
+            Vector3::new(0.05, 0.05, 0.15),
+        ];
+        let base = Model {
+            params,
+            centers: centers.clone(),
+            radii: vec![0.0137, 0.0137],
+        };
+        let mut touches = Vec::new();
+        for (k, c) in centers.iter().enumerate() {
+            for d in [
+                Vector3::new(0.3, 0.1, 0.9),
+                Vector3::new(-0.5, 0.2, 0.6),
+                Vector3::new(0.1, -0.7, 0.5),
+            ] {
+                // Off the surface by a few µm, so that the residuals are not zero.
+                let tip = c + d.normalize() * 0.013_705;
+                touches.push(Touch {
+                    q: inverse(&params, &tip).unwrap(),
+                    sphere: k,
+                    approach: None,
+                });
+            }
+        }
+        let unknowns: Vec<Unknown> = "l0 l1 l2 dq0 dq1 dq2 lp sphere1.x sphere1.y sphere1.z sphere2.z R"
+            .split(' ')
+            .map(|s| s.parse().unwrap())
+            .collect();
+        let p = Problem {
+            touches,
+            unknowns,
+            base,
+        };
+        let theta = p.initial();
+        let (f, jac) = p.linearize(&p.model(&theta)).unwrap();
+        assert_eq!(f, p.residuals(&p.model(&theta)).unwrap());
+        let h = 1e-7;
+        for c in 0..theta.len() {
+            let mut tp = theta.clone();
+            tp[c] += h;
+            let mut tm = theta.clone();
+            tm[c] -= h;
+            let fd = (p.residuals(&p.model(&tp)).unwrap() - p.residuals(&p.model(&tm)).unwrap()) / (2.0 * h);
+            let err = (fd - jac.column(c)).amax();
+            assert!(err < 1e-9, "column {} ({}): {err:e}", c, p.unknowns[c]);
+        }
+    }
+}

@@ -1,0 +1,124 @@
+use nalgebra::{Matrix3, Vector3};
+
+use super::params::carriage_point;
+use super::{KinematicsError, Params, forward};
+
+/// Derivatives of the probe-ball centre with respect to the kinematic parameters, at one pose.
+///
+/// Obtained by implicit differentiation of `‖P − Q_i‖² = l_i²` (eq. 2): with `r_i = P − Q_i`
+/// and `A` the matrix of rows `r_iᵀ`, `dP = A⁻¹ (diag(r_i·u_i) dq + diag(l_i) dl)`, and the tip
+/// is `P − l_p ẑ`. Columns are dimensionless (m per m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamJacobian {
+    /// The tip position (m) at which the derivatives were taken.
+    pub tip: Vector3<f64>,
+    /// Column `i`: ∂tip/∂q_i, which is also ∂tip/∂Δq_i.
+    pub d_q: Matrix3<f64>,
+    /// Column `i`: ∂tip/∂l_i.
+    pub d_rod: Matrix3<f64>,
+    /// ∂tip/∂l_p = (0, 0, −1).
+    pub d_probe: Vector3<f64>,
+}
+
+/// The tip and all its parameter derivatives at encoder reading `qm` (m).
+pub fn param_jacobian(params: &Params, qm: &[f64; 3]) -> Result<ParamJacobian, KinematicsError> {
+    let tip = forward(params, qm)?;
+    let top = tip + Vector3::new(0.0, 0.0, params.probe);
+    // Rows of A are r_i = P − Q_i; A⁻¹ by the adjugate (columns r1×r2, r2×r0, r0×r1 over
+    // det A), which is exact for 3×3 and cheaper than a general LU.
+    let r: [Vector3<f64>; 3] = std::array::from_fn(|i| top - carriage_point(i, qm[i] + params.dq[i]));
+    let c0 = r[1].cross(&r[2]);
+    let det = r[0].dot(&c0);
+    let scale = r[0].norm() * r[1].norm() * r[2].norm();
+    if det.abs() <= 1e-12 * scale || !det.is_finite() {
+        return Err(KinematicsError::Singular {
+            what: "det of unit rod-direction matrix",
+            value: det / scale,
+            limit: 1e-12,
+        });
+    }
+    let inv = Matrix3::from_columns(&[c0, r[2].cross(&r[0]), r[0].cross(&r[1])]) / det;
+    let rq = Vector3::new(
+        r[0].dot(&carriage_point(0, 1.0)),
+        r[1].dot(&carriage_point(1, 1.0)),
+        r[2].dot(&carriage_point(2, 1.0)),
+    );
+    let d_q = Matrix3::from_fn(|row, col| inv[(row, col)] * rq[col]);
+    let d_rod = Matrix3::from_fn(|row, col| inv[(row, col)] * params.rod[col]);
+    Ok(ParamJacobian {
+        tip,
+        d_q,
+        d_rod,
+        d_probe: Vector3::new(0.0, 0.0, -1.0),
+    })
+}
+
+/// ∂tip/∂q^m (m/m) at encoder reading `qm` (m): the joint Jacobian of the PCMM.
+pub fn joint_jacobian(params: &Params, qm: &[f64; 3]) -> Result<Matrix3<f64>, KinematicsError> {
+    Ok(param_jacobian(params, qm)?.d_q)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::inverse;
+
+    fn params() -> Params {
+        Params {
+            rod: [0.2902, 0.2901, 0.29005],
+            dq: [-0.001, 0.0008, 0.0003],
+            probe: 0.02,
+        }
+    }
+
+    /// Central finite difference of the tip w.r.t. a perturbation function of the parameters.
+    fn fd(f: impl Fn(f64) -> Vector3<f64>) -> Vector3<f64> {
+        let h = 1e-6;
+        (f(h) - f(-h)) / (2.0 * h)
+    }
+
+    #[test]
+    fn analytic_jacobians_match_finite_differences() {
+        let p = params();
+        for tip in [
+            Vector3::new(0.0, 0.0, 0.15),
+            Vector3::new(0.08, -0.05, 0.2),
+            Vector3::new(-0.09, 0.03, 0.13),
+            Vector3::new(0.0003, -0.1195, 0.2209),
+        ] {
+            let qm = inverse(&p, &tip).unwrap();
+            let j = param_jacobian(&p, &qm).unwrap();
+            assert!((j.tip - tip).norm() < 1e-13);
+            for i in 0..3 {
+                let dq = fd(|h| {
+                    let mut q = qm;
+                    q[i] += h;
+                    forward(&p, &q).unwrap()
+                });
+                let ddq = fd(|h| {
+                    let mut pp = p;
+                    pp.dq[i] += h;
+                    forward(&pp, &qm).unwrap()
+                });
+                let dl = fd(|h| {
+                    let mut pp = p;
+                    pp.rod[i] += h;
+                    forward(&pp, &qm).unwrap()
+                });
+                assert!(
+                    (j.d_q.column(i) - dq).norm() < 1e-7,
+                    "dq {i}: {} vs {dq}",
+                    j.d_q.column(i)
+                );
+                assert!((j.d_q.column(i) - ddq).norm() < 1e-7);
+                assert!((j.d_rod.column(i) - dl).norm() < 1e-7, "dl {i}");
+            }
+            let dp = fd(|h| {
+                let mut pp = p;
+                pp.probe += h;
+                forward(&pp, &qm).unwrap()
+            });
+            assert!((j.d_probe - dp).norm() < 1e-7);
+        }
+    }
+}

@@ -1,0 +1,20 @@
+//! # pcmm — digital twin of a 3-DOF parallel coordinate measuring machine
+//!
+//! A linear-delta PCMM (paper "Development of 3 DOF Parallel-CMM"): three ball-screw carriages
+//! at 120° drive parallelogram rod pairs up to a translating effector that carries a
+//! touch-trigger probe. This crate holds the virtual link model ([`kinematics`]), measurement
+//! plans on sphere artifacts ([`plan`]), the paper's sphere-artifact identification
+//! ([`identify`]), its analytic simulation ([`simulate`]), scenario files and their runner
+//! ([`scenario`]) and the writers of results ([`report`]).
+//!
+//! Units: SI inside (metres, radians, seconds); files and reports carry the unit in the key
+//! or column name (`rod_length_mm`, `max_error_um`).
+
+#![warn(missing_docs)]
+
+pub mod identify;
+pub mod kinematics;
+pub mod plan;
+pub mod report;
+pub mod scenario;
+pub mod simulate;

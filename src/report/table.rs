@@ -1,0 +1,328 @@
+//! Paper-style text tables: one row per parameter, the set (true) values, then one column per
+//! case, followed by the verification errors and the statistics that explain them.
+
+use std::fmt::Write as _;
+
+use crate::identify::{Identification, Model, Unknown};
+use crate::scenario::{CaseOutcome, RunResult, Scenario};
+
+fn order_key(u: &Unknown) -> (u8, usize, u8) {
+    match *u {
+        Unknown::Rod(i) => (0, i, 0),
+        Unknown::Dq(i) => (1, i, 0),
+        Unknown::Probe => (2, 0, 0),
+        Unknown::Radius => (3, 0, 0),
+        Unknown::SphereX(k) => (4, k, 0),
+        Unknown::SphereY(k) => (4, k, 1),
+        Unknown::SphereZ(k) => (4, k, 2),
+    }
+}
+
+fn all_unknowns<'a>(ids: impl Iterator<Item = &'a Identification>) -> Vec<Unknown> {
+    let mut v: Vec<Unknown> = ids.flat_map(|i| i.unknowns.iter().copied()).collect();
+    v.sort_by_key(order_key);
+    v.dedup();
+    v
+}
+
+struct Table {
+    rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    fn render(&self, out: &mut String) {
+        let ncol = self.rows.iter().map(Vec::len).max().unwrap_or(0);
+        let width: Vec<usize> = (0..ncol)
+            .map(|c| {
+                self.rows
+                    .iter()
+                    .filter_map(|r| r.get(c))
+                    .map(|s| s.chars().count())
+                    .max()
+                    .unwrap_or(0)
+            })
+            .collect();
+        for r in &self.rows {
+            let mut line = String::new();
+            for (c, cell) in r.iter().enumerate() {
+                let pad = width[c] - cell.chars().count();
+                if c == 0 {
+                    line.push_str(cell);
+                    line.push_str(&" ".repeat(pad));
+                } else {
+                    line.push_str("  ");
+                    line.push_str(&" ".repeat(pad));
+                    line.push_str(cell);
+                }
+            }
+            out.push_str(line.trim_end());
+            out.push('\n');
+        }
+    }
+}
+
+fn value_in(id: &Identification, u: Unknown) -> Option<f64> {
+    id.unknowns.iter().position(|x| *x == u).map(|i| id.estimate[i])
+}
+
+fn std_in(id: &Identification, u: Unknown) -> Option<f64> {
+    let i = id.unknowns.iter().position(|x| *x == u)?;
+    id.statistics.as_ref()?.std_uncertainty.as_ref().map(|s| s[i])
+}
+
+const DASH: &str = "—";
+
+fn opt(v: Option<f64>, f: impl Fn(f64) -> String) -> String {
+    v.map_or_else(|| DASH.to_string(), f)
+}
+
+fn yes_no(b: bool) -> String {
+    if b { "yes".into() } else { "NO".into() }
+}
+
+/// Common body: parameter rows, fit quality, per-case notes.
+fn body(
+    out: &mut String,
+    names: &[String],
+    ids: &[&Identification],
+    reference: (&str, &Model),
+    truth_known: bool,
+    verification: &[Option<(f64, f64)>],
+) {
+    let unknowns = all_unknowns(ids.iter().copied());
+    let mut t = Table { rows: Vec::new() };
+    let mut head = vec![String::new(), reference.0.to_string()];
+    head.extend(names.iter().cloned());
+    t.rows.push(head);
+    for &u in &unknowns {
+        let mut r = vec![format!("{u} [mm]"), format!("{:.4}", reference.1.get(u) * 1e3)];
+        r.extend(
+            ids.iter()
+                .map(|id| opt(value_in(id, u), |v| format!("{:.4}", v * 1e3))),
+        );
+        t.rows.push(r);
+    }
+    t.rows.push(vec![]);
+    if truth_known {
+        t.rows.push(vec!["identified − set [µm]".into()]);
+        for &u in &unknowns {
+            let mut r = vec![format!("  {u}"), String::new()];
+            r.extend(ids.iter().map(|id| {
+                opt(value_in(id, u), |v| {
+                    format!("{:.3}", (v - reference.1.get(u)) * 1e6)
+                })
+            }));
+            t.rows.push(r);
+        }
+    }
+    t.rows.push(vec!["standard uncertainty [µm]".into()]);
+    for &u in &unknowns {
+        let mut r = vec![format!("  {u}"), String::new()];
+        r.extend(ids.iter().map(|id| {
+            if value_in(id, u).is_none() {
+                DASH.to_string()
+            } else {
+                opt(std_in(id, u), |v| format!("{:.3}", v * 1e6))
+            }
+        }));
+        t.rows.push(r);
+    }
+    t.rows.push(vec![]);
+    let row = |label: &str, f: &dyn Fn(&Identification) -> String| {
+        let mut r = vec![label.to_string(), String::new()];
+        r.extend(ids.iter().map(|id| f(id)));
+        r
+    };
+    t.rows.push(row("touches", &|id| {
+        id.residuals.as_ref().map_or(DASH.into(), |r| r.len().to_string())
+    }));
+    t.rows.push(row("converged", &|id| yes_no(id.converged())));
+    t.rows.push(row("identifiable", &|id| {
+        yes_no(id.statistics.as_ref().is_some_and(|s| s.identifiable))
+    }));
+    t.rows.push(row("iterations", &|id| id.iterations.to_string()));
+    t.rows.push(row("condition number", &|id| {
+        opt(id.statistics.as_ref().and_then(|s| s.condition_number), |c| {
+            format!("{c:.1}")
+        })
+    }));
+    t.rows.push(row("residual RMS [mm²]", &|id| {
+        opt(id.residual_rms, |r| format!("{:.3e}", r * 1e6))
+    }));
+    if truth_known {
+        let mut r = vec!["verification max error [µm]".to_string(), String::new()];
+        r.extend(
+            verification
+                .iter()
+                .map(|v| opt(v.map(|x| x.0), |x| format!("{:.3}", x * 1e6))),
+        );
+        t.rows.push(r);
+        let mut r = vec!["verification RMS error [µm]".to_string(), String::new()];
+        r.extend(
+            verification
+                .iter()
+                .map(|v| opt(v.map(|x| x.1), |x| format!("{:.3}", x * 1e6))),
+        );
+        t.rows.push(r);
+    }
+    t.render(out);
+    for (name, id) in names.iter().zip(ids) {
+        let mut notes = Vec::new();
+        if !id.converged() {
+            notes.push(format!("NOT CONVERGED: {:?}", id.termination));
+        }
+        if let Some(s) = &id.statistics {
+            for combo in s.null_space_text() {
+                notes.push(format!("not identifiable: the data cannot see {combo}"));
+            }
+            if let Some(corr) = &s.correlation {
+                let mut strong = Vec::new();
+                for (i, row) in corr.iter().enumerate() {
+                    for (j, &c) in row.iter().enumerate().skip(i + 1) {
+                        if c.abs() >= 0.95 {
+                            strong.push(format!("{}~{} {:+.3}", id.unknowns[i], id.unknowns[j], c));
+                        }
+                    }
+                }
+                if !strong.is_empty() {
+                    notes.push(format!("strong correlations (|ρ| ≥ 0.95): {}", strong.join(", ")));
+                }
+            }
+        }
+        if !notes.is_empty() {
+            let _ = writeln!(out, "[{name}]");
+            for n in notes {
+                let _ = writeln!(out, "  {n}");
+            }
+        }
+    }
+}
+
+/// The table of an analytic run, with Monte-Carlo statistics when repeats > 1.
+#[must_use]
+pub fn run_table(result: &RunResult) -> String {
+    let s: &Scenario = &result.scenario;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Scenario `{}` — analytic simulation (IK + noise, paper §5)",
+        s.name
+    );
+    if !s.description.is_empty() {
+        let _ = writeln!(out, "{}", s.description.trim());
+    }
+    let _ = writeln!(
+        out,
+        "σ_q = {:.3} µm per axis, seed {}, {} repeat(s); verification: {} points, r ≤ {:.1} mm, z ∈ [{:.1}, {:.1}] mm\n",
+        s.sigma_q * 1e6,
+        s.seed,
+        s.repeats,
+        s.verification_points,
+        s.volume.radius * 1e3,
+        s.volume.z_min * 1e3,
+        s.volume.z_max * 1e3
+    );
+    let names: Vec<String> = result.cases.iter().map(|c| c.case.name.clone()).collect();
+    let ids: Vec<&Identification> = result.cases.iter().map(|c| &c.identification).collect();
+    let ver: Vec<Option<(f64, f64)>> = result
+        .cases
+        .iter()
+        .map(|c| c.verification.as_ref().map(|v| (v.max_error, v.rms_error)))
+        .collect();
+    body(
+        &mut out,
+        &names,
+        &ids,
+        ("Set values", &s.true_model()),
+        true,
+        &ver,
+    );
+    for c in &result.cases {
+        misses_note(&mut out, c);
+        if let Some(p) = &c.predicted {
+            let parts: Vec<String> = c
+                .identification
+                .unknowns
+                .iter()
+                .zip(p.std_least_squares.iter().zip(&p.std_cramer_rao))
+                .map(|(u, (ls, cr))| format!("{u} {:.3}/{:.3}", ls * 1e6, cr * 1e6))
+                .collect();
+            let _ = writeln!(
+                out,
+                "[{}] predicted std from σ_q, least squares/Cramér–Rao [µm]: {}",
+                c.case.name,
+                parts.join(", ")
+            );
+        }
+    }
+    if let Some(sums) = &result.summaries {
+        let _ = writeln!(
+            out,
+            "\nMonte-Carlo over {} repeats (converged repeats only):",
+            s.repeats
+        );
+        for (c, sm) in result.cases.iter().zip(sums) {
+            let _ = writeln!(
+                out,
+                "[{}] converged {}/{}; verification max error median {:.3} µm, worst {:.3} µm; RMS mean {:.3} µm",
+                c.case.name,
+                sm.converged,
+                sm.repeats,
+                sm.verification_max_median * 1e6,
+                sm.verification_max_max * 1e6,
+                sm.verification_rms_mean * 1e6
+            );
+            for p in &sm.params {
+                let _ = writeln!(
+                    out,
+                    "    {:<11} mean − set {:>10.3} µm   spread {:>9.3} µm   mean reported σ {:>9.3} µm",
+                    p.name,
+                    (p.mean - p.truth) * 1e6,
+                    p.std * 1e6,
+                    p.mean_reported_std * 1e6
+                );
+            }
+        }
+    }
+    out
+}
+
+fn misses_note(out: &mut String, c: &CaseOutcome) {
+    if !c.misses.is_empty() {
+        let _ = writeln!(
+            out,
+            "[{}] {} planned touch(es) missed:",
+            c.case.name,
+            c.misses.len()
+        );
+        for m in &c.misses {
+            let _ = writeln!(
+                out,
+                "  point {} on sphere {}: {}",
+                m.index,
+                m.sphere + 1,
+                m.reason
+            );
+        }
+    }
+}
+
+/// The table of an identification from measured touches (no truth, no verification).
+#[must_use]
+pub fn identify_table(scenario: &Scenario, case_name: &str, id: &Identification, source: &str) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Scenario `{}` — identification from measured touches ({source})\n",
+        scenario.name
+    );
+    body(
+        &mut out,
+        &[case_name.to_string()],
+        &[id],
+        ("Nominal", &scenario.nominal_model()),
+        false,
+        &[None],
+    );
+    out
+}

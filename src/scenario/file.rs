@@ -1,0 +1,171 @@
+//! The scenario file as written: serde types with units in the key names.
+
+use serde::{Deserialize, Serialize};
+
+/// A whole scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Scenario name (used for the default output folder).
+    pub name: String,
+    /// Free text shown with the results.
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// Monte-Carlo repeats with independent noise (default 1).
+    #[serde(default = "one")]
+    pub repeats: usize,
+    /// The machine: nominal (believed) and true parameters.
+    pub machine: MachineFile,
+    /// The touch-trigger probe.
+    pub probe: ProbeFile,
+    /// Sphere artifacts, numbered from 1 in the order given.
+    #[serde(rename = "artifact")]
+    pub artifacts: Vec<ArtifactFile>,
+    /// Measurement plan.
+    pub plan: PlanFile,
+    /// Encoder noise.
+    #[serde(default)]
+    pub noise: NoiseFile,
+    /// Verification of the identified model.
+    #[serde(default)]
+    pub verification: VerificationFile,
+    /// Identification cases (unknown sets).
+    #[serde(rename = "case")]
+    pub cases: Vec<CaseFile>,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// The machine section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MachineFile {
+    /// Virtual carriage stroke `[min, max]` in mm (default `[0, 360]`).
+    #[serde(default = "default_stroke")]
+    pub stroke_mm: [f64; 2],
+    /// What the user believes before calibration; the identification starts here and holds
+    /// the known parameters at these values.
+    pub nominal: ParamsFile,
+    /// The machine as it really is (used to simulate touches and to verify).
+    #[serde(rename = "true")]
+    pub truth: ParamsFile,
+}
+
+fn default_stroke() -> [f64; 2] {
+    [0.0, 360.0]
+}
+
+/// Virtual-link parameters in mm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamsFile {
+    /// Virtual rod lengths l0, l1, l2 in mm.
+    pub rod_length_mm: [f64; 3],
+    /// Carriage zero-offset errors Δq0, Δq1, Δq2 in mm (default 0).
+    #[serde(default)]
+    pub carriage_offset_error_mm: [f64; 3],
+    /// Probe length l_p in mm.
+    pub probe_length_mm: f64,
+}
+
+/// The probe section.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeFile {
+    /// Probe-ball diameter in mm.
+    pub ball_diameter_mm: f64,
+}
+
+/// One sphere artifact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArtifactFile {
+    /// True centre in mm.
+    pub center_mm: [f64; 3],
+    /// Centre as known before calibration (starting value, or the fixed value when the centre
+    /// is not an unknown); default: the true centre.
+    #[serde(default)]
+    pub nominal_center_mm: Option<[f64; 3]>,
+    /// Sphere diameter in mm.
+    pub diameter_mm: f64,
+}
+
+/// Layout name in the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LayoutName {
+    /// Whole sphere.
+    Full,
+    /// Upper cap (needs `max_polar_deg`).
+    Cap,
+    /// ISO 10360-5 style 25 points.
+    Iso10360,
+}
+
+/// The plan section.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanFile {
+    /// Point layout on each sphere.
+    pub layout: LayoutName,
+    /// Largest polar angle from the pole in degrees (cap layout).
+    #[serde(default)]
+    pub max_polar_deg: Option<f64>,
+    /// Points per case, split evenly over the case's spheres.
+    #[serde(default)]
+    pub points_total: Option<usize>,
+    /// Points on every sphere (alternative to `points_total`).
+    #[serde(default)]
+    pub points_per_sphere: Option<usize>,
+}
+
+/// The noise section.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct NoiseFile {
+    /// Standard deviation of the encoder-derived carriage positions in µm.
+    #[serde(default)]
+    pub q_sigma_um: f64,
+}
+
+/// The verification section.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VerificationFile {
+    /// Number of random points.
+    pub points: usize,
+    /// Cylinder radius in mm.
+    pub radius_mm: f64,
+    /// Lowest tip z in mm.
+    pub z_min_mm: f64,
+    /// Highest tip z in mm.
+    pub z_max_mm: f64,
+}
+
+impl Default for VerificationFile {
+    fn default() -> Self {
+        Self {
+            points: 1000,
+            radius_mm: 100.0,
+            z_min_mm: 120.0,
+            z_max_mm: 240.0,
+        }
+    }
+}
+
+/// One identification case.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseFile {
+    /// Column title.
+    pub name: String,
+    /// Names of the unknowns (`l0 … dq2 lp R sphere<k>.x|y|z`).
+    pub unknowns: Vec<String>,
+    /// Spheres touched in this case, numbered from 1 (default: all).
+    #[serde(default)]
+    pub spheres: Option<Vec<usize>>,
+}

@@ -1,0 +1,460 @@
+//! Validation of a [`ScenarioFile`] into an SI [`Scenario`].
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use super::ScenarioError;
+use super::file::{LayoutName, ParamsFile, ScenarioFile};
+use super::spans::{Seg, line_of, line_of_offset};
+use crate::identify::{Model, Unknown};
+use crate::kinematics::{Params, SingularityLimits, Stroke, inverse, singularity_measures};
+use crate::plan::{Layout, PlannedPoint, plan, split_evenly};
+use crate::simulate::VerificationVolume;
+
+const MM: f64 = 1e-3;
+
+/// One sphere artifact, SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Artifact {
+    /// True centre (m).
+    pub center: Vector3<f64>,
+    /// Centre as known before calibration (m).
+    pub nominal_center: Vector3<f64>,
+    /// Sphere radius (m), without the probe ball.
+    pub radius: f64,
+}
+
+/// One identification case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// Column title.
+    pub name: String,
+    /// The unknowns, in the order given.
+    pub unknowns: Vec<Unknown>,
+    /// Spheres touched (0-based).
+    pub spheres: Vec<usize>,
+}
+
+/// A validated scenario, all values SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// Monte-Carlo repeats (≥ 1).
+    pub repeats: usize,
+    /// Parameters believed before calibration.
+    pub nominal: Params,
+    /// True parameters.
+    pub truth: Params,
+    /// Virtual carriage stroke.
+    pub stroke: Stroke,
+    /// Singularity limits for planned touches.
+    pub limits: SingularityLimits,
+    /// Probe-ball radius (m).
+    pub ball_radius: f64,
+    /// Sphere artifacts.
+    pub artifacts: Vec<Artifact>,
+    /// Point layout.
+    pub layout: Layout,
+    /// Points per case (split over its spheres), or
+    pub points_total: Option<usize>,
+    /// points per sphere.
+    pub points_per_sphere: Option<usize>,
+    /// Encoder noise σ (m).
+    pub sigma_q: f64,
+    /// Verification volume.
+    pub volume: VerificationVolume,
+    /// Verification points.
+    pub verification_points: usize,
+    /// Identification cases.
+    pub cases: Vec<Case>,
+}
+
+impl Scenario {
+    /// Number of points on each of the case's spheres.
+    #[must_use]
+    pub fn point_counts(&self, case: &Case) -> Vec<usize> {
+        match (self.points_total, self.points_per_sphere) {
+            (_, Some(n)) => vec![n; case.spheres.len()],
+            (Some(t), None) => split_evenly(t, case.spheres.len()),
+            (None, None) => vec![25; case.spheres.len()],
+        }
+    }
+
+    /// Planned touches of `case`, on the true sphere positions.
+    #[must_use]
+    pub fn plan_for(&self, case: &Case) -> Vec<PlannedPoint> {
+        let centers: Vec<_> = case.spheres.iter().map(|&k| self.artifacts[k].center).collect();
+        let radii: Vec<_> = case
+            .spheres
+            .iter()
+            .map(|&k| self.artifacts[k].radius + self.ball_radius)
+            .collect();
+        let mut points = plan(self.layout, &centers, &radii, &self.point_counts(case));
+        for p in &mut points {
+            p.sphere = case.spheres[p.sphere];
+        }
+        points
+    }
+
+    /// The model as known before calibration: nominal parameters and nominal sphere centres.
+    #[must_use]
+    pub fn nominal_model(&self) -> Model {
+        Model {
+            params: self.nominal,
+            centers: self.artifacts.iter().map(|a| a.nominal_center).collect(),
+            radii: self
+                .artifacts
+                .iter()
+                .map(|a| a.radius + self.ball_radius)
+                .collect(),
+        }
+    }
+
+    /// The true model.
+    #[must_use]
+    pub fn true_model(&self) -> Model {
+        Model {
+            params: self.truth,
+            centers: self.artifacts.iter().map(|a| a.center).collect(),
+            radii: self
+                .artifacts
+                .iter()
+                .map(|a| a.radius + self.ball_radius)
+                .collect(),
+        }
+    }
+}
+
+fn syntax(file: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
+    ScenarioError::Syntax {
+        file: file.to_string(),
+        line: e.span().map_or(0, |s| line_of_offset(text, s.start)),
+        message: e.message().trim().to_string(),
+    }
+}
+
+/// Read and validate a scenario file.
+pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    parse_scenario(&text, &file)
+}
+
+/// Parse a parameter file (`rod_length_mm`, `carriage_offset_error_mm`, `probe_length_mm`).
+pub fn parse_params_file(text: &str, file: &str) -> Result<Params, ScenarioError> {
+    let raw: ParamsFile = toml::from_str(text).map_err(|e| syntax(file, text, &e))?;
+    let v = Validator { file, text };
+    v.params(&raw, &[])
+}
+
+struct Validator<'a> {
+    file: &'a str,
+    text: &'a str,
+}
+
+fn path_name(path: &[Seg<'_>]) -> String {
+    let mut s = String::new();
+    for seg in path {
+        match seg {
+            Seg::Key(k) => {
+                if !s.is_empty() {
+                    s.push('.');
+                }
+                s.push_str(k);
+            }
+            Seg::Index(i) => s.push_str(&format!("[{i}]")),
+        }
+    }
+    s
+}
+
+impl Validator<'_> {
+    fn err(&self, path: &[Seg<'_>], message: impl Into<String>) -> ScenarioError {
+        ScenarioError::Invalid {
+            file: self.file.to_string(),
+            line: line_of(self.text, path),
+            key: path_name(path),
+            message: message.into(),
+        }
+    }
+
+    fn positive(&self, path: &[Seg<'_>], v: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(path, format!("expected a positive finite number, found {v}")))
+        }
+    }
+
+    fn finite(&self, path: &[Seg<'_>], v: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.err(path, format!("expected a finite number, found {v}")))
+        }
+    }
+
+    fn params(&self, p: &ParamsFile, base: &[Seg<'_>]) -> Result<Params, ScenarioError> {
+        let mut rod = [0.0; 3];
+        let mut dq = [0.0; 3];
+        for i in 0..3 {
+            let path = [base, &[Seg::Key("rod_length_mm"), Seg::Index(i)]].concat();
+            rod[i] = self.positive(&path, p.rod_length_mm[i])? * MM;
+            let path = [base, &[Seg::Key("carriage_offset_error_mm"), Seg::Index(i)]].concat();
+            dq[i] = self.finite(&path, p.carriage_offset_error_mm[i])? * MM;
+        }
+        let path = [base, &[Seg::Key("probe_length_mm")]].concat();
+        let probe = self.positive(&path, p.probe_length_mm)? * MM;
+        Ok(Params { rod, dq, probe })
+    }
+}
+
+/// Parse and validate a scenario from its text; `file` names it in messages.
+pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
+    let raw: ScenarioFile = toml::from_str(text).map_err(|e| syntax(file, text, &e))?;
+    let v = Validator { file, text };
+    let k = Seg::Key;
+    if raw.name.trim().is_empty() {
+        return Err(v.err(&[k("name")], "expected a non-empty name"));
+    }
+    if raw.repeats == 0 {
+        return Err(v.err(&[k("repeats")], "expected at least 1 repeat"));
+    }
+    let nominal = v.params(&raw.machine.nominal, &[k("machine"), k("nominal")])?;
+    let truth = v.params(&raw.machine.truth, &[k("machine"), k("true")])?;
+    let [smin, smax] = raw.machine.stroke_mm;
+    if !(smin.is_finite() && smax.is_finite() && smin < smax) {
+        return Err(v.err(
+            &[k("machine"), k("stroke_mm")],
+            format!("expected [min, max] with min < max, found [{smin}, {smax}]"),
+        ));
+    }
+    let stroke = Stroke {
+        min: smin * MM,
+        max: smax * MM,
+    };
+    let ball_d = raw.probe.ball_diameter_mm;
+    if !(ball_d.is_finite() && ball_d >= 0.0) {
+        return Err(v.err(
+            &[k("probe"), k("ball_diameter_mm")],
+            format!("expected a non-negative diameter, found {ball_d}"),
+        ));
+    }
+    let ball_radius = ball_d / 2.0 * MM;
+    if raw.artifacts.is_empty() {
+        return Err(v.err(&[k("artifact")], "expected at least one [[artifact]]"));
+    }
+    let mut artifacts = Vec::new();
+    for (i, a) in raw.artifacts.iter().enumerate() {
+        let at = |key| [k("artifact"), Seg::Index(i), k(key)];
+        let radius = v.positive(&at("diameter_mm"), a.diameter_mm)? / 2.0 * MM;
+        let mut center = Vector3::zeros();
+        let mut nominal_center = Vector3::zeros();
+        for c in 0..3 {
+            center[c] = v.finite(&[&at("center_mm")[..], &[Seg::Index(c)]].concat(), a.center_mm[c])? * MM;
+            let nc = a.nominal_center_mm.map_or(a.center_mm[c], |n| n[c]);
+            nominal_center[c] =
+                v.finite(&[&at("nominal_center_mm")[..], &[Seg::Index(c)]].concat(), nc)? * MM;
+        }
+        artifacts.push(Artifact {
+            center,
+            nominal_center,
+            radius,
+        });
+    }
+    let layout = match raw.plan.layout {
+        LayoutName::Full => Layout::Full,
+        LayoutName::Iso10360 => Layout::Iso10360,
+        LayoutName::Cap => {
+            let path = [k("plan"), k("max_polar_deg")];
+            let deg = raw.plan.max_polar_deg.ok_or_else(|| {
+                v.err(
+                    &path,
+                    "layout \"cap\" needs max_polar_deg (degrees from the pole)",
+                )
+            })?;
+            if !(deg.is_finite() && deg > 0.0 && deg <= 180.0) {
+                return Err(v.err(
+                    &path,
+                    format!("expected an angle in (0, 180] degrees, found {deg}"),
+                ));
+            }
+            Layout::Cap {
+                max_polar: deg.to_radians(),
+            }
+        }
+    };
+    if raw.plan.points_total.is_some() && raw.plan.points_per_sphere.is_some() {
+        return Err(v.err(
+            &[k("plan"), k("points_per_sphere")],
+            "give either points_total or points_per_sphere, not both",
+        ));
+    }
+    let sigma_um = raw.noise.q_sigma_um;
+    if !(sigma_um.is_finite() && sigma_um >= 0.0) {
+        return Err(v.err(
+            &[k("noise"), k("q_sigma_um")],
+            format!("expected a non-negative standard deviation, found {sigma_um}"),
+        ));
+    }
+    let vf = raw.verification;
+    let volume = VerificationVolume {
+        radius: v.positive(&[k("verification"), k("radius_mm")], vf.radius_mm)? * MM,
+        z_min: v.finite(&[k("verification"), k("z_min_mm")], vf.z_min_mm)? * MM,
+        z_max: v.finite(&[k("verification"), k("z_max_mm")], vf.z_max_mm)? * MM,
+    };
+    if volume.z_min >= volume.z_max {
+        return Err(v.err(
+            &[k("verification"), k("z_max_mm")],
+            "expected z_max_mm > z_min_mm",
+        ));
+    }
+    if raw.cases.is_empty() {
+        return Err(v.err(&[k("case")], "expected at least one [[case]]"));
+    }
+    let mut names = BTreeSet::new();
+    let mut cases = Vec::new();
+    for (ci, c) in raw.cases.iter().enumerate() {
+        let at = |key| [k("case"), Seg::Index(ci), k(key)];
+        if !names.insert(c.name.clone()) {
+            return Err(v.err(&at("name"), format!("duplicate case name `{}`", c.name)));
+        }
+        let spheres: Vec<usize> = match &c.spheres {
+            None => (0..artifacts.len()).collect(),
+            Some(list) => {
+                let mut seen = BTreeSet::new();
+                let mut out = Vec::new();
+                for (j, &s) in list.iter().enumerate() {
+                    let p = [&at("spheres")[..], &[Seg::Index(j)]].concat();
+                    if s == 0 || s > artifacts.len() {
+                        return Err(v.err(
+                            &p,
+                            format!("sphere {s} does not exist: expected 1 … {}", artifacts.len()),
+                        ));
+                    }
+                    if !seen.insert(s) {
+                        return Err(v.err(&p, format!("sphere {s} listed twice")));
+                    }
+                    out.push(s - 1);
+                }
+                if out.is_empty() {
+                    return Err(v.err(&at("spheres"), "expected at least one sphere"));
+                }
+                out
+            }
+        };
+        let mut unknowns = Vec::new();
+        for (j, name) in c.unknowns.iter().enumerate() {
+            let p = [&at("unknowns")[..], &[Seg::Index(j)]].concat();
+            let u: Unknown = name
+                .parse()
+                .map_err(|e: crate::identify::ParseUnknownError| v.err(&p, e.to_string()))?;
+            if unknowns.contains(&u) {
+                return Err(v.err(&p, format!("`{name}` listed twice")));
+            }
+            if let Some(s) = u.sphere()
+                && !spheres.contains(&s)
+            {
+                return Err(v.err(
+                    &p,
+                    format!(
+                        "`{name}` refers to sphere {} which this case does not touch",
+                        s + 1
+                    ),
+                ));
+            }
+            if u == Unknown::Radius {
+                let r0 = artifacts[spheres[0]].radius;
+                if spheres.iter().any(|&s| artifacts[s].radius != r0) {
+                    return Err(v.err(
+                        &p,
+                        "unknown `R` needs every sphere of the case to have the same diameter",
+                    ));
+                }
+            }
+            unknowns.push(u);
+        }
+        if unknowns.is_empty() {
+            return Err(v.err(&at("unknowns"), "expected at least one unknown"));
+        }
+        cases.push(Case {
+            name: c.name.clone(),
+            unknowns,
+            spheres,
+        });
+    }
+    let scenario = Scenario {
+        name: raw.name,
+        description: raw.description,
+        seed: raw.seed,
+        repeats: raw.repeats,
+        nominal,
+        truth,
+        stroke,
+        limits: SingularityLimits::default(),
+        ball_radius,
+        artifacts,
+        layout,
+        points_total: raw.plan.points_total,
+        points_per_sphere: raw.plan.points_per_sphere,
+        sigma_q: sigma_um * 1e-6,
+        volume,
+        verification_points: vf.points,
+        cases,
+    };
+    for case in &scenario.cases {
+        if scenario.point_counts(case).contains(&0) && scenario.layout != Layout::Iso10360 {
+            return Err(v.err(
+                &[k("plan")],
+                format!(
+                    "case `{}` would get no points on a sphere: raise the point count",
+                    case.name
+                ),
+            ));
+        }
+    }
+    // An artifact is unreachable when the true machine cannot touch its pole, or no planned
+    // point on it at all. (Single unreachable points become misses at run time.)
+    for (ai, a) in scenario.artifacts.iter().enumerate() {
+        let pole = a.center + Vector3::new(0.0, 0.0, a.radius + ball_radius);
+        let check = |tip: &Vector3<f64>| {
+            let qm = inverse(&truth, tip)?;
+            stroke.check(&[qm[0] + truth.dq[0], qm[1] + truth.dq[1], qm[2] + truth.dq[2]])?;
+            singularity_measures(&truth, &qm)?.check(&scenario.limits)
+        };
+        if let Err(e) = check(&pole) {
+            return Err(v.err(
+                &[k("artifact"), Seg::Index(ai), k("center_mm")],
+                format!("sphere {} cannot be touched at its pole: {e}", ai + 1),
+            ));
+        }
+        for case in scenario.cases.iter().filter(|c| c.spheres.contains(&ai)) {
+            let pts: Vec<_> = scenario
+                .plan_for(case)
+                .into_iter()
+                .filter(|p| p.sphere == ai)
+                .collect();
+            if !pts.is_empty() && pts.iter().all(|p| check(&p.tip).is_err()) {
+                return Err(v.err(
+                    &[k("artifact"), Seg::Index(ai), k("center_mm")],
+                    format!(
+                        "no planned point on sphere {} is reachable (case `{}`)",
+                        ai + 1,
+                        case.name
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(scenario)
+}

@@ -1,0 +1,154 @@
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+
+use crate::identify::Touch;
+use crate::kinematics::{Params, SingularityLimits, Stroke, forward, inverse, singularity_measures};
+use crate::plan::PlannedPoint;
+
+/// The deterministic random stream `stream` of `seed`: independent streams for repeats,
+/// verification and so on, identical on every run and thread count.
+#[must_use]
+pub fn rng_for(seed: u64, stream: u64) -> ChaCha20Rng {
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    rng
+}
+
+/// A planned touch that could not be made, with why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Miss {
+    /// Index in the plan.
+    pub index: usize,
+    /// Sphere index (0-based).
+    pub sphere: usize,
+    /// Why it was not made (unreachable, out of stroke, singular).
+    pub reason: String,
+}
+
+/// Simulate the touches of `plan` on the true machine `truth`: inverse kinematics gives the
+/// carriage positions, and the encoders report them with i.i.d. Gaussian noise of `sigma_q`
+/// (m) per axis (the paper's "measuring error"). Points that the machine cannot reach, that
+/// leave the stroke or lie too close to a singularity become [`Miss`]es.
+pub fn simulate_touches(
+    truth: &Params,
+    stroke: &Stroke,
+    limits: &SingularityLimits,
+    plan: &[PlannedPoint],
+    sigma_q: f64,
+    rng: &mut impl Rng,
+) -> (Vec<Touch>, Vec<Miss>) {
+    let normal = Normal::new(0.0, sigma_q.max(0.0)).expect("finite non-negative sigma");
+    let mut touches = Vec::with_capacity(plan.len());
+    let mut misses = Vec::new();
+    for (index, p) in plan.iter().enumerate() {
+        let reading = inverse(truth, &p.tip).and_then(|qm| {
+            let virt = [qm[0] + truth.dq[0], qm[1] + truth.dq[1], qm[2] + truth.dq[2]];
+            stroke.check(&virt)?;
+            singularity_measures(truth, &qm)?.check(limits)?;
+            Ok(qm)
+        });
+        // Draw the noise even for a miss, so that one miss does not shift the others' noise.
+        let noise = [normal.sample(rng), normal.sample(rng), normal.sample(rng)];
+        match reading {
+            Ok(qm) => touches.push(Touch {
+                q: [qm[0] + noise[0], qm[1] + noise[1], qm[2] + noise[2]],
+                sphere: p.sphere,
+                approach: Some(p.approach().into()),
+            }),
+            Err(e) => misses.push(Miss {
+                index,
+                sphere: p.sphere,
+                reason: e.to_string(),
+            }),
+        }
+    }
+    (touches, misses)
+}
+
+/// The verification volume for the probe tip: a vertical cylinder (DESIGN §1). Metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct VerificationVolume {
+    /// Radius about the z axis (m).
+    pub radius: f64,
+    /// Lowest tip z (m).
+    pub z_min: f64,
+    /// Highest tip z (m).
+    pub z_max: f64,
+}
+
+impl Default for VerificationVolume {
+    fn default() -> Self {
+        Self {
+            radius: 0.100,
+            z_min: 0.120,
+            z_max: 0.240,
+        }
+    }
+}
+
+/// `n` points uniformly distributed in the volume.
+pub fn sample_volume(volume: &VerificationVolume, n: usize, rng: &mut impl Rng) -> Vec<Vector3<f64>> {
+    (0..n)
+        .map(|_| {
+            let r = volume.radius * rng.random::<f64>().sqrt();
+            let phi = std::f64::consts::TAU * rng.random::<f64>();
+            let z = volume.z_min + (volume.z_max - volume.z_min) * rng.random::<f64>();
+            Vector3::new(r * phi.cos(), r * phi.sin(), z)
+        })
+        .collect()
+}
+
+/// Tip errors of a calibrated model over a set of points (paper §5, "1,000 points").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Verification {
+    /// Points evaluated.
+    pub points: usize,
+    /// Points the true machine cannot reach (skipped).
+    pub unreachable: usize,
+    /// Points where the identified model has no forward solution (counted as failures).
+    pub model_failures: usize,
+    /// Largest tip error (m).
+    pub max_error: f64,
+    /// RMS tip error (m).
+    pub rms_error: f64,
+    /// Per evaluated point: (true tip, error vector = identified − true), in m.
+    pub errors: Vec<([f64; 3], [f64; 3])>,
+}
+
+/// For every point: the true machine's encoder reading (no noise), mapped through the
+/// identified model's forward kinematics, compared with the true tip.
+#[must_use]
+pub fn verify(truth: &Params, identified: &Params, points: &[Vector3<f64>]) -> Verification {
+    let mut v = Verification {
+        points: 0,
+        unreachable: 0,
+        model_failures: 0,
+        max_error: 0.0,
+        rms_error: 0.0,
+        errors: Vec::with_capacity(points.len()),
+    };
+    let mut sum2 = 0.0;
+    for p in points {
+        let Ok(qm) = inverse(truth, p) else {
+            v.unreachable += 1;
+            continue;
+        };
+        match forward(identified, &qm) {
+            Ok(x) => {
+                let e = x - p;
+                v.points += 1;
+                v.max_error = v.max_error.max(e.norm());
+                sum2 += e.norm_squared();
+                v.errors.push(((*p).into(), e.into()));
+            }
+            Err(_) => v.model_failures += 1,
+        }
+    }
+    if v.points > 0 {
+        v.rms_error = (sum2 / v.points as f64).sqrt();
+    }
+    v
+}

@@ -1,0 +1,220 @@
+//! Identification: known answers, error bounds, statistics that match their Monte-Carlo.
+
+use pcmm::identify::{
+    Identification, IdentifyObserver, IterState, Problem, SolverSettings, TerminationReason, Unknown, solve,
+};
+use pcmm::scenario::{Case, RunResult, Scenario, identify_case, run};
+use pcmm::simulate::{rng_for, simulate_touches};
+
+use crate::harness::{shipped, shipped_scenarios};
+
+fn touches(s: &Scenario, case: &Case, stream: u64) -> Vec<pcmm::identify::Touch> {
+    let plan = s.plan_for(case);
+    simulate_touches(
+        &s.truth,
+        &s.stroke,
+        &s.limits,
+        &plan,
+        s.sigma_q,
+        &mut rng_for(s.seed, stream),
+    )
+    .0
+}
+
+/// Without noise the identification must land on the truth (≤ 1e-6 mm) in every identifiable
+/// case of every shipped scenario.
+#[test]
+fn noise_free_identification_recovers_the_truth() {
+    for (file, mut s) in shipped_scenarios() {
+        s.sigma_q = 0.0;
+        let truth = s.true_model();
+        for case in &s.cases {
+            let id = identify_case(&s, case, touches(&s, case, 0), &mut ());
+            let stats = id.statistics.as_ref().unwrap();
+            if !stats.identifiable {
+                continue;
+            }
+            assert!(id.converged(), "{file} `{}`: {:?}", case.name, id.termination);
+            for (u, est) in id.unknowns.iter().zip(id.estimate.iter()) {
+                let err_mm = (est - truth.get(*u)).abs() * 1e3;
+                assert!(err_mm <= 1e-6, "{file} `{}` {u}: off by {err_mm:e} mm", case.name);
+            }
+        }
+    }
+}
+
+/// Paper Table 2, 3 unknowns, shipped seed: rods within 10 µm, verification max ≤ 20 µm.
+#[test]
+fn table2_three_unknowns_meets_the_paper_bounds() {
+    let s = pcmm::scenario::load_scenario(&shipped("paper_table2.toml")).unwrap();
+    let mut s1 = s.clone();
+    s1.repeats = 1;
+    let r = run(&s1, &mut ());
+    let c = &r.cases[0];
+    assert_eq!(
+        c.case.unknowns,
+        vec![Unknown::Rod(0), Unknown::Rod(1), Unknown::Rod(2)]
+    );
+    assert!(c.identification.converged());
+    for i in 0..3 {
+        let err = (c.identification.estimate[i] - s.truth.rod[i]).abs();
+        assert!(err <= 10e-6, "l{i} off by {} µm", err * 1e6);
+    }
+    let v = c.verification.as_ref().unwrap();
+    assert_eq!(v.points + v.unreachable, 1000);
+    assert!(v.points >= 990, "{} verification points reachable", v.points);
+    assert!(v.max_error <= 20e-6, "verification max {} µm", v.max_error * 1e6);
+    assert!(v.rms_error > 0.0 && v.rms_error <= v.max_error);
+}
+
+fn check_spread(r: &RunResult, case: usize, names: &[&str]) {
+    let sm = &r.summaries.as_ref().unwrap()[case];
+    assert_eq!(sm.converged, sm.repeats);
+    for p in sm.params.iter().filter(|p| names.contains(&p.name.as_str())) {
+        let ratio = p.std / p.mean_reported_std;
+        assert!(
+            (0.75..=1.25).contains(&ratio),
+            "`{}` {}: spread {} µm vs reported {} µm",
+            r.cases[case].case.name,
+            p.name,
+            p.std * 1e6,
+            p.mean_reported_std * 1e6
+        );
+        // Unbiased to within a few standard errors of the mean.
+        assert!(
+            (p.mean - p.truth).abs() <= 4.0 * p.std / (sm.repeats as f64).sqrt() + 1e-9,
+            "{} biased",
+            p.name
+        );
+    }
+}
+
+/// Over 240 seeded repeats with 5 µm noise, the spread of each identified rod length matches
+/// the reported standard uncertainty σ̂·sqrt((JᵀJ)⁻¹) within ±25 %.
+#[test]
+fn reported_uncertainty_matches_monte_carlo_spread() {
+    let mut s = pcmm::scenario::load_scenario(&shipped("paper_table2.toml")).unwrap();
+    s.repeats = 240;
+    s.verification_points = 10;
+    let r = run(&s, &mut ());
+    check_spread(&r, 0, &["l0", "l1", "l2"]);
+    check_spread(&r, 1, &["l0", "l1", "l2"]);
+    let mut s = pcmm::scenario::load_scenario(&shipped("paper_table3.toml")).unwrap();
+    s.repeats = 240;
+    s.verification_points = 10;
+    s.cases.retain(|c| c.name == "3 spheres");
+    let r = run(&s, &mut ());
+    check_spread(&r, 0, &["l0", "l1", "l2"]);
+}
+
+/// Monte-Carlo results do not depend on the number of threads.
+#[test]
+fn repeats_are_identical_on_any_thread_count() {
+    let mut s = pcmm::scenario::load_scenario(&shipped("paper_table3.toml")).unwrap();
+    s.repeats = 12;
+    s.verification_points = 50;
+    let on = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| run(&s, &mut ())).summaries.unwrap()
+    };
+    assert_eq!(on(1), on(2));
+    assert_eq!(on(2), on(3));
+}
+
+/// `l_p` and a sphere's z enter only as z + l_p − z_c: the set must be reported as not
+/// identifiable, naming that combination.
+#[test]
+fn probe_length_with_sphere_height_is_not_identifiable() {
+    let s = pcmm::scenario::load_scenario(&shipped("paper_table2.toml")).unwrap();
+    let case = Case {
+        name: "rank deficient".into(),
+        unknowns: ["l0", "l1", "l2", "lp", "sphere1.z"]
+            .iter()
+            .map(|n| n.parse().unwrap())
+            .collect(),
+        spheres: vec![0],
+    };
+    let id = identify_case(&s, &case, touches(&s, &case, 0), &mut ());
+    let st = id.statistics.as_ref().unwrap();
+    assert!(!st.identifiable);
+    assert_eq!(st.rank, 4);
+    assert!(st.condition_number.is_none() && st.std_uncertainty.is_none());
+    assert_eq!(st.null_space_text(), vec!["lp − sphere1.z".to_string()]);
+    // More unknowns than touches: rank-deficient too, and still no NaN anywhere.
+    let few: Vec<_> = touches(&s, &case, 0).into_iter().take(3).collect();
+    let id = identify_case(&s, &case, few, &mut ());
+    assert!(!id.statistics.as_ref().unwrap().identifiable);
+    assert!(id.estimate.iter().all(|v| v.is_finite()));
+}
+
+#[derive(Default)]
+struct Recorder {
+    iterations: Vec<usize>,
+    rms: Vec<f64>,
+    finals: usize,
+}
+
+impl IdentifyObserver for Recorder {
+    fn observe_iter(&mut self, s: &IterState<'_>) {
+        self.iterations.push(s.iteration);
+        self.rms.push(s.residual_rms);
+    }
+    fn observe_final(&mut self, _r: &Identification) {
+        self.finals += 1;
+    }
+}
+
+/// Observers see every accepted iteration, and the cost never rises.
+#[test]
+fn observer_sees_monotone_descent() {
+    let s = pcmm::scenario::load_scenario(&shipped("paper_table1_analytic.toml")).unwrap();
+    let case = &s.cases[0];
+    let mut rec = Recorder::default();
+    let id = identify_case(&s, case, touches(&s, case, 0), &mut rec);
+    assert_eq!(rec.finals, 1);
+    assert_eq!(rec.iterations, (0..=id.iterations).collect::<Vec<_>>());
+    assert_eq!(rec.rms, id.history);
+    assert!(rec.rms.windows(2).all(|w| w[1] <= w[0]));
+}
+
+/// An iteration limit is reported as not converged, with the data kept.
+#[test]
+fn iteration_limit_is_reported_not_hidden() {
+    let s = pcmm::scenario::load_scenario(&shipped("paper_table3.toml")).unwrap();
+    let case = &s.cases[3];
+    let problem = Problem {
+        touches: touches(&s, case, 0),
+        unknowns: case.unknowns.clone(),
+        base: s.nominal_model(),
+    };
+    let settings = SolverSettings {
+        max_iterations: 1,
+        ..SolverSettings::default()
+    };
+    let id = solve(&problem, &settings, &mut ());
+    assert_eq!(id.termination, TerminationReason::MaxIterations);
+    assert!(!id.converged());
+    assert_eq!(id.iterations, 1);
+    assert!(id.residual_rms.unwrap() < id.history[0]);
+    assert!(id.statistics.is_some());
+}
+
+/// A starting point where the model cannot be evaluated is reported, not a panic.
+#[test]
+fn model_failure_at_start_is_reported() {
+    let s = pcmm::scenario::load_scenario(&shipped("paper_table2.toml")).unwrap();
+    let case = &s.cases[0];
+    let mut base = s.nominal_model();
+    base.params.rod = [0.05; 3];
+    let problem = Problem {
+        touches: touches(&s, case, 0),
+        unknowns: case.unknowns.clone(),
+        base,
+    };
+    let id = solve(&problem, &SolverSettings::default(), &mut ());
+    assert!(matches!(id.termination, TerminationReason::ModelFailure { .. }));
+    assert!(!id.converged() && id.statistics.is_none());
+}

@@ -1,0 +1,7 @@
+//! Integration tests: one binary, one module per area (ripgrep style).
+
+mod cli;
+mod harness;
+mod identification;
+mod kinematics;
+mod scenarios;
