@@ -5,7 +5,7 @@
 //! touch-trigger probe. This crate holds the virtual link model ([`kinematics`]), measurement
 //! plans on sphere artifacts ([`plan`]), the paper's sphere-artifact identification
 //! ([`identify`]), its analytic simulation ([`simulate`]), scenario files and their runner
-//! ([`scenario`]) and the writers of results ([`report`]).
+//! ([`scenario`]), the machine description ([`urdf`]) and the writers of results ([`report`]).
 //!
 //! Units: SI inside (metres, radians, seconds); files and reports carry the unit in the key
 //! or column name (`rod_length_mm`, `max_error_um`).
@@ -18,3 +18,5 @@ pub mod plan;
 pub mod report;
 pub mod scenario;
 pub mod simulate;
+pub mod twin;
+pub mod urdf;

@@ -34,6 +34,40 @@ pub struct ScenarioFile {
     /// Identification cases (unknown sets).
     #[serde(rename = "case")]
     pub cases: Vec<CaseFile>,
+    /// The physics twin: its URDF and per-joint overrides of the imperfections.
+    #[serde(default)]
+    pub twin: Option<TwinFile>,
+}
+
+/// The `[twin]` section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TwinFile {
+    /// URDF of the machine (default `urdf/pcmm.urdf`, relative to the working directory).
+    #[serde(default)]
+    pub urdf: Option<String>,
+    /// Backlash width per drive joint, µm.
+    #[serde(default)]
+    pub backlash_um: std::collections::BTreeMap<String, f64>,
+    /// Clearance per joint or loop closure, µm.
+    #[serde(default)]
+    pub clearance_um: std::collections::BTreeMap<String, ClearanceFile>,
+    /// Guide friction per joint, N.
+    #[serde(default)]
+    pub friction_n: std::collections::BTreeMap<String, f64>,
+    /// Homing zero-offset error per drive joint (the paper's Δq), µm.
+    #[serde(default)]
+    pub zero_offset_error_um: std::collections::BTreeMap<String, f64>,
+}
+
+/// A clearance override.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClearanceFile {
+    /// Radial clearance (µm).
+    pub radial: f64,
+    /// Axial clearance (µm).
+    pub axial: f64,
 }
 
 fn one() -> usize {

@@ -12,5 +12,7 @@ mod spans;
 
 pub use error::ScenarioError;
 pub use file::ScenarioFile;
-pub use resolve::{Artifact, Case, Scenario, load_scenario, parse_params_file, parse_scenario};
+pub use resolve::{
+    Artifact, Case, Scenario, TwinOverride, TwinSettings, load_scenario, parse_params_file, parse_scenario,
+};
 pub use runner::{CaseOutcome, CaseSummary, ParamSummary, RunObserver, RunResult, identify_case, run};

@@ -12,6 +12,7 @@ use crate::identify::{Model, Unknown};
 use crate::kinematics::{Params, SingularityLimits, Stroke, inverse, singularity_measures};
 use crate::plan::{Layout, PlannedPoint, plan, split_evenly};
 use crate::simulate::VerificationVolume;
+use crate::urdf::{Clearance, Mechanism, Override};
 
 const MM: f64 = 1e-3;
 
@@ -74,6 +75,48 @@ pub struct Scenario {
     pub verification_points: usize,
     /// Identification cases.
     pub cases: Vec<Case>,
+    /// The physics twin's description and overrides.
+    pub twin: TwinSettings,
+}
+
+/// One override of the twin's machine description, with where it was written.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwinOverride {
+    /// Joint or closure name.
+    pub name: String,
+    /// What to set.
+    pub what: Override,
+    /// Dotted key in the scenario file.
+    pub key: String,
+    /// Its line.
+    pub line: usize,
+}
+
+/// The twin section, resolved.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TwinSettings {
+    /// URDF path, as written (default `urdf/pcmm.urdf`).
+    pub urdf: String,
+    /// Overrides, applied in order.
+    pub overrides: Vec<TwinOverride>,
+    /// The scenario file (for messages).
+    pub file: String,
+}
+
+impl TwinSettings {
+    /// Apply the overrides to `mech`; an unknown joint or a wrong kind names the key and line.
+    pub fn apply(&self, mech: &mut Mechanism) -> Result<(), ScenarioError> {
+        for o in &self.overrides {
+            mech.apply(&o.name, o.what)
+                .map_err(|message| ScenarioError::Invalid {
+                    file: self.file.clone(),
+                    line: o.line,
+                    key: o.key.clone(),
+                    message,
+                })?;
+        }
+        Ok(())
+    }
 }
 
 impl Scenario {
@@ -155,6 +198,17 @@ pub fn parse_params_file(text: &str, file: &str) -> Result<Params, ScenarioError
     let raw: ParamsFile = toml::from_str(text).map_err(|e| syntax(file, text, &e))?;
     let v = Validator { file, text };
     v.params(&raw, &[])
+}
+
+fn nonneg_um(v: &Validator<'_>, table: &str, name: &str, x: f64) -> Result<f64, ScenarioError> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(x * 1e-6)
+    } else {
+        Err(v.err(
+            &[Seg::Key("twin"), Seg::Key(table), Seg::Key(name)],
+            format!("expected a non-negative number of µm, found {x}"),
+        ))
+    }
 }
 
 struct Validator<'a> {
@@ -393,6 +447,56 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
             spheres,
         });
     }
+    let mut twin = TwinSettings {
+        urdf: "urdf/pcmm.urdf".into(),
+        overrides: Vec::new(),
+        file: file.to_string(),
+    };
+    if let Some(t) = &raw.twin {
+        if let Some(u) = &t.urdf {
+            twin.urdf = u.clone();
+        }
+        let mut push = |table: &'static str, name: &str, what: Override| {
+            let path = [Seg::Key("twin"), Seg::Key(table), Seg::Key(name)];
+            twin.overrides.push(TwinOverride {
+                name: name.to_string(),
+                what,
+                key: path_name(&path),
+                line: line_of(text, &path),
+            });
+        };
+        for (name, &b) in &t.backlash_um {
+            let val = nonneg_um(&v, "backlash_um", name, b)?;
+            push("backlash_um", name, Override::Backlash(val));
+        }
+        for (name, c) in &t.clearance_um {
+            let radial = nonneg_um(&v, "clearance_um", name, c.radial)?;
+            let axial = nonneg_um(&v, "clearance_um", name, c.axial)?;
+            push(
+                "clearance_um",
+                name,
+                Override::Clearance(Clearance { radial, axial }),
+            );
+        }
+        for (name, &f) in &t.friction_n {
+            if !(f.is_finite() && f >= 0.0) {
+                return Err(v.err(
+                    &[k("twin"), k("friction_n"), k(name)],
+                    format!("expected a non-negative force in N, found {f}"),
+                ));
+            }
+            push("friction_n", name, Override::Friction(f));
+        }
+        for (name, &e) in &t.zero_offset_error_um {
+            if !e.is_finite() {
+                return Err(v.err(
+                    &[k("twin"), k("zero_offset_error_um"), k(name)],
+                    format!("expected a finite number of µm, found {e}"),
+                ));
+            }
+            push("zero_offset_error_um", name, Override::ZeroOffsetError(e * 1e-6));
+        }
+    }
     let scenario = Scenario {
         name: raw.name,
         description: raw.description,
@@ -411,6 +515,7 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
         volume,
         verification_points: vf.points,
         cases,
+        twin,
     };
     for case in &scenario.cases {
         if scenario.point_counts(case).contains(&0) && scenario.layout != Layout::Iso10360 {

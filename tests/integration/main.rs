@@ -5,3 +5,5 @@ mod harness;
 mod identification;
 mod kinematics;
 mod scenarios;
+mod twin;
+mod urdf;

@@ -1,0 +1,45 @@
+//! Cost of the physics twin (criterion): one step in transit (16 substeps × 4 iterations at
+//! 1 ms), one step while settling (16 × 16 at 0.25 ms), and one move of ~20 mm + settle.
+//! `cargo bench --bench twin`.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Vector3;
+use pcmm::twin::{Twin, TwinConfig};
+
+fn twin() -> Twin {
+    let m = pcmm::urdf::load_urdf(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/urdf/pcmm.urdf"
+    )))
+    .expect("shipped URDF");
+    Twin::new(m, TwinConfig::default()).expect("twin")
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("twin");
+    g.sample_size(10);
+    let mut t = twin();
+    let cfg = *t.config();
+    g.bench_function("step_transit_16x4_1ms", |b| {
+        b.iter(|| t.step(black_box(cfg.transit), &mut ()).unwrap())
+    });
+    g.bench_function("step_settle_16x16_0.25ms", |b| {
+        b.iter(|| t.step_dt(cfg.settle_dt, black_box(cfg.settle), &mut ()).unwrap())
+    });
+    let mut t = twin();
+    let a = Vector3::new(0.01, 0.0, 0.16);
+    let bpt = Vector3::new(-0.01, 0.0, 0.16);
+    let mut flip = false;
+    g.bench_function("move_20mm_and_settle", |b| {
+        b.iter(|| {
+            flip = !flip;
+            t.move_to(if flip { &a } else { &bpt }, &mut ()).unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,43 @@
+use thiserror::Error;
+
+/// A machine description that cannot be used, naming the element and what was expected.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum UrdfError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {message}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// Not XML, or not URDF as urdf-rs reads it.
+    #[error("{file}: not a valid URDF: {message}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// An element or attribute is wrong.
+    #[error("{file}:{line}: <{element}>: {message}")]
+    Element {
+        /// The file.
+        file: String,
+        /// 1-based line of the element (0 when not known).
+        line: usize,
+        /// The element, e.g. `joint axis_0_screw` or `pcmm:clearance`.
+        element: String,
+        /// What is wrong and what was expected.
+        message: String,
+    },
+    /// The mechanism as a whole is inconsistent (tree, closures, virtual-link geometry).
+    #[error("{file}: {message}")]
+    Mechanism {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+}

@@ -1,0 +1,507 @@
+//! The owned, validated machine description. SI units; poses as nalgebra isometries.
+
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+
+use crate::kinematics::{AXES, Params};
+
+/// Kind of a tree joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rigid.
+    Fixed,
+    /// One rotation about `axis`, limited.
+    Revolute,
+    /// One rotation about `axis`, unlimited.
+    Continuous,
+    /// One translation along `axis`.
+    Prismatic,
+}
+
+/// Shape of a visual or collision element (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ShapeKind {
+    /// Box with full side lengths.
+    Box {
+        /// Side lengths (m).
+        size: [f64; 3],
+    },
+    /// Cylinder along the local z axis.
+    Cylinder {
+        /// Radius (m).
+        radius: f64,
+        /// Length (m).
+        length: f64,
+    },
+    /// Sphere.
+    Sphere {
+        /// Radius (m).
+        radius: f64,
+    },
+}
+
+/// A visual or collision shape of a link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShapeDesc {
+    /// Geometry.
+    pub kind: ShapeKind,
+    /// Pose in the link frame.
+    pub origin: Isometry3<f64>,
+    /// RGBA colour, when the URDF gives one.
+    pub rgba: Option<[f64; 4]>,
+}
+
+/// A link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkDesc {
+    /// Name.
+    pub name: String,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass and principal frame of the inertia, in the link frame.
+    pub inertial_origin: Isometry3<f64>,
+    /// Inertia tensor about the centre of mass in the inertial frame (kg·m²).
+    pub inertia: Matrix3<f64>,
+    /// Visual shapes.
+    pub visuals: Vec<ShapeDesc>,
+    /// Collision shapes.
+    pub collisions: Vec<ShapeDesc>,
+}
+
+/// Bearing free play of a joint (m): across its axis (radial) and along it (axial).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Clearance {
+    /// Radial clearance: total play across the joint axis (m).
+    pub radial: f64,
+    /// Axial clearance: total play along the joint axis (m).
+    pub axial: f64,
+}
+
+/// A ball-screw drive on a prismatic joint whose child is the nut.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Drive {
+    /// Link index of the carriage the nut pushes.
+    pub carriage: usize,
+    /// Screw lead (m per revolution).
+    pub lead: f64,
+    /// Encoder counts per motor revolution (lines × quadrature).
+    pub counts_per_rev: u32,
+    /// Homing error: the nut's true position at encoder count 0 minus the nominal (m); the
+    /// paper's Δq.
+    pub zero_offset_error: f64,
+    /// Profile speed limit (m/s).
+    pub max_speed: f64,
+    /// Profile acceleration limit (m/s²).
+    pub max_accel: f64,
+    /// Nut–carriage dead band, total width (m).
+    pub backlash: f64,
+}
+
+impl Drive {
+    /// Length of one encoder count (m).
+    #[must_use]
+    pub fn count_length(&self) -> f64 {
+        self.lead / f64::from(self.counts_per_rev)
+    }
+}
+
+/// A tree joint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointDesc {
+    /// Name.
+    pub name: String,
+    /// Kind.
+    pub kind: JointKind,
+    /// Parent link index.
+    pub parent: usize,
+    /// Child link index.
+    pub child: usize,
+    /// Child frame in the parent frame at joint position 0.
+    pub origin: Isometry3<f64>,
+    /// Unit axis in the child (joint) frame.
+    pub axis: Vector3<f64>,
+    /// Lower limit (m or rad).
+    pub lower: f64,
+    /// Upper limit (m or rad).
+    pub upper: f64,
+    /// Coulomb friction of the joint (N or N·m), from `<dynamics friction>`.
+    pub friction: f64,
+    /// Free play, when the joint has `<pcmm:clearance>`.
+    pub clearance: Option<Clearance>,
+    /// The ball-screw drive, when the joint has `<pcmm:drive>`.
+    pub drive: Option<Drive>,
+}
+
+/// A loop-closing joint (spherical), between a point of `parent` and a point of `child`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosureDesc {
+    /// Name.
+    pub name: String,
+    /// Parent link index.
+    pub parent: usize,
+    /// Child link index.
+    pub child: usize,
+    /// Joint point in the parent link frame (m).
+    pub parent_anchor: Vector3<f64>,
+    /// Joint point in the child link frame (m).
+    pub child_anchor: Vector3<f64>,
+    /// Free play.
+    pub clearance: Option<Clearance>,
+}
+
+/// The machine: links, tree joints (parents before children), closures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mechanism {
+    /// Robot name.
+    pub name: String,
+    /// Links; index 0 is the root.
+    pub links: Vec<LinkDesc>,
+    /// Tree joints, ordered so that every parent link is reached before its children.
+    pub joints: Vec<JointDesc>,
+    /// Loop closures.
+    pub closures: Vec<ClosureDesc>,
+    /// Where the description came from (for messages).
+    pub source: String,
+}
+
+/// The nominal virtual-link model derived from the mechanism (paper Fig. 4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VirtualLink {
+    /// Virtual rod lengths, virtual probe length; Δq = 0 (m).
+    pub params: Params,
+    /// Virtual carriage position of each axis at the home pose (joint positions 0) (m).
+    pub q_home: [f64; 3],
+    /// Index into [`Mechanism::joints`] of each axis's drive (screw) joint.
+    pub drive_joint: [usize; 3],
+    /// Index into [`Mechanism::joints`] of each axis's carriage guide joint.
+    pub guide_joint: [usize; 3],
+    /// Link index of the effector.
+    pub effector: usize,
+    /// Link index of the tip frame.
+    pub tip: usize,
+    /// Effector joint radius minus carriage joint offset (m): carriage travel = q + this.
+    pub joint_radius_difference: f64,
+    /// Every rod: the link whose origin is its carriage-end joint point, and its effector-end
+    /// joint point in the effector frame (m).
+    pub rods: Vec<(usize, Vector3<f64>)>,
+}
+
+impl Mechanism {
+    /// Index of the link called `name`.
+    #[must_use]
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    /// Index of the tree joint whose child is `link`.
+    #[must_use]
+    pub fn parent_joint(&self, link: usize) -> Option<usize> {
+        self.joints.iter().position(|j| j.child == link)
+    }
+
+    /// World pose of every link with all joints at position 0 (the home pose).
+    #[must_use]
+    pub fn home_poses(&self) -> Vec<Isometry3<f64>> {
+        let mut pose = vec![Isometry3::identity(); self.links.len()];
+        for j in &self.joints {
+            pose[j.child] = pose[j.parent] * j.origin;
+        }
+        pose
+    }
+
+    fn err(&self, message: String) -> super::UrdfError {
+        super::UrdfError::Mechanism {
+            file: self.source.clone(),
+            message,
+        }
+    }
+
+    /// Every closure's two points must coincide at the home pose (≤ 1 nm), or the physics
+    /// world would start torn.
+    pub fn check_closures(&self) -> Result<(), super::UrdfError> {
+        let pose = self.home_poses();
+        for c in &self.closures {
+            let a = pose[c.parent] * Point3::from(c.parent_anchor);
+            let b = pose[c.child] * Point3::from(c.child_anchor);
+            let d = (a - b).norm();
+            if d > 1e-9 {
+                return Err(self.err(format!(
+                    "loop closure `{}`: its frames do not coincide at the home pose ({:.3} µm apart; expected ≤ 1 nm)",
+                    c.name,
+                    d * 1e6
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Walk up from `link` to the carriage of one of the drives; returns (carriage link, the
+    /// joint just below the carriage on the way).
+    fn carriage_above(&self, mut link: usize, carriages: &[usize]) -> Option<(usize, usize)> {
+        let mut below = None;
+        loop {
+            if carriages.contains(&link) {
+                return below.map(|j| (link, j));
+            }
+            let j = self.parent_joint(link)?;
+            below = Some(j);
+            link = self.joints[j].parent;
+        }
+    }
+
+    /// Derive the nominal virtual-link model: rod lengths from the joint points of each
+    /// parallelogram, the virtual carriage positions and the probe length, all at the home
+    /// pose. The effector is the link that the closures' children and the rods meet in; the
+    /// tip is the link named `tip`.
+    pub fn virtual_link(&self) -> Result<VirtualLink, super::UrdfError> {
+        let pose = self.home_poses();
+        let drives: Vec<usize> = (0..self.joints.len())
+            .filter(|&j| self.joints[j].drive.is_some())
+            .collect();
+        if drives.len() != 3 {
+            return Err(self.err(format!(
+                "expected 3 ball-screw drives (<pcmm:drive>), found {}",
+                drives.len()
+            )));
+        }
+        let tip = self
+            .link_index("tip")
+            .ok_or_else(|| self.err("no link named `tip` (the probe-ball centre)".into()))?;
+        let effector = match self.closures.first() {
+            Some(c) => c.child,
+            None => return Err(self.err("no <pcmm:loop_closure>: cannot find the effector".into())),
+        };
+        if self.closures.iter().any(|c| c.child != effector) {
+            return Err(self.err("every loop closure must end on the same link (the effector)".into()));
+        }
+        let carriages: Vec<usize> = drives
+            .iter()
+            .map(|&j| self.joints[j].drive.as_ref().map_or(0, |d| d.carriage))
+            .collect();
+        // Connection points on the effector: each closure, and the tree joint into the effector.
+        let mut ends: Vec<(usize, Point3<f64>)> = Vec::new(); // (link the rod end belongs to, world point)
+        for c in &self.closures {
+            ends.push((c.parent, pose[c.child] * Point3::from(c.child_anchor)));
+        }
+        let into_eff = self
+            .parent_joint(effector)
+            .ok_or_else(|| self.err("the effector has no parent joint".into()))?;
+        // The tree reaches the effector from one rod through the effector-end universal joint;
+        // the rod end is the origin of the link just above the effector (the joint cross).
+        let tree_end_link = self.joints[into_eff].parent;
+        ends.push((
+            tree_end_link,
+            Point3::from(pose[tree_end_link].translation.vector),
+        ));
+        let p = Point3::from(pose[effector].translation.vector);
+        let mut per_axis: Vec<Vec<(Point3<f64>, Point3<f64>)>> = vec![Vec::new(); 3];
+        let mut rods = Vec::new();
+        for (link, e) in ends {
+            let (carriage, below) = self.carriage_above(link, &carriages).ok_or_else(|| {
+                self.err(format!(
+                    "rod link `{}` is not below a carriage",
+                    self.links[link].name
+                ))
+            })?;
+            let c = Point3::from(pose[self.joints[below].child].translation.vector);
+            rods.push((self.joints[below].child, (pose[effector].inverse() * e).coords));
+            let axis = carriages.iter().position(|&k| k == carriage).unwrap_or(0);
+            per_axis[axis].push((c, e));
+        }
+        let mut rod = [0.0; 3];
+        let mut q_home = [0.0; 3];
+        let mut drive_joint = [0; 3];
+        let mut guide_joint = [0; 3];
+        let mut radius_diff = 0.0;
+        for (k, &dj) in drives.iter().enumerate() {
+            // Which of the paper's axes this drive is: by the rail direction in the world.
+            let jd = &self.joints[dj];
+            let u = pose[jd.parent].rotation * jd.origin.rotation * jd.axis;
+            let axis = (0..3)
+                .find(|&i| {
+                    (u.x - AXES[i][0]).abs() < 1e-9 && (u.y - AXES[i][1]).abs() < 1e-9 && u.z.abs() < 1e-9
+                })
+                .ok_or_else(|| {
+                    self.err(format!(
+                        "drive `{}` is not along one of the paper's axes u_0, u_1, u_2 (its axis is {u:?})",
+                        jd.name
+                    ))
+                })?;
+            let pairs = &per_axis[k];
+            if pairs.len() != 2 {
+                return Err(self.err(format!(
+                    "axis {axis}: expected a pair of rods, found {}",
+                    pairs.len()
+                )));
+            }
+            let d0 = pairs[0].1 - pairs[0].0;
+            let d1 = pairs[1].1 - pairs[1].0;
+            if (d0 - d1).norm() > 1e-9 {
+                return Err(self.err(format!(
+                    "axis {axis}: the two rods are not an equal parallel pair (differ by {:.3} µm)",
+                    (d0 - d1).norm() * 1e6
+                )));
+            }
+            rod[axis] = 0.5 * (d0.norm() + d1.norm());
+            let c_mid = Point3::from((pairs[0].0.coords + pairs[1].0.coords) / 2.0);
+            let e_mid = Point3::from((pairs[0].1.coords + pairs[1].1.coords) / 2.0);
+            let qv = (c_mid - (e_mid - p)).coords;
+            let along = qv.x * AXES[axis][0] + qv.y * AXES[axis][1];
+            let off = (qv - Vector3::new(along * AXES[axis][0], along * AXES[axis][1], 0.0)).norm();
+            if off > 1e-9 {
+                return Err(self.err(format!(
+                    "axis {axis}: the virtual carriage point is {:.3} µm off the axis line in the base plane",
+                    off * 1e6
+                )));
+            }
+            q_home[axis] = along;
+            let carriage = jd.drive.as_ref().map_or(0, |d| d.carriage);
+            let gj = self
+                .parent_joint(carriage)
+                .ok_or_else(|| self.err("carriage without guide joint".into()))?;
+            guide_joint[axis] = gj;
+            drive_joint[axis] = dj;
+            // Carriage travel along the rail (from the rail frame) = q + this difference.
+            let travel = self.joints[gj]
+                .origin
+                .translation
+                .vector
+                .dot(&self.joints[gj].axis);
+            radius_diff = travel - along;
+        }
+        let t = pose[tip].translation.vector;
+        if (t.x - p.x).abs() > 1e-9 || (t.y - p.y).abs() > 1e-9 {
+            return Err(self.err("the tip is not straight below the effector's reference point".into()));
+        }
+        Ok(VirtualLink {
+            params: Params {
+                rod,
+                dq: [0.0; 3],
+                probe: p.z - t.z,
+            },
+            q_home,
+            drive_joint,
+            guide_joint,
+            effector,
+            tip,
+            joint_radius_difference: radius_diff,
+            rods,
+        })
+    }
+}
+
+/// What an override changes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Override {
+    /// Clearance (m) of a joint or closure.
+    Clearance(Clearance),
+    /// Backlash width (m) of a drive joint.
+    Backlash(f64),
+    /// Homing zero-offset error (m) of a drive joint.
+    ZeroOffsetError(f64),
+    /// Coulomb friction (N or N·m) of a joint.
+    Friction(f64),
+}
+
+impl Mechanism {
+    /// Apply `what` to the joint or closure called `name`. Errors say what was expected.
+    pub fn apply(&mut self, name: &str, what: Override) -> Result<(), String> {
+        if let Override::Clearance(c) = what {
+            if c.radial < 0.0 || c.axial < 0.0 || !c.radial.is_finite() || !c.axial.is_finite() {
+                return Err(format!("clearance of `{name}` must be ≥ 0"));
+            }
+            if let Some(cl) = self.closures.iter_mut().find(|c| c.name == name) {
+                cl.clearance = Some(c);
+                return Ok(());
+            }
+        }
+        let Some(j) = self.joints.iter_mut().find(|j| j.name == name) else {
+            let closures: Vec<&str> = self.closures.iter().map(|c| c.name.as_str()).collect();
+            return Err(format!(
+                "no joint{} named `{name}` in {}",
+                if matches!(what, Override::Clearance(_)) {
+                    " or loop closure"
+                } else {
+                    ""
+                },
+                self.source
+            ) + &if matches!(what, Override::Clearance(_)) {
+                format!(" (closures: {})", closures.join(", "))
+            } else {
+                String::new()
+            });
+        };
+        match what {
+            Override::Clearance(c) => {
+                if j.clearance.is_none() {
+                    return Err(format!(
+                        "joint `{name}` carries no <pcmm:clearance> in the URDF (only such joints are realised with free play)"
+                    ));
+                }
+                j.clearance = Some(c);
+            }
+            Override::Friction(f) => {
+                if !(f.is_finite() && f >= 0.0) {
+                    return Err(format!("friction of `{name}` must be ≥ 0"));
+                }
+                j.friction = f;
+            }
+            Override::Backlash(b) | Override::ZeroOffsetError(b) => {
+                let Some(d) = j.drive.as_mut() else {
+                    return Err(format!("joint `{name}` is not a ball-screw drive (<pcmm:drive>)"));
+                };
+                match what {
+                    Override::Backlash(_) => {
+                        if !(b.is_finite() && b >= 0.0) {
+                            return Err(format!("backlash of `{name}` must be ≥ 0"));
+                        }
+                        d.backlash = b;
+                    }
+                    _ => {
+                        if !b.is_finite() {
+                            return Err(format!("zero offset error of `{name}` must be finite"));
+                        }
+                        d.zero_offset_error = b;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The same machine with every clearance, backlash and homing error set to zero.
+    #[must_use]
+    pub fn without_imperfections(&self) -> Self {
+        let mut m = self.clone();
+        for j in &mut m.joints {
+            if j.clearance.is_some() {
+                j.clearance = Some(Clearance::default());
+            }
+            if let Some(d) = &mut j.drive {
+                d.backlash = 0.0;
+                d.zero_offset_error = 0.0;
+            }
+        }
+        for c in &mut m.closures {
+            if c.clearance.is_some() {
+                c.clearance = Some(Clearance::default());
+            }
+        }
+        m
+    }
+
+    /// Names of the joints and closures that carry a clearance element.
+    #[must_use]
+    pub fn clearance_sites(&self) -> Vec<String> {
+        self.joints
+            .iter()
+            .filter(|j| j.clearance.is_some())
+            .map(|j| j.name.clone())
+            .chain(
+                self.closures
+                    .iter()
+                    .filter(|c| c.clearance.is_some())
+                    .map(|c| c.name.clone()),
+            )
+            .collect()
+    }
+}

@@ -1,0 +1,494 @@
+//! URDF text → [`Mechanism`]: urdf-rs for the standard part, roxmltree for the extensions.
+
+use std::collections::{HashMap, VecDeque};
+use std::path::Path;
+
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+
+use super::UrdfError;
+use super::mechanism::{
+    Clearance, ClosureDesc, Drive, JointDesc, JointKind, LinkDesc, Mechanism, ShapeDesc, ShapeKind,
+};
+
+/// Namespace URI of the extension elements (bound to the prefix `pcmm` in our files).
+pub const PCMM_NS: &str = "https://example.org/pcmm-twin/urdf-extensions/1";
+
+/// Read and validate a URDF file.
+pub fn load_urdf(path: &Path) -> Result<Mechanism, UrdfError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| UrdfError::Io {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    parse_urdf(&text, &file)
+}
+
+fn iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [x, y, z] = p.xyz.0;
+    let [r, pi, ya] = p.rpy.0;
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, pi, ya),
+    )
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+    doc: &'a roxmltree::Document<'a>,
+}
+
+impl Ctx<'_> {
+    fn line(&self, node: roxmltree::Node<'_, '_>) -> usize {
+        self.doc.text_pos_at(node.range().start).row as usize
+    }
+
+    fn elem_err(&self, node: roxmltree::Node<'_, '_>, element: String, message: String) -> UrdfError {
+        UrdfError::Element {
+            file: self.file.to_string(),
+            line: self.line(node),
+            element,
+            message,
+        }
+    }
+
+    fn ext_name(node: roxmltree::Node<'_, '_>) -> String {
+        format!("pcmm:{}", node.tag_name().name())
+    }
+
+    /// Check the attributes of `node` against `allowed`.
+    fn only_attrs(&self, node: roxmltree::Node<'_, '_>, allowed: &[&str]) -> Result<(), UrdfError> {
+        for a in node.attributes() {
+            if !allowed.contains(&a.name()) {
+                return Err(self.elem_err(
+                    node,
+                    Self::ext_name(node),
+                    format!(
+                        "unknown attribute `{}` (expected one of: {})",
+                        a.name(),
+                        allowed.join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn num(&self, node: roxmltree::Node<'_, '_>, attr: &str, default: Option<f64>) -> Result<f64, UrdfError> {
+        match node.attribute(attr) {
+            None => default.ok_or_else(|| {
+                self.elem_err(node, Self::ext_name(node), format!("missing attribute `{attr}`"))
+            }),
+            Some(s) => s
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    self.elem_err(
+                        node,
+                        Self::ext_name(node),
+                        format!("attribute `{attr}`: expected a number, found `{s}`"),
+                    )
+                }),
+        }
+    }
+
+    fn non_negative(
+        &self,
+        node: roxmltree::Node<'_, '_>,
+        attr: &str,
+        default: Option<f64>,
+    ) -> Result<f64, UrdfError> {
+        let v = self.num(node, attr, default)?;
+        if v < 0.0 {
+            return Err(self.elem_err(
+                node,
+                Self::ext_name(node),
+                format!("attribute `{attr}` = {v}: expected a value ≥ 0"),
+            ));
+        }
+        Ok(v)
+    }
+
+    fn vec3(&self, node: roxmltree::Node<'_, '_>, attr: &str) -> Result<Vector3<f64>, UrdfError> {
+        let s = node.attribute(attr).ok_or_else(|| {
+            self.elem_err(node, Self::ext_name(node), format!("missing attribute `{attr}`"))
+        })?;
+        let v: Vec<f64> = s.split_whitespace().filter_map(|t| t.parse().ok()).collect();
+        if v.len() != 3 || s.split_whitespace().count() != 3 {
+            return Err(self.elem_err(
+                node,
+                Self::ext_name(node),
+                format!("attribute `{attr}`: expected three numbers, found `{s}`"),
+            ));
+        }
+        Ok(Vector3::new(v[0], v[1], v[2]))
+    }
+
+    fn clearance(&self, node: roxmltree::Node<'_, '_>) -> Result<Clearance, UrdfError> {
+        self.only_attrs(node, &["radial_um", "axial_um"])?;
+        Ok(Clearance {
+            radial: self.non_negative(node, "radial_um", Some(0.0))? * 1e-6,
+            axial: self.non_negative(node, "axial_um", Some(0.0))? * 1e-6,
+        })
+    }
+}
+
+fn ext_children<'a, 'i>(node: roxmltree::Node<'a, 'i>) -> impl Iterator<Item = roxmltree::Node<'a, 'i>> {
+    node.children()
+        .filter(|c| c.is_element() && c.tag_name().namespace() == Some(PCMM_NS))
+}
+
+/// Parse and validate URDF text; `file` names it in messages.
+pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
+    let parse_err = |message: String| UrdfError::Parse {
+        file: file.to_string(),
+        message,
+    };
+    let doc = roxmltree::Document::parse(text).map_err(|e| parse_err(e.to_string()))?;
+    let robot = urdf_rs::read_from_string(text).map_err(|e| parse_err(e.to_string()))?;
+    let ctx = Ctx { file, doc: &doc };
+    let root_el = doc.root_element();
+    let mech_err = |message: String| UrdfError::Mechanism {
+        file: file.to_string(),
+        message,
+    };
+
+    // Links.
+    let mut index: HashMap<&str, usize> = HashMap::new();
+    for (i, l) in robot.links.iter().enumerate() {
+        if index.insert(l.name.as_str(), i).is_some() {
+            return Err(mech_err(format!("link `{}` is defined twice", l.name)));
+        }
+    }
+    let colours: HashMap<&str, [f64; 4]> = robot
+        .materials
+        .iter()
+        .filter_map(|m| m.color.as_ref().map(|c| (m.name.as_str(), c.rgba.0)))
+        .collect();
+    let shape = |g: &urdf_rs::Geometry, name: &str| -> Result<ShapeKind, UrdfError> {
+        Ok(match g {
+            urdf_rs::Geometry::Box { size } => ShapeKind::Box { size: size.0 },
+            urdf_rs::Geometry::Cylinder { radius, length } => ShapeKind::Cylinder {
+                radius: *radius,
+                length: *length,
+            },
+            urdf_rs::Geometry::Sphere { radius } => ShapeKind::Sphere { radius: *radius },
+            other => {
+                return Err(mech_err(format!(
+                    "link `{name}`: geometry {other:?} is not supported (box, cylinder, sphere)"
+                )));
+            }
+        })
+    };
+    let mut links = Vec::new();
+    for l in &robot.links {
+        let i = &l.inertial;
+        let t = &i.inertia;
+        let mut visuals = Vec::new();
+        for v in &l.visual {
+            let rgba = v.material.as_ref().and_then(|m| {
+                m.color
+                    .as_ref()
+                    .map(|c| c.rgba.0)
+                    .or_else(|| colours.get(m.name.as_str()).copied())
+            });
+            visuals.push(ShapeDesc {
+                kind: shape(&v.geometry, &l.name)?,
+                origin: iso(&v.origin),
+                rgba,
+            });
+        }
+        let mut collisions = Vec::new();
+        for c in &l.collision {
+            collisions.push(ShapeDesc {
+                kind: shape(&c.geometry, &l.name)?,
+                origin: iso(&c.origin),
+                rgba: None,
+            });
+        }
+        if !(i.mass.value.is_finite() && i.mass.value >= 0.0) {
+            return Err(mech_err(format!(
+                "link `{}`: mass {} is not a non-negative number",
+                l.name, i.mass.value
+            )));
+        }
+        links.push(LinkDesc {
+            name: l.name.clone(),
+            mass: i.mass.value,
+            inertial_origin: iso(&i.origin),
+            inertia: Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz),
+            visuals,
+            collisions,
+        });
+    }
+
+    // Joint elements by name, for the extension children and line numbers.
+    let joint_nodes: HashMap<&str, roxmltree::Node<'_, '_>> = root_el
+        .children()
+        .filter(|c| c.is_element() && c.tag_name().name() == "joint" && c.tag_name().namespace().is_none())
+        .filter_map(|c| c.attribute("name").map(|n| (n, c)))
+        .collect();
+
+    let mut joints = Vec::new();
+    let mut parent_of: Vec<Option<usize>> = vec![None; links.len()];
+    for j in &robot.joints {
+        let node = joint_nodes.get(j.name.as_str()).copied().unwrap_or(root_el);
+        let jname = format!("joint {}", j.name);
+        let find = |name: &str, role: &str| {
+            index.get(name).copied().ok_or_else(|| {
+                ctx.elem_err(
+                    node,
+                    jname.clone(),
+                    format!("{role} link `{name}` does not exist"),
+                )
+            })
+        };
+        let parent = find(&j.parent.link, "parent")?;
+        let child = find(&j.child.link, "child")?;
+        if parent_of[child].is_some() {
+            return Err(ctx.elem_err(node, jname, format!("link `{}` already has a parent joint (URDF is a tree; use <pcmm:loop_closure> for loops)", j.child.link)));
+        }
+        parent_of[child] = Some(parent);
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Fixed => JointKind::Fixed,
+            urdf_rs::JointType::Revolute => JointKind::Revolute,
+            urdf_rs::JointType::Continuous => JointKind::Continuous,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            ref other => {
+                return Err(ctx.elem_err(
+                    node,
+                    jname,
+                    format!("joint type {other:?} is not supported (fixed, revolute, continuous, prismatic)"),
+                ));
+            }
+        };
+        let axis = Vector3::from(j.axis.xyz.0);
+        if kind != JointKind::Fixed && (axis.norm() <= 1e-12 || !axis.norm().is_finite()) {
+            return Err(ctx.elem_err(node, jname, "the joint axis is the zero vector".into()));
+        }
+        let mut desc = JointDesc {
+            name: j.name.clone(),
+            kind,
+            parent,
+            child,
+            origin: iso(&j.origin),
+            axis: if kind == JointKind::Fixed {
+                Vector3::x()
+            } else {
+                axis.normalize()
+            },
+            lower: j.limit.lower,
+            upper: j.limit.upper,
+            friction: j.dynamics.as_ref().map_or(0.0, |d| d.friction),
+            clearance: None,
+            drive: None,
+        };
+        if !(desc.friction.is_finite() && desc.friction >= 0.0) {
+            return Err(ctx.elem_err(
+                node,
+                jname,
+                format!("<dynamics friction> = {}: expected a value ≥ 0", desc.friction),
+            ));
+        }
+        let mut backlash = None;
+        let mut drive_node = None;
+        for e in ext_children(node) {
+            match e.tag_name().name() {
+                "clearance" => desc.clearance = Some(ctx.clearance(e)?),
+                "backlash" => {
+                    ctx.only_attrs(e, &["width_um"])?;
+                    backlash = Some((ctx.non_negative(e, "width_um", None)? * 1e-6, e));
+                }
+                "drive" => drive_node = Some(e),
+                other => {
+                    return Err(ctx.elem_err(e, format!("pcmm:{other}"), "unknown extension element in <joint> (expected pcmm:clearance, pcmm:drive or pcmm:backlash)".into()));
+                }
+            }
+        }
+        if let Some((_, e)) = backlash
+            && drive_node.is_none()
+        {
+            return Err(ctx.elem_err(
+                e,
+                "pcmm:backlash".into(),
+                "backlash belongs to a ball-screw drive: add <pcmm:drive> to this joint".into(),
+            ));
+        }
+        if let Some(e) = drive_node {
+            ctx.only_attrs(
+                e,
+                &[
+                    "carriage",
+                    "lead_mm",
+                    "encoder_lines",
+                    "quadrature",
+                    "zero_offset_error_um",
+                    "max_speed_mm_s",
+                    "max_accel_mm_s2",
+                ],
+            )?;
+            if kind != JointKind::Prismatic {
+                return Err(ctx.elem_err(
+                    e,
+                    "pcmm:drive".into(),
+                    "a ball-screw drive must sit on a prismatic joint".into(),
+                ));
+            }
+            let cname = e
+                .attribute("carriage")
+                .ok_or_else(|| ctx.elem_err(e, "pcmm:drive".into(), "missing attribute `carriage`".into()))?;
+            let carriage = index.get(cname).copied().ok_or_else(|| {
+                ctx.elem_err(
+                    e,
+                    "pcmm:drive".into(),
+                    format!("carriage link `{cname}` does not exist"),
+                )
+            })?;
+            let positive = |attr: &str, default: f64| -> Result<f64, UrdfError> {
+                let v = ctx.num(e, attr, Some(default))?;
+                if v > 0.0 {
+                    Ok(v)
+                } else {
+                    Err(ctx.elem_err(
+                        e,
+                        "pcmm:drive".into(),
+                        format!("attribute `{attr}` = {v}: expected a value > 0"),
+                    ))
+                }
+            };
+            let lines = positive("encoder_lines", 2000.0)?;
+            let quad = positive("quadrature", 4.0)?;
+            if lines.fract() != 0.0 || quad.fract() != 0.0 {
+                return Err(ctx.elem_err(
+                    e,
+                    "pcmm:drive".into(),
+                    "encoder_lines and quadrature must be whole numbers".into(),
+                ));
+            }
+            desc.drive = Some(Drive {
+                carriage,
+                lead: positive("lead_mm", 5.0)? * 1e-3,
+                counts_per_rev: (lines * quad) as u32,
+                zero_offset_error: ctx.num(e, "zero_offset_error_um", Some(0.0))? * 1e-6,
+                max_speed: positive("max_speed_mm_s", 100.0)? * 1e-3,
+                max_accel: positive("max_accel_mm_s2", 1000.0)? * 1e-3,
+                backlash: backlash.map_or(0.0, |(b, _)| b),
+            });
+        }
+        joints.push(desc);
+    }
+    // Exactly one root; every link reachable from it (no cycle, nothing detached).
+    let roots: Vec<usize> = (0..links.len()).filter(|&i| parent_of[i].is_none()).collect();
+    if roots.len() != 1 {
+        let names: Vec<&str> = roots.iter().map(|&i| links[i].name.as_str()).collect();
+        return Err(mech_err(format!(
+            "expected exactly one root link, found {} ({}): a cycle or a detached link",
+            roots.len(),
+            names.join(", ")
+        )));
+    }
+    let root = roots[0];
+    let mut order = Vec::new();
+    let mut seen = vec![false; links.len()];
+    seen[root] = true;
+    let mut queue = VecDeque::from([root]);
+    while let Some(l) = queue.pop_front() {
+        for (ji, j) in joints.iter().enumerate() {
+            if j.parent == l && !seen[j.child] {
+                seen[j.child] = true;
+                order.push(ji);
+                queue.push_back(j.child);
+            }
+        }
+    }
+    if let Some(l) = seen.iter().position(|s| !s) {
+        return Err(mech_err(format!(
+            "link `{}` is on a cycle of joints, not reachable from the root `{}`",
+            links[l].name, links[root].name
+        )));
+    }
+    // Re-index: root first.
+    let mut new_index: Vec<usize> = (0..links.len()).collect();
+    new_index.swap(0, root);
+    links.swap(0, root);
+    let remap = |i: usize| new_index.iter().position(|&n| n == i).unwrap_or(i);
+    let mut ordered: Vec<JointDesc> = order.iter().map(|&ji| joints[ji].clone()).collect();
+    for j in &mut ordered {
+        j.parent = remap(j.parent);
+        j.child = remap(j.child);
+        if let Some(d) = &mut j.drive {
+            d.carriage = remap(d.carriage);
+        }
+    }
+    let find_link = |name: &str| links.iter().position(|l| l.name == name);
+
+    // Robot-level extensions: loop closures.
+    let mut closures = Vec::new();
+    for e in ext_children(root_el) {
+        if e.tag_name().name() != "loop_closure" {
+            return Err(ctx.elem_err(
+                e,
+                Ctx::ext_name(e),
+                "unknown extension element in <robot> (expected pcmm:loop_closure)".into(),
+            ));
+        }
+        ctx.only_attrs(e, &["name", "type", "parent", "child", "parent_xyz", "child_xyz"])?;
+        let name = e.attribute("name").unwrap_or("").to_string();
+        if name.is_empty() {
+            return Err(ctx.elem_err(e, "pcmm:loop_closure".into(), "missing attribute `name`".into()));
+        }
+        let ty = e.attribute("type").unwrap_or("spherical");
+        if ty != "spherical" {
+            return Err(ctx.elem_err(
+                e,
+                "pcmm:loop_closure".into(),
+                format!("type `{ty}` is not supported (expected spherical)"),
+            ));
+        }
+        let link_attr = |attr: &str| -> Result<usize, UrdfError> {
+            let n = e.attribute(attr).ok_or_else(|| {
+                ctx.elem_err(
+                    e,
+                    "pcmm:loop_closure".into(),
+                    format!("missing attribute `{attr}`"),
+                )
+            })?;
+            find_link(n).ok_or_else(|| {
+                ctx.elem_err(
+                    e,
+                    "pcmm:loop_closure".into(),
+                    format!("{attr} link `{n}` does not exist"),
+                )
+            })
+        };
+        let mut clearance = None;
+        for c in ext_children(e) {
+            if c.tag_name().name() != "clearance" {
+                return Err(ctx.elem_err(
+                    c,
+                    Ctx::ext_name(c),
+                    "unknown extension element in pcmm:loop_closure (expected pcmm:clearance)".into(),
+                ));
+            }
+            clearance = Some(ctx.clearance(c)?);
+        }
+        closures.push(ClosureDesc {
+            name,
+            parent: link_attr("parent")?,
+            child: link_attr("child")?,
+            parent_anchor: ctx.vec3(e, "parent_xyz")?,
+            child_anchor: ctx.vec3(e, "child_xyz")?,
+            clearance,
+        });
+    }
+    let m = Mechanism {
+        name: robot.name.clone(),
+        links,
+        joints: ordered,
+        closures,
+        source: file.to_string(),
+    };
+    m.check_closures()?;
+    Ok(m)
+}

@@ -1,0 +1,153 @@
+//! The machine description: the shipped URDF, the derived virtual-link model, and errors that
+//! name the element and what was expected.
+
+use pcmm::urdf::{UrdfError, parse_urdf};
+
+use crate::harness::root;
+
+fn shipped() -> String {
+    std::fs::read_to_string(root().join("urdf/pcmm.urdf")).unwrap()
+}
+
+fn err(text: &str) -> String {
+    match parse_urdf(text, "m.urdf") {
+        Ok(_) => panic!("accepted a broken URDF"),
+        Err(e) => {
+            let s = e.to_string();
+            assert!(s.starts_with("m.urdf"), "{s}");
+            s
+        }
+    }
+}
+
+/// The nominal virtual-link parameters are derived from the URDF and equal the design values
+/// of DESIGN §1 (rods 290 mm, probe 20 mm, carriage travel = q + 40 mm).
+#[test]
+fn derived_nominal_equals_the_design() {
+    let m = parse_urdf(&shipped(), "pcmm.urdf").unwrap();
+    let vl = m.virtual_link().unwrap();
+    for l in vl.params.rod {
+        assert!((l - 0.290).abs() < 1e-12, "{l}");
+    }
+    assert!((vl.params.probe - 0.020).abs() < 1e-12);
+    assert!((vl.joint_radius_difference - 0.040).abs() < 1e-12);
+    let q_home = (0.290f64.powi(2) - 0.170f64.powi(2)).sqrt();
+    for q in vl.q_home {
+        assert!((q - q_home).abs() < 1e-12);
+    }
+    assert_eq!(vl.rods.len(), 6);
+    assert_eq!(m.closures.len(), 5);
+    // Nothing imperfect by default, but every effector joint can carry clearance.
+    assert_eq!(m.clearance_sites().len(), 6);
+    assert!(
+        m.joints
+            .iter()
+            .filter_map(|j| j.drive.as_ref())
+            .all(|d| d.backlash == 0.0 && d.counts_per_rev == 8000)
+    );
+}
+
+#[test]
+fn missing_link_is_named() {
+    let t = shipped().replace("<child link=\"rod_0_b\"/>", "<child link=\"rod_0_bb\"/>");
+    let e = err(&t);
+    assert!(
+        e.contains("rod_0_bb") && e.contains("does not exist") && e.contains("joint rod_0_b_carriage_shear"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_second_parent_is_a_cycle_error() {
+    let t = shipped().replacen(
+        "<joint name=\"effector_to_probe\" type=\"fixed\">",
+        "<joint name=\"loop\" type=\"fixed\"><parent link=\"probe_body\"/><child link=\"rod_1_a\"/></joint>\n  <joint name=\"effector_to_probe\" type=\"fixed\">",
+        1,
+    );
+    let e = err(&t);
+    assert!(
+        e.contains("already has a parent") && e.contains("loop_closure"),
+        "{e}"
+    );
+}
+
+#[test]
+fn closure_frames_must_coincide() {
+    let t = shipped().replace("child_xyz=\"0.02 0.05 0\"", "child_xyz=\"0.02 0.051 0\"");
+    let e = err(&t);
+    assert!(
+        e.contains("rod_0_b_effector") && e.contains("do not coincide") && e.contains("1000.000 µm"),
+        "{e}"
+    );
+}
+
+#[test]
+fn negative_clearance_is_rejected() {
+    let t = shipped().replacen(
+        "<pcmm:clearance radial_um=\"0\"",
+        "<pcmm:clearance radial_um=\"-3\"",
+        1,
+    );
+    let e = err(&t);
+    assert!(
+        e.contains("pcmm:clearance") && e.contains("radial_um") && e.contains("≥ 0"),
+        "{e}"
+    );
+    let line: usize = e.split(':').nth(1).unwrap().parse().unwrap();
+    assert_eq!(
+        line,
+        t.lines().position(|l| l.contains("radial_um=\"-3\"")).unwrap() + 1
+    );
+}
+
+#[test]
+fn unknown_extension_elements_and_attributes_are_rejected() {
+    let t = shipped().replacen(
+        "<pcmm:backlash width_um=\"0\"/>",
+        "<pcmm:backlash width_um=\"0\"/>\n    <pcmm:lubrication kind=\"oil\"/>",
+        1,
+    );
+    let e = err(&t);
+    assert!(
+        e.contains("pcmm:lubrication") && e.contains("expected pcmm:clearance, pcmm:drive or pcmm:backlash"),
+        "{e}"
+    );
+    let t = shipped().replacen(
+        "<pcmm:backlash width_um=\"0\"/>",
+        "<pcmm:backlash width_um=\"0\" colour=\"red\"/>",
+        1,
+    );
+    let e = err(&t);
+    assert!(e.contains("unknown attribute `colour`"), "{e}");
+    let t = shipped().replacen("</robot>", "  <pcmm:gizmo/>\n</robot>", 1);
+    let e = err(&t);
+    assert!(e.contains("pcmm:gizmo") && e.contains("pcmm:loop_closure"), "{e}");
+}
+
+#[test]
+fn backlash_needs_a_drive_and_a_drive_needs_a_prismatic_joint() {
+    let t = shipped().replacen(
+        "<pcmm:drive carriage=\"carriage_0\" lead_mm=\"5\" encoder_lines=\"2000\" quadrature=\"4\" zero_offset_error_um=\"0\" max_speed_mm_s=\"100\" max_accel_mm_s2=\"1000\"/>",
+        "",
+        1,
+    );
+    let e = err(&t);
+    assert!(
+        e.contains("pcmm:backlash") && e.contains("add <pcmm:drive>"),
+        "{e}"
+    );
+    let t = shipped().replacen(
+        "<dynamics damping=\"0\" friction=\"2.0\"/>",
+        "<dynamics damping=\"0\" friction=\"-2.0\"/>",
+        1,
+    );
+    assert!(err(&t).contains("friction"));
+}
+
+#[test]
+fn not_xml_is_a_parse_error() {
+    assert!(matches!(
+        parse_urdf("<robot", "m.urdf"),
+        Err(UrdfError::Parse { .. })
+    ));
+}
