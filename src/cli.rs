@@ -86,6 +86,8 @@ struct TwinCheckArgs {
     /// Clearance for check (c), µm (radial = axial, on every clearance site).
     #[arg(long, default_value_t = 10.0)]
     clearance_um: f64,
+    #[command(flatten)]
+    viz: VizArgs,
 }
 
 #[derive(Debug, Args)]
@@ -98,6 +100,35 @@ struct RunArgs {
     /// Override the scenario's seed.
     #[arg(long)]
     seed: Option<u64>,
+    #[command(flatten)]
+    viz: VizArgs,
+}
+
+/// Where to send a rerun recording (none of these: nothing is logged).
+#[derive(Debug, Args)]
+#[group(multiple = false)]
+struct VizArgs {
+    /// Save a rerun recording to this .rrd file.
+    #[arg(long, value_name = "FILE")]
+    rrd: Option<PathBuf>,
+    /// Start a rerun viewer found on PATH and stream to it.
+    #[arg(long)]
+    spawn: bool,
+    /// Stream to a running rerun viewer at this gRPC URL (e.g. rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, value_name = "URL")]
+    connect: Option<String>,
+}
+
+impl VizArgs {
+    fn target(&self) -> Option<pcmm::viz::Target> {
+        if let Some(p) = &self.rrd {
+            Some(pcmm::viz::Target::File(p.clone()))
+        } else if self.spawn {
+            Some(pcmm::viz::Target::Spawn)
+        } else {
+            self.connect.clone().map(pcmm::viz::Target::Connect)
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -225,7 +256,23 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
         s.seed = seed;
     }
     let dir = out_dir(a.out.as_deref(), s.name.clone())?;
-    let result = scenario::run(&s, &mut ());
+    let result = match a.viz.target() {
+        None => scenario::run(&s, &mut ()),
+        Some(target) => {
+            let mut rec = pcmm::viz::Recorder::open(&target, &s.name)?;
+            match pcmm::urdf::load_urdf(Path::new(&s.twin.urdf)) {
+                Ok(m) => rec.log_machine(&m)?,
+                Err(e) => eprintln!("warning: the machine is not drawn: {e}"),
+            }
+            rec.log_artifacts(&s)?;
+            let r = scenario::run(&s, &mut rec);
+            rec.finish()?;
+            if let Some(p) = &a.viz.rrd {
+                sayln!("wrote {}", p.display());
+            }
+            r
+        }
+    };
     say!("{}", report::run_table(&result));
     let json = serde_json::to_string_pretty(&report::results_json(&result))?;
     write_file(&dir.join("results.json"), json.as_bytes())?;
@@ -341,7 +388,17 @@ fn twin_check(a: &TwinCheckArgs) -> Result<ExitCode> {
     let cfg = TwinConfig::default();
     let volume = pcmm::simulate::VerificationVolume::default();
     let t0 = std::time::Instant::now();
-    let zero = zero_check(&mech, cfg, &fidelity_poses(&volume, a.poses), &mut ())?;
+    let poses = fidelity_poses(&volume, a.poses);
+    let zero = match a.viz.target() {
+        None => zero_check(&mech, cfg, &poses, &mut ())?,
+        Some(target) => {
+            let mut rec = pcmm::viz::Recorder::open(&target, "twin check")?;
+            rec.log_machine(&mech)?;
+            let z = zero_check(&mech, cfg, &poses, &mut rec)?;
+            rec.finish()?;
+            z
+        }
+    };
     let wall = t0.elapsed().as_secs_f64();
     let at = Vector3::new(0.02, -0.01, 0.17);
     let b = backlash_check(&mech, cfg, 0, a.backlash_um * 1e-6, None, at)?;

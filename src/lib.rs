@@ -20,3 +20,4 @@ pub mod scenario;
 pub mod simulate;
 pub mod twin;
 pub mod urdf;
+pub mod viz;

@@ -7,3 +7,4 @@ mod kinematics;
 mod scenarios;
 mod twin;
 mod urdf;
+mod viz;

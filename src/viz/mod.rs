@@ -1,0 +1,541 @@
+//! Rerun logging: the machine, the artifacts, the touches, the identification and the
+//! verification, as observers of the runner, the solver and the twin. The math modules never
+//! import rerun; this module implements their observer traits.
+//!
+//! Entity paths: `machine/<URDF link>` (shapes static, poses as `Transform3D`),
+//! `artifacts/sphere<k>` (+ `/stem`, `/base`), `cases/<case>/…` (touch path, triggers,
+//! identification scalars, verification), `events` (`TextLog`). Timelines: `touch` (analytic
+//! runs), `iteration` (identification), `sim_time` (twin). 3-D positions are f32 in rerun (a
+//! step of ~30 nm at 0.3 m), so micrometre errors are logged as f64 scalars and as error
+//! vectors magnified by a stated power of ten ([`magnification`]).
+
+use std::path::Path;
+
+use nalgebra::{Isometry3, Vector3};
+use rerun::RecordingStream;
+use thiserror::Error;
+
+use crate::identify::{Identification, IdentifyObserver, IterState, Model};
+use crate::plan::PlannedPoint;
+use crate::scenario::{Case, CaseOutcome, RunObserver, Scenario};
+use crate::simulate::Miss;
+use crate::twin::{Twin, TwinObserver};
+use crate::urdf::{Mechanism, ShapeKind, VirtualLink};
+
+/// Error vectors in the verification view are drawn magnified by a power of ten chosen so that
+/// the largest is at most this long (m); the factor is in the entity name (`errors_x1000`).
+pub const ERROR_ARROW_MAX: f64 = 0.02;
+
+/// The magnification for errors up to `max_error` (m): a power of ten, at least 1.
+#[must_use]
+pub fn magnification(max_error: f64) -> f64 {
+    if max_error <= 0.0 || !max_error.is_finite() {
+        return 1000.0;
+    }
+    10f64.powf((ERROR_ARROW_MAX / max_error).log10().floor()).max(1.0)
+}
+
+/// Why a recording could not be started or written.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum VizError {
+    /// The output file cannot be created.
+    #[error("cannot write the recording to {path}: {message}")]
+    Path {
+        /// The path.
+        path: String,
+        /// Why.
+        message: String,
+    },
+    /// rerun refused.
+    #[error("rerun: {0}")]
+    Rerun(String),
+}
+
+fn rr<E: std::fmt::Display>(e: E) -> VizError {
+    VizError::Rerun(e.to_string())
+}
+
+fn v3(v: &Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+fn transform(p: &Isometry3<f64>) -> rerun::Transform3D {
+    let q = p.rotation.quaternion();
+    rerun::Transform3D::from_translation_rotation(
+        v3(&p.translation.vector),
+        rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
+    )
+}
+
+fn color(rgba: Option<[f64; 4]>) -> rerun::Color {
+    let c = rgba.unwrap_or([0.6, 0.6, 0.6, 1.0]);
+    rerun::Color::from_unmultiplied_rgba(
+        (c[0] * 255.0) as u8,
+        (c[1] * 255.0) as u8,
+        (c[2] * 255.0) as u8,
+        (c[3] * 255.0) as u8,
+    )
+}
+
+/// Map 0…1 to a blue → green → red ramp.
+fn ramp(t: f64) -> rerun::Color {
+    let t = t.clamp(0.0, 1.0);
+    let (r, g, b) = if t < 0.5 {
+        (0.0, 2.0 * t, 1.0 - 2.0 * t)
+    } else {
+        (2.0 * t - 1.0, 2.0 - 2.0 * t, 0.0)
+    };
+    rerun::Color::from_rgb((r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8)
+}
+
+fn slug(s: &str) -> String {
+    s.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
+/// The default layout: the 3-D view, the time series and the event log.
+fn blueprint() -> rerun::blueprint::Blueprint {
+    use rerun::blueprint::{Blueprint, Horizontal, Spatial3DView, TextLogView, TimeSeriesView, Vertical};
+    Blueprint::new(Horizontal::new([
+        Spatial3DView::new("Machine and touches").with_origin("/").into(),
+        Vertical::new([
+            TimeSeriesView::new("Identification").with_origin("/cases").into(),
+            TextLogView::new("Events").with_origin("/events").into(),
+        ])
+        .into(),
+    ]))
+}
+
+/// Where a recording goes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Target {
+    /// An `.rrd` file.
+    File(std::path::PathBuf),
+    /// A viewer started from PATH.
+    Spawn,
+    /// A running viewer (gRPC URL).
+    Connect(String),
+}
+
+/// A rerun recording with the logging of the machine, runs and the twin.
+pub struct Recorder {
+    rec: RecordingStream,
+    mech: Option<(Mechanism, VirtualLink)>,
+    touch: i64,
+    case_slug: String,
+    truth: Option<Model>,
+    twin_rows: Vec<(f64, Vec<Isometry3<f64>>)>,
+    twin_every: u64,
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("touch", &self.touch)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Recorder {
+    /// Start a recording to `target`.
+    pub fn open(target: &Target, name: &str) -> Result<Self, VizError> {
+        let builder = rerun::RecordingStreamBuilder::new("pcmm")
+            .recording_name(name)
+            .with_blueprint(blueprint());
+        let rec = match target {
+            Target::File(path) => {
+                check_path(path)?;
+                builder.save(path).map_err(|e| VizError::Path {
+                    path: path.display().to_string(),
+                    message: e.to_string(),
+                })?
+            }
+            Target::Spawn => builder.spawn().map_err(rr)?,
+            Target::Connect(url) => builder.connect_grpc_opts(url.clone()).map_err(rr)?,
+        };
+        Ok(Self::with_stream(rec))
+    }
+
+    /// A recording kept in memory (for tests), with its storage.
+    pub fn memory(name: &str) -> Result<(Self, rerun::sink::MemorySinkStorage), VizError> {
+        let (rec, storage) = rerun::RecordingStreamBuilder::new("pcmm")
+            .recording_name(name)
+            .memory()
+            .map_err(rr)?;
+        Ok((Self::with_stream(rec), storage))
+    }
+
+    fn with_stream(rec: RecordingStream) -> Self {
+        Self {
+            rec,
+            mech: None,
+            touch: 0,
+            case_slug: String::new(),
+            truth: None,
+            twin_rows: Vec::new(),
+            twin_every: 10,
+        }
+    }
+
+    /// The underlying stream.
+    #[must_use]
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    fn event(&self, level: &str, text: impl Into<String>) {
+        let _ = self
+            .rec
+            .log("events", &rerun::TextLog::new(text.into()).with_level(level));
+    }
+
+    /// Log the machine's shapes (static) and its home pose.
+    pub fn log_machine(&mut self, mech: &Mechanism) -> Result<(), VizError> {
+        let vl = mech.virtual_link().map_err(rr)?;
+        for link in &mech.links {
+            let base = format!("machine/{}", link.name);
+            for (i, s) in link.visuals.iter().enumerate() {
+                let path = format!("{base}/visual_{i}");
+                let t = transform(&s.origin);
+                self.rec.log_static(path.as_str(), &t).map_err(rr)?;
+                let c = color(s.rgba);
+                match s.kind {
+                    ShapeKind::Box { size } => self.rec.log_static(
+                        path.as_str(),
+                        &rerun::Boxes3D::from_half_sizes([[
+                            size[0] as f32 / 2.0,
+                            size[1] as f32 / 2.0,
+                            size[2] as f32 / 2.0,
+                        ]])
+                        .with_colors([c])
+                        .with_fill_mode(rerun::FillMode::Solid),
+                    ),
+                    ShapeKind::Cylinder { radius, length } => self.rec.log_static(
+                        path.as_str(),
+                        &rerun::Cylinders3D::from_lengths_and_radii([length as f32], [radius as f32])
+                            .with_colors([c])
+                            .with_fill_mode(rerun::FillMode::Solid),
+                    ),
+                    ShapeKind::Sphere { radius } => self.rec.log_static(
+                        path.as_str(),
+                        &rerun::Ellipsoids3D::from_radii([radius as f32])
+                            .with_colors([c])
+                            .with_fill_mode(rerun::FillMode::Solid),
+                    ),
+                }
+                .map_err(rr)?;
+            }
+        }
+        let home = mech.home_poses();
+        for (l, link) in mech.links.iter().enumerate() {
+            self.rec
+                .log_static(format!("machine/{}", link.name), &transform(&home[l]))
+                .map_err(rr)?;
+        }
+        self.mech = Some((mech.clone(), vl));
+        Ok(())
+    }
+
+    /// Log the sphere artifacts with their stems and bases (static).
+    pub fn log_artifacts(&self, scenario: &Scenario) -> Result<(), VizError> {
+        for (k, a) in scenario.artifacts.iter().enumerate() {
+            let p = format!("artifacts/sphere{}", k + 1);
+            self.rec
+                .log_static(
+                    p.as_str(),
+                    &rerun::Ellipsoids3D::from_centers_and_radii([v3(&a.center)], [a.radius as f32])
+                        .with_colors([rerun::Color::from_rgb(200, 200, 210)])
+                        .with_fill_mode(rerun::FillMode::Solid)
+                        .with_labels([format!("sphere {} (⌀ {:.1} mm)", k + 1, a.radius * 2e3)]),
+                )
+                .map_err(rr)?;
+            // Stem from the base plate (z = −0.06 m) up to the sphere, and a magnetic base.
+            let z0 = -0.06;
+            let top = a.center.z - a.radius * 0.8;
+            let len = (top - z0).max(0.001);
+            self.rec
+                .log_static(
+                    format!("{p}/stem"),
+                    &rerun::Cylinders3D::from_lengths_and_radii([len as f32], [0.003f32])
+                        .with_centers([[a.center.x as f32, a.center.y as f32, (z0 + len / 2.0) as f32]])
+                        .with_colors([rerun::Color::from_rgb(120, 120, 130)]),
+                )
+                .map_err(rr)?;
+            self.rec
+                .log_static(
+                    format!("{p}/base"),
+                    &rerun::Boxes3D::from_centers_and_half_sizes(
+                        [[a.center.x as f32, a.center.y as f32, (z0 + 0.015) as f32]],
+                        [[0.025f32, 0.025, 0.015]],
+                    )
+                    .with_colors([rerun::Color::from_rgb(60, 60, 70)]),
+                )
+                .map_err(rr)?;
+        }
+        Ok(())
+    }
+
+    fn log_poses(&self, poses: &[Isometry3<f64>]) {
+        if let Some((m, _)) = &self.mech {
+            for (l, link) in m.links.iter().enumerate() {
+                let _ = self
+                    .rec
+                    .log(format!("machine/{}", link.name), &transform(&poses[l]));
+            }
+        }
+    }
+
+    /// Flush everything (the histories of the twin go out as columns).
+    pub fn finish(mut self) -> Result<(), VizError> {
+        self.flush_twin()?;
+        self.rec.flush_blocking().map_err(rr)
+    }
+
+    fn flush_twin(&mut self) -> Result<(), VizError> {
+        let Some((m, _)) = &self.mech else { return Ok(()) };
+        if self.twin_rows.is_empty() {
+            return Ok(());
+        }
+        let times = rerun::TimeColumn::new_duration_secs("sim_time", self.twin_rows.iter().map(|(t, _)| *t));
+        for (l, link) in m.links.iter().enumerate() {
+            let tr: Vec<[f32; 3]> = self
+                .twin_rows
+                .iter()
+                .map(|(_, p)| v3(&p[l].translation.vector))
+                .collect();
+            let qs: Vec<rerun::Quaternion> = self
+                .twin_rows
+                .iter()
+                .map(|(_, p)| {
+                    let q = p[l].rotation.quaternion();
+                    rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
+                })
+                .collect();
+            let cols = rerun::Transform3D::update_fields()
+                .with_many_translation(tr)
+                .with_many_quaternion(qs)
+                .columns_of_unit_batches()
+                .map_err(rr)?;
+            self.rec
+                .send_columns(format!("machine/{}", link.name), [times.clone()], cols)
+                .map_err(rr)?;
+        }
+        let tips: Vec<f64> = self
+            .twin_rows
+            .iter()
+            .map(|(_, p)| p[p.len() - 1].translation.vector.z)
+            .collect();
+        let _ = tips;
+        self.twin_rows.clear();
+        Ok(())
+    }
+}
+
+fn check_path(path: &Path) -> Result<(), VizError> {
+    let err = |m: &str| VizError::Path {
+        path: path.display().to_string(),
+        message: m.to_string(),
+    };
+    if path.is_dir() {
+        return Err(err("it is a directory"));
+    }
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| err(&format!("cannot create its folder: {e}")))?;
+    }
+    std::fs::File::create(path).map_err(|e| err(&e.to_string()))?;
+    Ok(())
+}
+
+impl IdentifyObserver for Recorder {
+    fn observe_iter(&mut self, s: &IterState<'_>) {
+        self.rec.set_time_sequence("iteration", s.iteration as i64);
+        let base = format!("cases/{}/identify", self.case_slug);
+        let _ = self.rec.log(
+            format!("{base}/residual_rms_mm2"),
+            &rerun::Scalars::single(s.residual_rms * 1e6),
+        );
+        for (u, v) in s.unknowns.iter().zip(s.theta.iter()) {
+            let name = slug(&u.to_string());
+            let _ = self.rec.log(
+                format!("{base}/value_mm/{name}"),
+                &rerun::Scalars::single(v * 1e3),
+            );
+            if let Some(t) = &self.truth {
+                let _ = self.rec.log(
+                    format!("{base}/error_um/{name}"),
+                    &rerun::Scalars::single((v - t.get(*u)) * 1e6),
+                );
+            }
+        }
+    }
+
+    fn observe_final(&mut self, r: &Identification) {
+        if !r.converged() {
+            self.event(
+                "WARN",
+                format!("case {}: not converged ({:?})", self.case_slug, r.termination),
+            );
+        }
+        if let Some(s) = &r.statistics {
+            for combo in s.null_space_text() {
+                self.event(
+                    "WARN",
+                    format!("case {}: not identifiable: {combo}", self.case_slug),
+                );
+            }
+        }
+    }
+}
+
+impl RunObserver for Recorder {
+    fn case_started(&mut self, _index: usize, case: &Case, scenario: &Scenario) {
+        self.case_slug = slug(&case.name);
+        self.truth = Some(scenario.true_model());
+        self.event(
+            "INFO",
+            format!("case `{}`: {} unknowns", case.name, case.unknowns.len()),
+        );
+    }
+
+    fn touches(
+        &mut self,
+        _index: usize,
+        planned: &[PlannedPoint],
+        touches: &[crate::identify::Touch],
+        misses: &[Miss],
+    ) {
+        let base = format!("cases/{}", self.case_slug);
+        let mut path: Vec<[f32; 3]> = Vec::new();
+        let mut ti = touches.iter();
+        for (i, p) in planned.iter().enumerate() {
+            if let Some(m) = misses.iter().find(|m| m.index == i) {
+                self.event(
+                    "WARN",
+                    format!("touch {i} on sphere {} missed: {}", m.sphere + 1, m.reason),
+                );
+                continue;
+            }
+            let Some(t) = ti.next() else { break };
+            self.rec.set_time_sequence("touch", self.touch);
+            // Approach from 2 mm outside along the normal, then the contact.
+            let pre = p.tip + p.normal * 0.002;
+            path.push(v3(&pre));
+            path.push(v3(&p.tip));
+            path.push(v3(&pre));
+            if let Some((m, vl)) = &self.mech {
+                let truth = self.truth.as_ref().map_or(vl.params, |t| t.params);
+                let qv = [t.q[0] + truth.dq[0], t.q[1] + truth.dq[1], t.q[2] + truth.dq[2]];
+                let poses = m.analytic_poses(vl, &qv, &p.tip);
+                self.log_poses(&poses);
+            }
+            let _ = self.rec.log(
+                format!("{base}/trigger"),
+                &rerun::Points3D::new([v3(&p.tip)])
+                    .with_radii([0.0015f32])
+                    .with_labels([format!("#{i}")]),
+            );
+            self.event(
+                "DEBUG",
+                format!(
+                    "trigger #{i} on sphere {}: q = {:.4} {:.4} {:.4} mm",
+                    p.sphere + 1,
+                    t.q[0] * 1e3,
+                    t.q[1] * 1e3,
+                    t.q[2] * 1e3
+                ),
+            );
+            self.touch += 1;
+        }
+        let _ = self.rec.log_static(
+            format!("{base}/probe_path"),
+            &rerun::LineStrips3D::new([path]).with_radii([0.0003f32]),
+        );
+    }
+
+    fn identify_observer(&mut self) -> Option<&mut dyn IdentifyObserver> {
+        Some(self)
+    }
+
+    fn case_finished(&mut self, _index: usize, o: &CaseOutcome, _scenario: &Scenario) {
+        let base = format!("cases/{}", self.case_slug);
+        // All triggers of the case, coloured by |residual| (relative to the largest).
+        if let Some(f) = &o.identification.residuals {
+            let fmax = f.amax().max(f64::MIN_POSITIVE);
+            let pts: Vec<[f32; 3]> = o
+                .planned
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| !o.misses.iter().any(|m| m.index == *i))
+                .map(|(_, p)| v3(&p.tip))
+                .collect();
+            let colors: Vec<rerun::Color> = f.iter().map(|r| ramp(r.abs() / fmax)).collect();
+            let labels: Vec<String> = f
+                .iter()
+                .enumerate()
+                .map(|(i, r)| format!("#{i} f={:.2e} mm²", r * 1e6))
+                .collect();
+            let _ = self.rec.log_static(
+                format!("{base}/triggers_by_residual"),
+                &rerun::Points3D::new(pts)
+                    .with_colors(colors)
+                    .with_labels(labels)
+                    .with_radii([0.001f32]),
+            );
+        }
+        if let Some(v) = &o.verification {
+            let vmax = v.max_error.max(f64::MIN_POSITIVE);
+            let mag = magnification(v.max_error);
+            let pts: Vec<[f32; 3]> = v
+                .errors
+                .iter()
+                .map(|(p, _)| [p[0] as f32, p[1] as f32, p[2] as f32])
+                .collect();
+            let colors: Vec<rerun::Color> = v
+                .errors
+                .iter()
+                .map(|(_, e)| ramp(Vector3::from(*e).norm() / vmax))
+                .collect();
+            let vecs: Vec<[f32; 3]> = v
+                .errors
+                .iter()
+                .map(|(_, e)| [(e[0] * mag) as f32, (e[1] * mag) as f32, (e[2] * mag) as f32])
+                .collect();
+            let _ = self.rec.log_static(
+                format!("{base}/verification/points"),
+                &rerun::Points3D::new(pts.clone())
+                    .with_colors(colors.clone())
+                    .with_radii([0.0008f32]),
+            );
+            let _ = self.rec.log_static(
+                format!("{base}/verification/errors_x{}", mag as i64),
+                &rerun::Arrows3D::from_vectors(vecs)
+                    .with_origins(pts)
+                    .with_colors(colors),
+            );
+            self.event(
+                "INFO",
+                format!(
+                    "case `{}`: verification max {:.3} µm, RMS {:.3} µm over {} points (arrows ×{})",
+                    o.case.name,
+                    v.max_error * 1e6,
+                    v.rms_error * 1e6,
+                    v.points,
+                    mag
+                ),
+            );
+        }
+    }
+}
+
+impl TwinObserver for Recorder {
+    fn observe_step(&mut self, twin: &Twin) {
+        if self.mech.is_none() || !twin.steps().is_multiple_of(self.twin_every) {
+            return;
+        }
+        let n = twin.mechanism().links.len();
+        let poses: Vec<Isometry3<f64>> = (0..n).map(|l| twin.link_pose(l)).collect();
+        self.twin_rows.push((twin.time(), poses));
+    }
+}
