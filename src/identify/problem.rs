@@ -2,7 +2,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::Unknown;
-use crate::kinematics::{KinematicsError, Params, forward, param_jacobian};
+use crate::kinematics::{KinematicsError, Params, forward, param_jacobian, tip_gradient_row};
 
 /// One touch of the probe on a sphere artifact, from any source (analytic simulation, the
 /// physics twin, a real machine's CSV).
@@ -105,19 +105,22 @@ impl Problem {
         let mut f = DVector::zeros(m);
         let mut jac = DMatrix::zeros(m, n);
         for (j, t) in self.touches.iter().enumerate() {
-            let pj = param_jacobian(&model.params, &t.q)?;
             let k = t.sphere;
-            let e = pj.tip - model.centers[k];
+            let c = model.centers[k];
+            // f = ‖x − c‖² − R²: ∂f/∂x = 2(x − c), so one gradient row of the tip suffices.
+            let row = tip_gradient_row(&model.params, &t.q, |x| 2.0 * (x - c))?;
+            let (g, d_rod, d_q) = (row.g, row.d_rod, row.d_q);
+            let e = row.tip - c;
             let r = model.radii[k];
             f[j] = e.norm_squared() - r * r;
-            for (c, u) in self.unknowns.iter().enumerate() {
-                jac[(j, c)] = match *u {
-                    Unknown::Rod(i) => 2.0 * e.dot(&pj.d_rod.column(i)),
-                    Unknown::Dq(i) => 2.0 * e.dot(&pj.d_q.column(i)),
-                    Unknown::Probe => 2.0 * e.dot(&pj.d_probe),
-                    Unknown::SphereX(s) if s == k => -2.0 * e.x,
-                    Unknown::SphereY(s) if s == k => -2.0 * e.y,
-                    Unknown::SphereZ(s) if s == k => -2.0 * e.z,
+            for (col, u) in self.unknowns.iter().enumerate() {
+                jac[(j, col)] = match *u {
+                    Unknown::Rod(i) => d_rod[i],
+                    Unknown::Dq(i) => d_q[i],
+                    Unknown::Probe => -g.z,
+                    Unknown::SphereX(s) if s == k => -g.x,
+                    Unknown::SphereY(s) if s == k => -g.y,
+                    Unknown::SphereZ(s) if s == k => -g.z,
                     Unknown::SphereX(_) | Unknown::SphereY(_) | Unknown::SphereZ(_) => 0.0,
                     Unknown::Radius => -2.0 * r,
                 };

@@ -14,6 +14,9 @@ pub struct SolverSettings {
     /// Converged when `‖Jᵀf‖ ≤ tol·‖J‖_F·‖f‖` (the residual is orthogonal to the model's
     /// tangent space, the first-order optimality of least squares).
     pub gradient_tolerance: f64,
+    /// A Gauss-Newton step that does not lower the cost and is below `floor_tolerance·‖θ‖` means
+    /// the minimum is reached to rounding (converged).
+    pub floor_tolerance: f64,
     /// Singular values of J below `rank_tolerance·σ_max` count as zero: the pseudo-inverse step
     /// is truncated there and the unknown set is reported as not identifiable.
     pub rank_tolerance: f64,
@@ -26,7 +29,8 @@ impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             max_iterations: 100,
-            step_tolerance: 1e-12,
+            step_tolerance: 1e-10,
+            floor_tolerance: 1e-8,
             gradient_tolerance: 1e-13,
             rank_tolerance: 1e-9,
             max_damping_raises: 30,
@@ -156,7 +160,7 @@ fn rms(f: &DVector<f64>) -> f64 {
 /// 1. gradient: `‖Jᵀf‖ ≤ gradient_tolerance·‖J‖_F·‖f‖` → converged;
 /// 2. the Gauss-Newton step `δ = −J# f` is tried; if it does not lower `‖f‖²`, damped steps
 ///    with λ = 1e-3, 1e-2, … (relative to `diag(JᵀJ)`) are tried; if the undamped step was
-///    already below 1e4·`step_tolerance` (relative) and did not descend, the minimum is reached
+///    already below `floor_tolerance` (relative) and did not descend, the minimum is reached
 ///    to rounding (converged); if no damped step descends either, the solver stops, not
 ///    converged (no descent);
 /// 3. an accepted step with `‖δ‖ ≤ step_tolerance·(step_tolerance + ‖θ‖)` → converged;
@@ -235,7 +239,7 @@ pub fn solve(
             (c.is_finite() && c < cost).then_some((t, c))
         };
         let mut accepted = try_step(&gn).map(|(t, _)| (t, gn.clone(), StepKind::GaussNewton));
-        let floor = 1e4 * settings.step_tolerance * (settings.step_tolerance + theta.norm());
+        let floor = settings.floor_tolerance * (settings.step_tolerance + theta.norm());
         if accepted.is_none() && gn.norm() <= floor {
             // The undamped step is negligible and rounding prevents descent: at the minimum.
             break TerminationReason::RoundingFloor;

@@ -53,6 +53,57 @@ pub fn param_jacobian(params: &Params, qm: &[f64; 3]) -> Result<ParamJacobian, K
     })
 }
 
+/// One row of parameter derivatives: of `g·tip` for a vector `g` chosen at the tip.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TipGradient {
+    /// The tip (m).
+    pub tip: Vector3<f64>,
+    /// The vector `g` evaluated at the tip.
+    pub g: Vector3<f64>,
+    /// `g·∂tip/∂l_i`.
+    pub d_rod: [f64; 3],
+    /// `g·∂tip/∂q_i` (= `g·∂tip/∂Δq_i`).
+    pub d_q: [f64; 3],
+}
+
+/// The derivatives of `g·tip` with respect to the parameters at encoder reading `qm` (m),
+/// where `g = g_of(tip)`. The same implicit differentiation as [`param_jacobian`], but one row
+/// instead of two 3×3 blocks: `gᵀA⁻¹` by the adjugate, then scaled per rod (the identification's
+/// hot path).
+pub fn tip_gradient_row(
+    params: &Params,
+    qm: &[f64; 3],
+    g_of: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+) -> Result<TipGradient, KinematicsError> {
+    let tip = forward(params, qm)?;
+    let gv = g_of(&tip);
+    let top = tip + Vector3::new(0.0, 0.0, params.probe);
+    let r: [Vector3<f64>; 3] = std::array::from_fn(|i| top - carriage_point(i, qm[i] + params.dq[i]));
+    let c = [r[1].cross(&r[2]), r[2].cross(&r[0]), r[0].cross(&r[1])];
+    let det = r[0].dot(&c[0]);
+    let scale = r[0].norm() * r[1].norm() * r[2].norm();
+    if det.abs() <= 1e-12 * scale || !det.is_finite() {
+        return Err(KinematicsError::Singular {
+            what: "det of unit rod-direction matrix",
+            value: det / scale,
+            limit: 1e-12,
+        });
+    }
+    let mut d_rod = [0.0; 3];
+    let mut d_q = [0.0; 3];
+    for i in 0..3 {
+        let w = gv.dot(&c[i]) / det;
+        d_rod[i] = w * params.rod[i];
+        d_q[i] = w * r[i].dot(&carriage_point(i, 1.0));
+    }
+    Ok(TipGradient {
+        tip,
+        g: gv,
+        d_rod,
+        d_q,
+    })
+}
+
 /// ∂tip/∂q^m (m/m) at encoder reading `qm` (m): the joint Jacobian of the PCMM.
 pub fn joint_jacobian(params: &Params, qm: &[f64; 3]) -> Result<Matrix3<f64>, KinematicsError> {
     Ok(param_jacobian(params, qm)?.d_q)
@@ -112,6 +163,12 @@ mod tests {
                 );
                 assert!((j.d_q.column(i) - ddq).norm() < 1e-7);
                 assert!((j.d_rod.column(i) - dl).norm() < 1e-7, "dl {i}");
+            }
+            let g = Vector3::new(0.3, -1.2, 2.0);
+            let row = tip_gradient_row(&p, &qm, |_| g).unwrap();
+            for i in 0..3 {
+                assert!((row.d_rod[i] - g.dot(&j.d_rod.column(i))).abs() < 1e-12);
+                assert!((row.d_q[i] - g.dot(&j.d_q.column(i))).abs() < 1e-12);
             }
             let dp = fd(|h| {
                 let mut pp = p;
