@@ -20,15 +20,24 @@ pub struct ParamJacobian {
     pub d_probe: Vector3<f64>,
 }
 
-/// The tip and all its parameter derivatives at encoder reading `qm` (m).
-pub fn param_jacobian(params: &Params, qm: &[f64; 3]) -> Result<ParamJacobian, KinematicsError> {
+/// The rod vectors at a pose and the adjugate of the matrix A of rows `r_iᵀ`.
+struct RodGeometry {
+    tip: Vector3<f64>,
+    /// `r_i = P − Q_i`.
+    r: [Vector3<f64>; 3],
+    /// Columns of adj(A): `r1×r2, r2×r0, r0×r1`; `A⁻¹ = adj/det`.
+    adj: [Vector3<f64>; 3],
+    det: f64,
+}
+
+/// FK plus the rod geometry; A⁻¹ by the adjugate (exact for 3×3, cheaper than an LU), with a
+/// singular A (rods coplanar) an error.
+fn rod_geometry(params: &Params, qm: &[f64; 3]) -> Result<RodGeometry, KinematicsError> {
     let tip = forward(params, qm)?;
     let top = tip + Vector3::new(0.0, 0.0, params.probe);
-    // Rows of A are r_i = P − Q_i; A⁻¹ by the adjugate (columns r1×r2, r2×r0, r0×r1 over
-    // det A), which is exact for 3×3 and cheaper than a general LU.
     let r: [Vector3<f64>; 3] = std::array::from_fn(|i| top - carriage_point(i, qm[i] + params.dq[i]));
-    let c0 = r[1].cross(&r[2]);
-    let det = r[0].dot(&c0);
+    let adj = [r[1].cross(&r[2]), r[2].cross(&r[0]), r[0].cross(&r[1])];
+    let det = r[0].dot(&adj[0]);
     let scale = r[0].norm() * r[1].norm() * r[2].norm();
     if det.abs() <= 1e-12 * scale || !det.is_finite() {
         return Err(KinematicsError::Singular {
@@ -37,7 +46,13 @@ pub fn param_jacobian(params: &Params, qm: &[f64; 3]) -> Result<ParamJacobian, K
             limit: 1e-12,
         });
     }
-    let inv = Matrix3::from_columns(&[c0, r[2].cross(&r[0]), r[0].cross(&r[1])]) / det;
+    Ok(RodGeometry { tip, r, adj, det })
+}
+
+/// The tip and all its parameter derivatives at encoder reading `qm` (m).
+pub fn param_jacobian(params: &Params, qm: &[f64; 3]) -> Result<ParamJacobian, KinematicsError> {
+    let RodGeometry { tip, r, adj, det } = rod_geometry(params, qm)?;
+    let inv = Matrix3::from_columns(&adj) / det;
     let rq = Vector3::new(
         r[0].dot(&carriage_point(0, 1.0)),
         r[1].dot(&carriage_point(1, 1.0)),
@@ -75,20 +90,8 @@ pub fn tip_gradient_row(
     qm: &[f64; 3],
     g_of: impl Fn(&Vector3<f64>) -> Vector3<f64>,
 ) -> Result<TipGradient, KinematicsError> {
-    let tip = forward(params, qm)?;
+    let RodGeometry { tip, r, adj: c, det } = rod_geometry(params, qm)?;
     let gv = g_of(&tip);
-    let top = tip + Vector3::new(0.0, 0.0, params.probe);
-    let r: [Vector3<f64>; 3] = std::array::from_fn(|i| top - carriage_point(i, qm[i] + params.dq[i]));
-    let c = [r[1].cross(&r[2]), r[2].cross(&r[0]), r[0].cross(&r[1])];
-    let det = r[0].dot(&c[0]);
-    let scale = r[0].norm() * r[1].norm() * r[2].norm();
-    if det.abs() <= 1e-12 * scale || !det.is_finite() {
-        return Err(KinematicsError::Singular {
-            what: "det of unit rod-direction matrix",
-            value: det / scale,
-            limit: 1e-12,
-        });
-    }
     let mut d_rod = [0.0; 3];
     let mut d_q = [0.0; 3];
     for i in 0..3 {
