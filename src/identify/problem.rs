@@ -103,7 +103,8 @@ impl Problem {
     pub fn linearize(&self, model: &Model) -> Result<(DVector<f64>, DMatrix<f64>), KinematicsError> {
         let (m, n) = (self.touches.len(), self.unknowns.len());
         let mut f = DVector::zeros(m);
-        let mut jac = DMatrix::zeros(m, n);
+        // Column-major storage filled directly: this loop runs once per Gauss-Newton iteration.
+        let mut data = vec![0.0; m * n];
         for (j, t) in self.touches.iter().enumerate() {
             let k = t.sphere;
             let c = model.centers[k];
@@ -114,7 +115,7 @@ impl Problem {
             let r = model.radii[k];
             f[j] = e.norm_squared() - r * r;
             for (col, u) in self.unknowns.iter().enumerate() {
-                jac[(j, col)] = match *u {
+                data[col * m + j] = match *u {
                     Unknown::Rod(i) => d_rod[i],
                     Unknown::Dq(i) => d_q[i],
                     Unknown::Probe => -g.z,
@@ -126,6 +127,7 @@ impl Problem {
                 };
             }
         }
+        let jac = DMatrix::from_vec(m, n, data);
         Ok((f, jac))
     }
 

@@ -14,9 +14,12 @@ pub struct SolverSettings {
     /// Converged when `‖Jᵀf‖ ≤ tol·‖J‖_F·‖f‖` (the residual is orthogonal to the model's
     /// tangent space, the first-order optimality of least squares).
     pub gradient_tolerance: f64,
-    /// A Gauss-Newton step that does not lower the cost and is below `floor_tolerance·‖θ‖` means
-    /// the minimum is reached to rounding (converged).
+    /// A Gauss-Newton step that does not lower the cost and is below `floor_tolerance·‖θ‖`, or
+    /// whose predicted reduction `‖Jδ‖²` is below `cost_tolerance·‖f‖²`, means the minimum is
+    /// reached to rounding (converged).
     pub floor_tolerance: f64,
+    /// See `floor_tolerance`.
+    pub cost_tolerance: f64,
     /// Singular values of J below `rank_tolerance·σ_max` count as zero: the pseudo-inverse step
     /// is truncated there and the unknown set is reported as not identifiable.
     pub rank_tolerance: f64,
@@ -31,6 +34,7 @@ impl Default for SolverSettings {
             max_iterations: 100,
             step_tolerance: 1e-10,
             floor_tolerance: 1e-8,
+            cost_tolerance: 1e-10,
             gradient_tolerance: 1e-13,
             rank_tolerance: 1e-9,
             max_damping_raises: 30,
@@ -160,10 +164,12 @@ fn rms(f: &DVector<f64>) -> f64 {
 /// 1. gradient: `‖Jᵀf‖ ≤ gradient_tolerance·‖J‖_F·‖f‖` → converged;
 /// 2. the Gauss-Newton step `δ = −J# f` is tried; if it does not lower `‖f‖²`, damped steps
 ///    with λ = 1e-3, 1e-2, … (relative to `diag(JᵀJ)`) are tried; if the undamped step was
-///    already below `floor_tolerance` (relative) and did not descend, the minimum is reached
-///    to rounding (converged); if no damped step descends either, the solver stops, not
+///    already below `floor_tolerance` (relative), or its predicted cost reduction below
+///    `cost_tolerance` (relative), and it did not descend, the minimum is reached to rounding
+///    (converged); if no damped step descends either, the solver stops, not
 ///    converged (no descent);
-/// 3. an accepted step with `‖δ‖ ≤ step_tolerance·(step_tolerance + ‖θ‖)` → converged;
+/// 3. an accepted step, or the next Gauss-Newton step, with
+///    `‖δ‖ ≤ step_tolerance·(step_tolerance + ‖θ‖)` → converged;
 /// 4. `max_iterations` accepted steps → not converged.
 pub fn solve(
     problem: &Problem,
@@ -232,6 +238,11 @@ pub fn solve(
         }
         let cost = f.norm_squared();
         let gn = pinv_solve(&jac, &(-&f), settings.rank_tolerance);
+        if iterations > 0 && gn.norm() <= settings.step_tolerance * (settings.step_tolerance + theta.norm()) {
+            // The next step would be below the tolerance: the estimate is already at the
+            // Gauss-Newton fixed point to within it (and J is current for the statistics).
+            break TerminationReason::StepTolerance;
+        }
         let try_step = |delta: &DVector<f64>| -> Option<(DVector<f64>, f64)> {
             let t = &theta + delta;
             let r = problem.residuals(&problem.model(&t)).ok()?;
@@ -240,7 +251,8 @@ pub fn solve(
         };
         let mut accepted = try_step(&gn).map(|(t, _)| (t, gn.clone(), StepKind::GaussNewton));
         let floor = settings.floor_tolerance * (settings.step_tolerance + theta.norm());
-        if accepted.is_none() && gn.norm() <= floor {
+        let predicted = (&jac * &gn).norm_squared();
+        if accepted.is_none() && (gn.norm() <= floor || predicted <= settings.cost_tolerance * cost) {
             // The undamped step is negligible and rounding prevents descent: at the minimum.
             break TerminationReason::RoundingFloor;
         }

@@ -14,11 +14,7 @@ pub(crate) fn pinv_solve(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVect
         // rank-deficient), the least-squares solution is R⁻¹Qᵀb by back-substitution: backward
         // stable, and the same as the pseudo-inverse of eq. (10). Otherwise the SVD of the small
         // n×n R (A = (QU)ΣVᵀ) gives the truncated, minimum-norm pseudo-inverse solution.
-        let qr = a.clone().qr();
-        let mut qtb = b.clone();
-        qr.q_tr_mul(&mut qtb);
-        let r = qr.r();
-        let qtb = qtb.rows(0, n).into_owned();
+        let (r, qtb) = householder_r(a, b);
         let dmax = r.diagonal().amax();
         if r.diagonal().iter().all(|d| d.abs() > rtol * dmax)
             && let Some(x) = r.solve_upper_triangular(&qtb)
@@ -29,6 +25,47 @@ pub(crate) fn pinv_solve(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVect
         return pinv_solve_square(&r, &qtb, rtol);
     }
     pinv_solve_square(a, b, rtol)
+}
+
+/// Householder QR of a tall m×n matrix `a` (m ≥ n): the n×n upper-triangular R of `a = QR`
+/// and the first n entries of Qᵀb. Written out (rather than nalgebra's `QR`) because it runs in
+/// every Gauss-Newton iteration on small tall matrices, where the generic code's overhead
+/// dominated; columns are contiguous in nalgebra's column-major storage.
+pub(crate) fn householder_r(a: &DMatrix<f64>, b: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>) {
+    let (m, n) = a.shape();
+    let mut w = a.clone();
+    let mut bb = b.clone();
+    let data = w.as_mut_slice();
+    let rhs = bb.as_mut_slice();
+    let mut v = vec![0.0; m];
+    for k in 0..n.min(m) {
+        let col = &data[k * m..(k + 1) * m];
+        let norm = col[k..].iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            continue;
+        }
+        let alpha = if col[k] > 0.0 { -norm } else { norm };
+        v[k..].copy_from_slice(&col[k..]);
+        v[k] -= alpha;
+        let vn2: f64 = v[k..].iter().map(|x| x * x).sum();
+        if vn2 == 0.0 {
+            continue;
+        }
+        let vk = &v[k..];
+        let reflect = |c: &mut [f64]| {
+            let s: f64 = vk.iter().zip(c.iter()).map(|(a, b)| a * b).sum();
+            let f = 2.0 * s / vn2;
+            for (ci, vi) in c.iter_mut().zip(vk) {
+                *ci -= f * vi;
+            }
+        };
+        for j in k..n {
+            reflect(&mut data[j * m + k..(j + 1) * m]);
+        }
+        reflect(&mut rhs[k..]);
+    }
+    let r = DMatrix::from_fn(n, n, |i, j| if i <= j && i < m { w[(i, j)] } else { 0.0 });
+    (r, bb.rows(0, n.min(m)).into_owned())
 }
 
 fn pinv_solve_square(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVector<f64> {
@@ -99,7 +136,7 @@ impl Statistics {
         let (m, n) = (jac.nrows(), jac.ncols());
         // For a tall J, J = QR and R (n×n) has the same singular values and right vectors.
         let svd = if m > n {
-            jac.clone().qr().r().svd(false, true)
+            householder_r(jac, &DVector::zeros(m)).0.svd(false, true)
         } else {
             jac.clone().svd(false, true)
         };
@@ -267,6 +304,24 @@ mod tests {
         let b = DVector::from_vec(vec![2.0, 4.0, 6.0]);
         let x = pinv_solve(&a, &b, 1e-12);
         assert!((x[0] - 1.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn householder_r_matches_nalgebra_qr() {
+        let a = DMatrix::from_fn(12, 4, |i, j| {
+            ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * (i * j) as f64
+        });
+        let b = DVector::from_fn(12, |i, _| (i as f64).sin());
+        let (r, qtb) = householder_r(&a, &b);
+        // RᵀR = AᵀA (R unique up to row signs) and the least-squares solutions agree.
+        assert!((r.transpose() * &r - a.transpose() * &a).amax() < 1e-10);
+        let x = r.solve_upper_triangular(&qtb).unwrap();
+        let x_ref = (a.transpose() * &a)
+            .cholesky()
+            .unwrap()
+            .solve(&(a.transpose() * &b));
+        assert!((x - x_ref).amax() < 1e-10);
+        assert!((0..4).all(|i| (0..i).all(|j| r[(i, j)] == 0.0)));
     }
 
     #[test]
