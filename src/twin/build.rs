@@ -262,7 +262,12 @@ pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld) -> Built {
                 .motor_velocity(free_axis, 0.0, 1.0e8)
                 .motor_max_force(free_axis, j.friction);
         }
-        let _ = world.multibody_joints.insert(b1, b2, b.build(), true);
+        let joint = b.build();
+        if world.multibody_joints.insert(b1, b2, joint, true).is_none() {
+            // rapier refuses a multibody link that would close a loop; the validated tree never
+            // does, but keep the joint as an impulse joint rather than dropping it.
+            world.impulse_joints.insert(b1, b2, joint, true);
+        }
     }
     // Loop closures: spherical, with free play when a clearance is given.
     for c in &mech.closures {

@@ -322,12 +322,6 @@ impl Recorder {
                 .send_columns(format!("machine/{}", link.name), [times.clone()], cols)
                 .map_err(rr)?;
         }
-        let tips: Vec<f64> = self
-            .twin_rows
-            .iter()
-            .map(|(_, p)| p[p.len() - 1].translation.vector.z)
-            .collect();
-        let _ = tips;
         self.twin_rows.clear();
         Ok(())
     }
