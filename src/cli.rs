@@ -327,15 +327,16 @@ fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
         }
     }
     let n = touches.len();
-    let id = scenario::identify_case(&s, case, touches.clone(), &mut ());
-    say!("{}", report::identify_table(&s, &case.name, &id, &file));
     let problem = pcmm::identify::Problem {
         touches,
         unknowns: case.unknowns.clone(),
         base: s.nominal_model(),
     };
+    let settings = pcmm::identify::SolverSettings::default();
+    let id = pcmm::identify::solve(&problem, &settings, &mut ());
+    say!("{}", report::identify_table(&s, &case.name, &id, &file));
     let predicted = (s.sigma_q > 0.0)
-        .then(|| predicted_covariance(&problem, &id.model, s.sigma_q, 1e-9))
+        .then(|| predicted_covariance(&problem, &id.model, s.sigma_q, settings.rank_tolerance))
         .flatten();
     let case_json = report::case_json(&report::CaseInput {
         case,

@@ -38,6 +38,16 @@ pub fn fidelity_poses(volume: &VerificationVolume, n: usize) -> Vec<Vector3<f64>
     out
 }
 
+/// [`Mechanism::apply`] with its message as a twin error.
+fn apply(m: &mut Mechanism, name: &str, what: Override) -> Result<(), TwinError> {
+    m.apply(name, what).map_err(|message| {
+        TwinError::Urdf(crate::urdf::UrdfError::Mechanism {
+            file: m.source.clone(),
+            message,
+        })
+    })
+}
+
 /// Tip error of a reading against FK of its encoder readings with the nominal model (m).
 fn fk_error(twin: &Twin, r: &Reading) -> Result<Vector3<f64>, TwinError> {
     let fk = forward(&twin.virtual_link().params, &r.q)?;
@@ -151,19 +161,9 @@ pub fn backlash_check(
     let vl = m.virtual_link()?;
     let drive_name = m.joints[vl.drive_joint[axis]].name.clone();
     let guide_name = m.joints[vl.guide_joint[axis]].name.clone();
-    m.apply(&drive_name, Override::Backlash(b)).map_err(|e| {
-        TwinError::Urdf(crate::urdf::UrdfError::Mechanism {
-            file: m.source.clone(),
-            message: e,
-        })
-    })?;
+    apply(&mut m, &drive_name, Override::Backlash(b))?;
     if let Some(f) = friction {
-        m.apply(&guide_name, Override::Friction(f)).map_err(|e| {
-            TwinError::Urdf(crate::urdf::UrdfError::Mechanism {
-                file: m.source.clone(),
-                message: e,
-            })
-        })?;
+        apply(&mut m, &guide_name, Override::Friction(f))?;
     }
     let friction = m.joints[vl.guide_joint[axis]].friction;
     let mut twin = Twin::new(m, cfg)?;
@@ -245,13 +245,11 @@ pub fn clearance_check(
     let e0 = fk_error(&twin0, &r0)?.norm();
     let mut m = clean;
     for site in m.clearance_sites() {
-        m.apply(&site, Override::Clearance(Clearance { radial: c, axial: c }))
-            .map_err(|e| {
-                TwinError::Urdf(crate::urdf::UrdfError::Mechanism {
-                    file: m.source.clone(),
-                    message: e,
-                })
-            })?;
+        apply(
+            &mut m,
+            &site,
+            Override::Clearance(Clearance { radial: c, axial: c }),
+        )?;
     }
     let mut twin = Twin::new(m, cfg)?;
     let r = twin.move_to(&at, &mut ())?;
