@@ -13,6 +13,7 @@
 //! on rank deficiency, observe every iteration (for rerun) and report why it stopped. These
 //! are a few dozen lines over nalgebra's SVD.
 
+mod lsq;
 mod problem;
 mod solver;
 mod stats;

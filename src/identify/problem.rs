@@ -82,53 +82,97 @@ impl Problem {
     #[must_use]
     pub fn model(&self, theta: &DVector<f64>) -> Model {
         let mut m = self.base.clone();
-        for (u, v) in self.unknowns.iter().zip(theta.iter()) {
-            m.set(*u, *v);
-        }
+        self.update_model(&mut m, theta);
         m
+    }
+
+    /// Set the unknowns of `model` to `theta` (m), leaving the other parameters as they are:
+    /// on a model from [`Problem::model`], the same as a new one, without allocating.
+    pub fn update_model(&self, model: &mut Model, theta: &DVector<f64>) {
+        for (u, v) in self.unknowns.iter().zip(theta.iter()) {
+            model.set(*u, *v);
+        }
     }
 
     /// Evaluating equations (eq. 6) `f_j = ‖x_j − c_k‖² − R_k²` (m²) for every touch.
     pub fn residuals(&self, model: &Model) -> Result<DVector<f64>, KinematicsError> {
         let mut f = DVector::zeros(self.touches.len());
-        for (j, t) in self.touches.iter().enumerate() {
+        self.residuals_into(model, &mut f)?;
+        Ok(f)
+    }
+
+    /// [`Problem::residuals`] into `f` (length: the number of touches).
+    pub fn residuals_into(&self, model: &Model, f: &mut DVector<f64>) -> Result<(), KinematicsError> {
+        for (fj, t) in f.as_mut_slice().iter_mut().zip(&self.touches) {
             let x = forward(&model.params, &t.q)?;
             let r = model.radii[t.sphere];
-            f[j] = (x - model.centers[t.sphere]).norm_squared() - r * r;
+            *fj = (x - model.centers[t.sphere]).norm_squared() - r * r;
         }
-        Ok(f)
+        Ok(())
     }
 
     /// Residuals and the analytic Jacobian `∂f/∂θ` (eq. 9; rows touches, columns unknowns; m).
     pub fn linearize(&self, model: &Model) -> Result<(DVector<f64>, DMatrix<f64>), KinematicsError> {
-        let (m, n) = (self.touches.len(), self.unknowns.len());
-        let mut f = DVector::zeros(m);
-        // Column-major storage filled directly: this loop runs once per Gauss-Newton iteration.
-        let mut data = vec![0.0; m * n];
-        for (j, t) in self.touches.iter().enumerate() {
+        let mut f = DVector::zeros(self.touches.len());
+        let mut jac = DMatrix::zeros(self.touches.len(), self.unknowns.len());
+        self.linearize_into(model, &mut f, &mut jac)?;
+        Ok((f, jac))
+    }
+
+    /// [`Problem::linearize`] into `f` (touches) and `jac` (touches × unknowns).
+    pub fn linearize_into(
+        &self,
+        model: &Model,
+        f: &mut DVector<f64>,
+        jac: &mut DMatrix<f64>,
+    ) -> Result<(), KinematicsError> {
+        let m = self.touches.len();
+        // One derivative row per touch: [∂/∂l_i, ∂/∂Δq_i, ∂/∂c_k (x, y, z), −2R].
+        let mut rows = Vec::with_capacity(self.touches.len());
+        for (fj, t) in f.as_mut_slice().iter_mut().zip(&self.touches) {
             let k = t.sphere;
             let c = model.centers[k];
             // f = ‖x − c‖² − R²: ∂f/∂x = 2(x − c), so one gradient row of the tip suffices.
             let row = tip_gradient_row(&model.params, &t.q, |x| 2.0 * (x - c))?;
-            let (g, d_rod, d_q) = (row.g, row.d_rod, row.d_q);
-            let e = row.tip - c;
             let r = model.radii[k];
-            f[j] = e.norm_squared() - r * r;
-            for (col, u) in self.unknowns.iter().enumerate() {
-                data[col * m + j] = match *u {
-                    Unknown::Rod(i) => d_rod[i],
-                    Unknown::Dq(i) => d_q[i],
-                    Unknown::Probe => -g.z,
-                    Unknown::SphereX(s) if s == k => -g.x,
-                    Unknown::SphereY(s) if s == k => -g.y,
-                    Unknown::SphereZ(s) if s == k => -g.z,
-                    Unknown::SphereX(_) | Unknown::SphereY(_) | Unknown::SphereZ(_) => 0.0,
-                    Unknown::Radius => -2.0 * r,
-                };
+            *fj = (row.tip - c).norm_squared() - r * r;
+            let (g, d_rod, d_q) = (row.g, row.d_rod, row.d_q);
+            rows.push([
+                d_rod[0],
+                d_rod[1],
+                d_rod[2],
+                d_q[0],
+                d_q[1],
+                d_q[2],
+                -g.x,
+                -g.y,
+                -g.z,
+                -2.0 * r,
+            ]);
+        }
+        // Column by column (nalgebra stores columns contiguously). ∂f/∂l_p = −g_z: the tip
+        // moves down with the probe length, as the sphere centre moves up.
+        for (col, u) in self.unknowns.iter().enumerate() {
+            let (slot, sphere) = match *u {
+                Unknown::Rod(i) => (i, None),
+                Unknown::Dq(i) => (3 + i, None),
+                Unknown::Probe => (8, None),
+                Unknown::SphereX(s) => (6, Some(s)),
+                Unknown::SphereY(s) => (7, Some(s)),
+                Unknown::SphereZ(s) => (8, Some(s)),
+                Unknown::Radius => (9, None),
+            };
+            let out = &mut jac.as_mut_slice()[col * m..(col + 1) * m];
+            match sphere {
+                None => out.iter_mut().zip(&rows).for_each(|(v, row)| *v = row[slot]),
+                Some(s) => {
+                    for ((v, row), t) in out.iter_mut().zip(&rows).zip(&self.touches) {
+                        *v = if t.sphere == s { row[slot] } else { 0.0 };
+                    }
+                }
             }
         }
-        let jac = DMatrix::from_vec(m, n, data);
-        Ok((f, jac))
+        Ok(())
     }
 
     /// ∂f_j/∂q^m (m) for every touch: how encoder noise enters each evaluating equation.

@@ -1,7 +1,8 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use super::stats::{Statistics, pinv_solve};
+use super::lsq::Factor;
+use super::stats::Statistics;
 use super::{Model, Problem, Unknown};
 
 /// Solver settings only; the state of a run lives in [`solve`]'s loop.
@@ -160,6 +161,10 @@ fn rms(f: &DVector<f64>) -> f64 {
 
 /// Run Gauss-Newton with the pseudo-inverse step (eq. 10) and a Levenberg-Marquardt fallback.
 ///
+/// Every iteration factors the Jacobian once (Householder QR, `J = QR`); the step, the
+/// gradient `Jᵀf = RᵀQᵀf`, the predicted reduction `‖Jδ‖² = ‖Rδ‖²`, the damped steps and the
+/// final statistics all come from the small factor R.
+///
 /// Stopping rules, checked in this order every iteration:
 /// 1. gradient: `‖Jᵀf‖ ≤ gradient_tolerance·‖J‖_F·‖f‖` → converged;
 /// 2. the Gauss-Newton step `δ = −J# f` is tried; if it does not lower `‖f‖²`, damped steps
@@ -179,19 +184,22 @@ pub fn solve(
     let unknowns = problem.unknowns.clone();
     let initial = problem.initial();
     let mut theta = initial.clone();
+    let (m, n) = (problem.touches.len(), unknowns.len());
     let finish = |theta: DVector<f64>,
                   iterations,
                   termination,
                   history: Vec<f64>,
-                  lin: Option<(DVector<f64>, DMatrix<f64>)>,
+                  lin: Option<(DVector<f64>, DMatrix<f64>, Option<Factor>)>,
                   observer: &mut dyn IdentifyObserver| {
         let model = problem.model(&theta);
-        let statistics = lin
-            .as_ref()
-            .map(|(f, j)| Statistics::new(j, f, &unknowns, settings.rank_tolerance));
-        let (residuals, jacobian) = match lin {
-            Some((f, j)) => (Some(f), Some(j)),
-            None => (None, None),
+        let (residuals, jacobian, statistics) = match lin {
+            Some((f, j, factor)) => {
+                let factor = factor.unwrap_or_else(|| Factor::new(&j, &f));
+                let ssr = f.norm_squared();
+                let stats = Statistics::from_factor(&factor.r, m, ssr, &unknowns, settings.rank_tolerance);
+                (Some(f), Some(j), Some(stats))
+            }
+            None => (None, None, None),
         };
         let result = Identification {
             unknowns: unknowns.clone(),
@@ -210,15 +218,19 @@ pub fn solve(
         result
     };
 
-    let (mut f, mut jac) = match problem.linearize(&problem.model(&theta)) {
-        Ok(v) => v,
-        Err(e) => {
-            let reason = TerminationReason::ModelFailure {
-                message: e.to_string(),
-            };
-            return finish(theta, 0, reason, Vec::new(), None, observer);
-        }
-    };
+    // The current point (model, f, J) and scratch space for trial points, swapped on acceptance.
+    let mut model = problem.model(&theta);
+    let mut f = DVector::zeros(m);
+    let mut jac = DMatrix::zeros(m, n);
+    if let Err(e) = problem.linearize_into(&model, &mut f, &mut jac) {
+        let reason = TerminationReason::ModelFailure {
+            message: e.to_string(),
+        };
+        return finish(theta, 0, reason, Vec::new(), None, observer);
+    }
+    let mut trial = model.clone();
+    let mut trial_f = DVector::zeros(m);
+    let mut trial_jac = DMatrix::zeros(m, n);
     let mut history = vec![rms(&f)];
     observer.observe_iter(&IterState {
         iteration: 0,
@@ -227,68 +239,83 @@ pub fn solve(
         residual_rms: history[0],
         step: StepKind::Start,
     });
+    let small_step = |delta: &DVector<f64>, theta: &DVector<f64>| {
+        delta.norm() <= settings.step_tolerance * (settings.step_tolerance + theta.norm())
+    };
     let mut iterations = 0;
+    let mut factor = None;
     let termination = loop {
         if iterations >= settings.max_iterations {
             break TerminationReason::MaxIterations;
         }
-        let grad = jac.transpose() * &f;
-        if grad.norm() <= settings.gradient_tolerance * jac.norm() * f.norm() {
+        let fac = factor.insert(Factor::new(&jac, &f));
+        // ‖J‖_F = ‖R‖_F and Jᵀf = RᵀQᵀf.
+        if fac.at_b().norm() <= settings.gradient_tolerance * fac.r.norm() * f.norm() {
             break TerminationReason::GradientTolerance;
         }
         let cost = f.norm_squared();
-        let gn = pinv_solve(&jac, &(-&f), settings.rank_tolerance);
-        if iterations > 0 && gn.norm() <= settings.step_tolerance * (settings.step_tolerance + theta.norm()) {
+        let gn = -fac.solve(settings.rank_tolerance);
+        if iterations > 0 && small_step(&gn, &theta) {
             // The next step would be below the tolerance: the estimate is already at the
             // Gauss-Newton fixed point to within it (and J is current for the statistics).
             break TerminationReason::StepTolerance;
         }
-        let try_step = |delta: &DVector<f64>| -> Option<(DVector<f64>, f64)> {
-            let t = &theta + delta;
-            let r = problem.residuals(&problem.model(&t)).ok()?;
-            let c = r.norm_squared();
-            (c.is_finite() && c < cost).then_some((t, c))
-        };
-        let mut accepted = try_step(&gn).map(|(t, _)| (t, gn.clone(), StepKind::GaussNewton));
+        // The Gauss-Newton trial is linearised at once: it is accepted far more often than not.
+        let mut accepted = None;
+        let t = &theta + &gn;
+        problem.update_model(&mut trial, &t);
+        if problem
+            .linearize_into(&trial, &mut trial_f, &mut trial_jac)
+            .is_ok()
+        {
+            let c = trial_f.norm_squared();
+            if c.is_finite() && c < cost {
+                accepted = Some((t, gn.clone(), StepKind::GaussNewton));
+            }
+        }
         let floor = settings.floor_tolerance * (settings.step_tolerance + theta.norm());
-        let predicted = (&jac * &gn).norm_squared();
-        if accepted.is_none() && (gn.norm() <= floor || predicted <= settings.cost_tolerance * cost) {
+        if accepted.is_none()
+            && (gn.norm() <= floor || fac.image_norm2(&gn) <= settings.cost_tolerance * cost)
+        {
             // The undamped step is negligible and rounding prevents descent: at the minimum.
             break TerminationReason::RoundingFloor;
         }
         if accepted.is_none() {
-            // Levenberg-Marquardt: [J; sqrt(λ·D)] δ = [−f; 0], D = diag(JᵀJ) (Marquardt scaling).
-            let n = jac.ncols();
+            // Levenberg-Marquardt: [J; sqrt(λ·D)] δ = [−f; 0], D = diag(JᵀJ) (Marquardt
+            // scaling), from the factor: diag(JᵀJ) = diag(RᵀR).
             let d: Vec<f64> = (0..n)
-                .map(|c| jac.column(c).norm_squared().max(f64::MIN_POSITIVE))
+                .map(|c| fac.r.column(c).norm_squared().max(f64::MIN_POSITIVE))
                 .collect();
             let mut lambda = 1e-3;
             for _ in 0..settings.max_damping_raises {
-                let mut a = DMatrix::zeros(jac.nrows() + n, n);
-                a.view_mut((0, 0), (jac.nrows(), n)).copy_from(&jac);
-                for (c, dc) in d.iter().enumerate() {
-                    a[(jac.nrows() + c, c)] = (lambda * dc).sqrt();
-                }
-                let mut b = DVector::zeros(jac.nrows() + n);
-                b.rows_mut(0, jac.nrows()).copy_from(&(-&f));
-                let delta = pinv_solve(&a, &b, settings.rank_tolerance);
-                if let Some((t, _)) = try_step(&delta) {
-                    accepted = Some((t, delta, StepKind::LevenbergMarquardt { lambda }));
-                    break;
+                let damping: Vec<f64> = d.iter().map(|dc| lambda * dc).collect();
+                let delta = -fac.solve_damped(&damping, settings.rank_tolerance);
+                let t = &theta + &delta;
+                problem.update_model(&mut trial, &t);
+                if problem.residuals_into(&trial, &mut trial_f).is_ok() {
+                    let c = trial_f.norm_squared();
+                    if c.is_finite() && c < cost {
+                        accepted = Some((t, delta, StepKind::LevenbergMarquardt { lambda }));
+                        break;
+                    }
                 }
                 lambda *= 10.0;
+            }
+            if accepted.is_some()
+                && problem
+                    .linearize_into(&trial, &mut trial_f, &mut trial_jac)
+                    .is_err()
+            {
+                break TerminationReason::NoDescent;
             }
         }
         let Some((new_theta, delta, step)) = accepted else {
             break TerminationReason::NoDescent;
         };
-        match problem.linearize(&problem.model(&new_theta)) {
-            Ok((nf, nj)) => {
-                f = nf;
-                jac = nj;
-            }
-            Err(_) => break TerminationReason::NoDescent,
-        }
+        std::mem::swap(&mut model, &mut trial);
+        std::mem::swap(&mut f, &mut trial_f);
+        std::mem::swap(&mut jac, &mut trial_jac);
+        factor = None;
         theta = new_theta;
         iterations += 1;
         history.push(rms(&f));
@@ -299,9 +326,16 @@ pub fn solve(
             residual_rms: rms(&f),
             step,
         });
-        if delta.norm() <= settings.step_tolerance * (settings.step_tolerance + theta.norm()) {
+        if small_step(&delta, &theta) {
             break TerminationReason::StepTolerance;
         }
     };
-    finish(theta, iterations, termination, history, Some((f, jac)), observer)
+    finish(
+        theta,
+        iterations,
+        termination,
+        history,
+        Some((f, jac, factor)),
+        observer,
+    )
 }

@@ -1,89 +1,8 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
+use super::lsq::Factor;
 use super::{Model, Problem, Unknown};
-
-/// Least-squares solution of `a·x ≈ b` (the pseudo-inverse step `x = a# b`); on numerical
-/// rank deficiency, by SVD with singular values below `rtol·σ_max` treated as zero
-/// (minimum-norm step).
-#[must_use]
-pub(crate) fn pinv_solve(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVector<f64> {
-    let (m, n) = a.shape();
-    if m >= n {
-        // Householder QR, A = QR. With every |R_ii| above rtol·max|R_jj| (A not numerically
-        // rank-deficient), the least-squares solution is R⁻¹Qᵀb by back-substitution: backward
-        // stable, and the same as the pseudo-inverse of eq. (10). Otherwise the SVD of the small
-        // n×n R (A = (QU)ΣVᵀ) gives the truncated, minimum-norm pseudo-inverse solution.
-        let (r, qtb) = householder_r(a, b);
-        let dmax = r.diagonal().amax();
-        if r.diagonal().iter().all(|d| d.abs() > rtol * dmax)
-            && let Some(x) = r.solve_upper_triangular(&qtb)
-            && x.iter().all(|v| v.is_finite())
-        {
-            return x;
-        }
-        return pinv_solve_square(&r, &qtb, rtol);
-    }
-    pinv_solve_square(a, b, rtol)
-}
-
-/// Householder QR of a tall m×n matrix `a` (m ≥ n): the n×n upper-triangular R of `a = QR`
-/// and the first n entries of Qᵀb. Written out (rather than nalgebra's `QR`) because it runs in
-/// every Gauss-Newton iteration on small tall matrices, where the generic code's overhead
-/// dominated; columns are contiguous in nalgebra's column-major storage.
-pub(crate) fn householder_r(a: &DMatrix<f64>, b: &DVector<f64>) -> (DMatrix<f64>, DVector<f64>) {
-    let (m, n) = a.shape();
-    let mut w = a.clone();
-    let mut bb = b.clone();
-    let data = w.as_mut_slice();
-    let rhs = bb.as_mut_slice();
-    let mut v = vec![0.0; m];
-    for k in 0..n.min(m) {
-        let col = &data[k * m..(k + 1) * m];
-        let norm = col[k..].iter().map(|x| x * x).sum::<f64>().sqrt();
-        if norm == 0.0 {
-            continue;
-        }
-        let alpha = if col[k] > 0.0 { -norm } else { norm };
-        v[k..].copy_from_slice(&col[k..]);
-        v[k] -= alpha;
-        let vn2: f64 = v[k..].iter().map(|x| x * x).sum();
-        if vn2 == 0.0 {
-            continue;
-        }
-        let vk = &v[k..];
-        let reflect = |c: &mut [f64]| {
-            let s: f64 = vk.iter().zip(c.iter()).map(|(a, b)| a * b).sum();
-            let f = 2.0 * s / vn2;
-            for (ci, vi) in c.iter_mut().zip(vk) {
-                *ci -= f * vi;
-            }
-        };
-        for j in k..n {
-            reflect(&mut data[j * m + k..(j + 1) * m]);
-        }
-        reflect(&mut rhs[k..]);
-    }
-    let r = DMatrix::from_fn(n, n, |i, j| if i <= j && i < m { w[(i, j)] } else { 0.0 });
-    (r, bb.rows(0, n.min(m)).into_owned())
-}
-
-fn pinv_solve_square(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVector<f64> {
-    let svd = a.clone().svd(true, true);
-    let (u, vt) = (
-        svd.u.as_ref().expect("u requested"),
-        svd.v_t.as_ref().expect("v requested"),
-    );
-    let smax = svd.singular_values.max();
-    let utb = u.transpose() * b;
-    let mut y = DVector::zeros(svd.singular_values.len());
-    for (i, &s) in svd.singular_values.iter().enumerate() {
-        if s > rtol * smax && s > 0.0 {
-            y[i] = utb[i] / s;
-        }
-    }
-    vt.transpose() * y
-}
 
 /// What the data can tell about the unknowns, at the estimate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -133,55 +52,65 @@ impl Statistics {
     /// Statistics of the linearised problem with Jacobian `jac` (m) and residuals `f` (m²).
     #[must_use]
     pub fn new(jac: &DMatrix<f64>, f: &DVector<f64>, unknowns: &[Unknown], rank_tolerance: f64) -> Self {
-        let (m, n) = (jac.nrows(), jac.ncols());
-        // For a tall J, J = QR and R (n×n) has the same singular values and right vectors.
-        let svd = if m > n {
-            householder_r(jac, &DVector::zeros(m)).0.svd(false, true)
-        } else {
-            jac.clone().svd(false, true)
-        };
-        let vt = svd.v_t.expect("v requested");
-        // Sort singular values with their vectors, largest first.
-        let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
-        order.sort_by(|&a, &b| svd.singular_values[b].total_cmp(&svd.singular_values[a]));
-        let s: Vec<f64> = order.iter().map(|&i| svd.singular_values[i]).collect();
-        let smax = s.first().copied().unwrap_or(0.0);
-        let rank = s
+        let factor = Factor::new(jac, &DVector::zeros(jac.nrows()));
+        Self::from_factor(&factor.r, jac.nrows(), f.norm_squared(), unknowns, rank_tolerance)
+    }
+
+    /// The same from the n×n triangular factor R of `J = QR` (J m×n, padded with zero rows
+    /// when m < n): R has J's singular values and right singular vectors, and `RᵀR = JᵀJ`.
+    /// `ssr` is the sum of squared residuals (m⁴).
+    #[must_use]
+    pub(crate) fn from_factor(
+        r: &DMatrix<f64>,
+        m: usize,
+        ssr: f64,
+        unknowns: &[Unknown],
+        rank_tolerance: f64,
+    ) -> Self {
+        let n = r.ncols();
+        // Sorted, largest first (nalgebra's `svd` guarantees the order). The right singular
+        // vectors are only needed to name null directions.
+        let s: Vec<f64> = r
+            .clone()
+            .svd(false, false)
+            .singular_values
             .iter()
-            .filter(|&&v| v > rank_tolerance * smax && v > 0.0)
-            .count();
+            .copied()
+            .collect();
+        let smax = s.first().copied().unwrap_or(0.0);
+        let small = |v: f64| v <= rank_tolerance * smax || v == 0.0;
+        let rank = s.iter().filter(|&&v| !small(v)).count();
         let identifiable = rank == n;
-        // Null directions: right singular vectors of the tiny singular values, plus, when
-        // m < n, those that the thin SVD does not return (found as the complement).
+        // Null directions: the right singular vectors of the tiny singular values.
         let mut null_space = Vec::new();
         if !identifiable {
-            // SVD of J padded with zero rows to at least n×n, so that every right singular
-            // vector is returned (also those that m < n leaves out).
-            let padded = DMatrix::from_fn(m.max(n), n, |r, c| if r < m { jac[(r, c)] } else { 0.0 });
-            let full = padded.svd(false, true);
-            let vt_full = full.v_t.expect("v requested");
-            for (c, &sv) in full.singular_values.iter().enumerate() {
-                if sv <= rank_tolerance * smax || sv == 0.0 {
-                    let v = vt_full.row(c).transpose();
-                    let vmax = v.amax();
-                    let lead = v.iter().copied().find(|x| x.abs() == vmax).unwrap_or(1.0);
-                    let sign = if lead < 0.0 { -1.0 } else { 1.0 };
-                    let combo: Vec<(String, f64)> = v
-                        .iter()
+            let svd = r.clone().svd(false, true);
+            let vt = svd.v_t.expect("v requested");
+            for (c, &sv) in svd.singular_values.iter().enumerate() {
+                if !small(sv) {
+                    continue;
+                }
+                let v = vt.row(c).transpose();
+                let vmax = v.amax();
+                let lead = v.iter().copied().find(|x| x.abs() == vmax).unwrap_or(1.0);
+                let sign = if lead < 0.0 { -1.0 } else { 1.0 };
+                null_space.push(
+                    v.iter()
                         .zip(unknowns)
                         .filter(|(x, _)| x.abs() >= 0.05 * vmax)
                         .map(|(x, u)| (u.to_string(), sign * x / vmax))
-                        .collect();
-                    null_space.push(combo);
-                }
+                        .collect(),
+                );
             }
         }
         let dof = m as isize - n as isize;
-        let sigma_hat = (dof > 0).then(|| (f.norm_squared() / dof as f64).sqrt());
-        let (std_uncertainty, correlation) = if identifiable {
-            let sv = DVector::from_iterator(s.len(), order.iter().map(|&i| svd.singular_values[i]));
-            let vt_sorted = DMatrix::from_fn(n, n, |r, c| vt[(order[r], c)]);
-            let inv = inv_normal(&vt_sorted, &sv);
+        let sigma_hat = (dof > 0).then(|| (ssr / dof as f64).sqrt());
+        // (JᵀJ)⁻¹ = (RᵀR)⁻¹ = R⁻¹R⁻ᵀ, R⁻¹ by back-substitution (R is non-singular here).
+        let r_inv = identifiable
+            .then(|| r.solve_upper_triangular(&DMatrix::identity(n, n)))
+            .flatten();
+        let (std_uncertainty, correlation) = if let Some(r_inv) = r_inv {
+            let inv = &r_inv * r_inv.transpose();
             let std = sigma_hat.map(|sh| (0..n).map(|i| sh * inv[(i, i)].sqrt()).collect());
             (std, Some(correlation(&inv)))
         } else {
@@ -290,39 +219,6 @@ pub fn predicted_covariance(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn pinv_solve_is_least_squares_and_truncates() {
-        // Overdetermined, full rank: matches the normal equations.
-        let a = DMatrix::from_row_slice(4, 2, &[1.0, 0.0, 1.0, 1.0, 1.0, 2.0, 1.0, 3.0]);
-        let b = DVector::from_vec(vec![1.0, 2.0, 2.9, 4.2]);
-        let x = pinv_solve(&a, &b, 1e-12);
-        let normal = (a.transpose() * &a).try_inverse().unwrap() * a.transpose() * &b;
-        assert!((x - normal).norm() < 1e-12);
-        // Two identical columns: the minimum-norm solution splits the coefficient equally.
-        let a = DMatrix::from_row_slice(3, 2, &[1.0, 1.0, 2.0, 2.0, 3.0, 3.0]);
-        let b = DVector::from_vec(vec![2.0, 4.0, 6.0]);
-        let x = pinv_solve(&a, &b, 1e-12);
-        assert!((x[0] - 1.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn householder_r_matches_nalgebra_qr() {
-        let a = DMatrix::from_fn(12, 4, |i, j| {
-            ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * (i * j) as f64
-        });
-        let b = DVector::from_fn(12, |i, _| (i as f64).sin());
-        let (r, qtb) = householder_r(&a, &b);
-        // RᵀR = AᵀA (R unique up to row signs) and the least-squares solutions agree.
-        assert!((r.transpose() * &r - a.transpose() * &a).amax() < 1e-10);
-        let x = r.solve_upper_triangular(&qtb).unwrap();
-        let x_ref = (a.transpose() * &a)
-            .cholesky()
-            .unwrap()
-            .solve(&(a.transpose() * &b));
-        assert!((x - x_ref).amax() < 1e-10);
-        assert!((0..4).all(|i| (0..i).all(|j| r[(i, j)] == 0.0)));
-    }
 
     #[test]
     fn statistics_name_the_null_combination() {

@@ -1,6 +1,6 @@
 use nalgebra::{Matrix3, Vector3};
 
-use super::params::carriage_point;
+use super::params::{AXES, carriage_point};
 use super::{KinematicsError, Params, forward};
 
 /// Derivatives of the probe-ball centre with respect to the kinematic parameters, at one pose.
@@ -32,14 +32,33 @@ struct RodGeometry {
 
 /// FK plus the rod geometry; A⁻¹ by the adjugate (exact for 3×3, cheaper than an LU), with a
 /// singular A (rods coplanar) an error.
+#[inline(always)]
 fn rod_geometry(params: &Params, qm: &[f64; 3]) -> Result<RodGeometry, KinematicsError> {
     let tip = forward(params, qm)?;
-    let top = tip + Vector3::new(0.0, 0.0, params.probe);
-    let r: [Vector3<f64>; 3] = std::array::from_fn(|i| top - carriage_point(i, qm[i] + params.dq[i]));
-    let adj = [r[1].cross(&r[2]), r[2].cross(&r[0]), r[0].cross(&r[1])];
+    // All rods end at the virtual vertex P, at height h above the carriages' plane:
+    // r_i = (ρ_i, h), with ρ_i the horizontal part.
+    let h = tip.z + params.probe;
+    let rho: [[f64; 2]; 3] = std::array::from_fn(|i| {
+        let q = qm[i] + params.dq[i];
+        [tip.x - q * AXES[i][0], tip.y - q * AXES[i][1]]
+    });
+    // With a common z, r_a × r_b = (h(ρ_a,y − ρ_b,y), h(ρ_b,x − ρ_a,x), ρ_a × ρ_b).
+    let cross = |a: [f64; 2], b: [f64; 2]| {
+        Vector3::new(h * (a[1] - b[1]), h * (b[0] - a[0]), a[0] * b[1] - a[1] * b[0])
+    };
+    let adj = [
+        cross(rho[1], rho[2]),
+        cross(rho[2], rho[0]),
+        cross(rho[0], rho[1]),
+    ];
+    let r = rho.map(|p| Vector3::new(p[0], p[1], h));
     let det = r[0].dot(&adj[0]);
-    let scale = r[0].norm() * r[1].norm() * r[2].norm();
-    if det.abs() <= 1e-12 * scale || !det.is_finite() {
+    // |r_i| = l_i at an assembled pose: |det| is compared with l0·l1·l2, squared (no square
+    // root on the hot path) and written so that a NaN also fails.
+    let [l0, l1, l2] = params.rod;
+    let scale = l0 * l1 * l2;
+    let regular = det * det > 1e-24 * scale * scale;
+    if !regular {
         return Err(KinematicsError::Singular {
             what: "det of unit rod-direction matrix",
             value: det / scale,
@@ -85,6 +104,7 @@ pub struct TipGradient {
 /// where `g = g_of(tip)`. The same implicit differentiation as [`param_jacobian`], but one row
 /// instead of two 3×3 blocks: `gᵀA⁻¹` by the adjugate, then scaled per rod (the identification's
 /// hot path).
+#[inline]
 pub fn tip_gradient_row(
     params: &Params,
     qm: &[f64; 3],
@@ -92,12 +112,13 @@ pub fn tip_gradient_row(
 ) -> Result<TipGradient, KinematicsError> {
     let RodGeometry { tip, r, adj: c, det } = rod_geometry(params, qm)?;
     let gv = g_of(&tip);
+    let inv_det = 1.0 / det;
     let mut d_rod = [0.0; 3];
     let mut d_q = [0.0; 3];
     for i in 0..3 {
-        let w = gv.dot(&c[i]) / det;
+        let w = gv.dot(&c[i]) * inv_det;
         d_rod[i] = w * params.rod[i];
-        d_q[i] = w * r[i].dot(&carriage_point(i, 1.0));
+        d_q[i] = w * (r[i].x * AXES[i][0] + r[i].y * AXES[i][1]);
     }
     Ok(TipGradient {
         tip,

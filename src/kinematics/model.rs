@@ -45,34 +45,55 @@ pub fn inverse(params: &Params, tip: &Vector3<f64>) -> Result<[f64; 3], Kinemati
 /// - `2√3·D·x = (q2−q1)(q0² + 2q0q1 + 2q0q2 + q1q2) − (q2−q1)·l0² + (2q0+q2)·l1² − (2q0+q1)·l2²`
 /// - `2·D·y = (q1+q2)(q0² − q1q2) − (q1+q2)·l0² + q2·l1² + q1·l2²`
 /// - `z = sqrt(l0² − x² − (y − q0)²) − l_p` (upper root: effector above the base).
+///
+/// Evaluated as `z = sqrt((2D)²·l0² − X²/3 − (Y − 2D·q0)²) / |2D| − l_p`, with `X = 2√3·D·x`
+/// and `Y = 2D·y` the numerators above: the square root does not wait for the division, which
+/// halves the latency of the critical path (the same value to rounding).
+#[inline]
 pub fn forward_virtual(params: &Params, q: &[f64; 3]) -> Result<Vector3<f64>, KinematicsError> {
     let [q0, q1, q2] = *q;
-    if !(q0.is_finite() && q1.is_finite() && q2.is_finite()) {
-        return Err(KinematicsError::NonFinite);
-    }
     let [l0, l1, l2] = params.rod;
     let (l0s, l1s, l2s) = (l0 * l0, l1 * l1, l2 * l2);
-    let d = q0 * q1 + q1 * q2 + q2 * q0;
-    // Relative to the scale of the carriages; below this the closed form loses all digits.
-    let scale = q0 * q0 + q1 * q1 + q2 * q2;
-    if d.abs() <= 1e-12 * scale.max(f64::MIN_POSITIVE) || d == 0.0 {
-        return Err(KinematicsError::IllPosed { d });
+    let (s, t, p) = (q1 + q2, q2 - q1, q1 * q2);
+    let q0s = q0 * s;
+    let d = q0s + p;
+    // Relative to the size of the terms of D; below this the closed form loses all digits.
+    // Written so that a NaN (non-finite input) also takes the error path.
+    let well_posed = d.abs() > 1e-12 * (q0s.abs() + p.abs());
+    if !well_posed {
+        return Err(if q.iter().all(|v| v.is_finite()) {
+            KinematicsError::IllPosed { d }
+        } else {
+            KinematicsError::NonFinite
+        });
     }
-    // One division for both coordinates; the constant is 1/√3.
-    let inv_2d = 0.5 / d;
-    let x = ((q2 - q1) * (q0 * q0 + 2.0 * q0 * q1 + 2.0 * q0 * q2 + q1 * q2) - (q2 - q1) * l0s
-        + (2.0 * q0 + q2) * l1s
-        - (2.0 * q0 + q1) * l2s)
-        * (inv_2d * 0.577_350_269_189_625_8);
-    let y = ((q1 + q2) * (q0 * q0 - q1 * q2) - (q1 + q2) * l0s + q2 * l1s + q1 * l2s) * inv_2d;
-    let radicand = l0s - x * x - (y - q0) * (y - q0);
-    if radicand < 0.0 {
-        return Err(KinematicsError::NoAssembly { q0, q1, q2, radicand });
+    let two_d = d + d;
+    let inv_2d = 1.0 / two_d;
+    // X = t·(q0² − l0² + 2q0·s + p) + 2q0·(l1² − l2²) + q2·l1² − q1·l2²,
+    // Y = s·(q0² − l0² − p) + q2·l1² + q1·l2², with s = q1 + q2, t = q2 − q1, p = q1·q2.
+    let a = q0 * q0 - l0s;
+    let (b, c) = (q2 * l1s, q1 * l2s);
+    let xn = t * (a + (q0s + q0s) + p) + (q0 + q0) * (l1s - l2s) + (b - c);
+    let yn = s * (a - p) + (b + c);
+    let yq = yn - two_d * q0;
+    let scaled = two_d * two_d * l0s - xn * xn * (1.0 / 3.0) - yq * yq;
+    let assembles = scaled >= 0.0;
+    if !assembles {
+        let radicand = scaled * inv_2d * inv_2d;
+        return Err(if radicand.is_finite() && params.is_valid() {
+            KinematicsError::NoAssembly { q0, q1, q2, radicand }
+        } else {
+            KinematicsError::NonFinite
+        });
     }
-    Ok(Vector3::new(x, y, radicand.sqrt() - params.probe))
+    // The constant is 1/√3.
+    let x = xn * (inv_2d * 0.577_350_269_189_625_8);
+    let y = yn * inv_2d;
+    Ok(Vector3::new(x, y, scaled.sqrt() * inv_2d.abs() - params.probe))
 }
 
 /// Forward kinematics from encoder-derived carriage positions `q^m` (m): adds `Δq` first.
+#[inline]
 pub fn forward(params: &Params, qm: &[f64; 3]) -> Result<Vector3<f64>, KinematicsError> {
     forward_virtual(
         params,
