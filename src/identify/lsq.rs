@@ -5,7 +5,9 @@
 //! Written out rather than taken from nalgebra's `QR` because it runs in every iteration on
 //! small tall matrices (36×9 in the paper's Table 3), where the generic code's bookkeeping and
 //! allocations dominated; nalgebra's SVD is still used on the n×n factor. The kernels sum in
-//! four interleaved partial sums, a fixed order: results are the same on every run.
+//! four interleaved partial sums, a fixed order: results are the same on every run. On x86-64
+//! CPUs with AVX2 the Householder kernel runs as a 4-wide build of the same code (no FMA, so
+//! the same bits; tested), chosen at run time: the one `unsafe` call of the crate.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -53,60 +55,41 @@ impl Factor {
     /// Factor `a` (m×n) with right-hand side `b` (m).
     #[must_use]
     pub fn new(a: &DMatrix<f64>, b: &DVector<f64>) -> Self {
+        Self::with_workspace(a, b, &mut Vec::new())
+    }
+
+    /// [`Factor::new`] with a reusable working copy of `a` (its contents on entry do not
+    /// matter): the Gauss-Newton loop factors a matrix of the same size every iteration.
+    #[must_use]
+    pub fn with_workspace(a: &DMatrix<f64>, b: &DVector<f64>, w: &mut Vec<f64>) -> Self {
         let (m, n) = a.shape();
         let rows = m.max(n);
         // Column-major working copy, padded with zero rows when wide.
-        let (mut w, mut rhs) = if m >= n {
-            (a.as_slice().to_vec(), b.as_slice().to_vec())
+        w.clear();
+        let mut rhs = vec![0.0; rows];
+        rhs[..m].copy_from_slice(b.as_slice());
+        if m >= n {
+            w.extend_from_slice(a.as_slice());
         } else {
-            let mut w = vec![0.0; rows * n];
+            w.resize(rows * n, 0.0);
             for c in 0..n {
                 w[c * rows..c * rows + m].copy_from_slice(a.column(c).as_slice());
             }
-            let mut rhs = vec![0.0; rows];
-            rhs[..m].copy_from_slice(b.as_slice());
-            (w, rhs)
-        };
+        }
         let mut diag = vec![0.0; n];
-        for k in 0..n {
-            let (done, rest) = w.split_at_mut((k + 1) * rows);
-            let v = &mut done[k * rows + k..];
-            let norm2 = dot(v, v);
-            if norm2 == 0.0 {
-                continue;
+        householder(w, &mut rhs, rows, &mut diag);
+        let r = DMatrix::from_fn(n, n, |i, j| {
+            if i < j {
+                w[j * rows + i]
+            } else if i == j {
+                diag[j]
+            } else {
+                0.0
             }
-            let norm = norm2.sqrt();
-            // Reflect x onto alpha·e1 with alpha of the opposite sign to x0 (no cancellation):
-            // v = x − alpha·e1, ‖v‖² = 2‖x‖(‖x‖ + |x0|).
-            let alpha = if v[0] > 0.0 { -norm } else { norm };
-            let vn2 = 2.0 * norm * (norm + v[0].abs());
-            v[0] -= alpha;
-            diag[k] = alpha;
-            let beta = 2.0 / vn2;
-            for j in k + 1..n {
-                let c = &mut rest[(j - k - 1) * rows + k..(j - k) * rows];
-                axpy(-beta * dot(v, c), v, c);
-            }
-            let c = &mut rhs[k..];
-            axpy(-beta * dot(v, c), v, c);
-        }
-        // Compact R (the top n×n, stride `rows`) to stride n in place: every element moves to
-        // an index no greater than its own, in increasing order, so none is overwritten early.
-        for j in 0..n {
-            for i in 0..n {
-                w[j * n + i] = if i < j {
-                    w[j * rows + i]
-                } else if i == j {
-                    diag[j]
-                } else {
-                    0.0
-                };
-            }
-        }
-        w.truncate(n * n);
+        });
         rhs.truncate(n);
         Self {
-            r: DMatrix::from_vec(n, n, w),
+            r,
             qtb: DVector::from_vec(rhs),
         }
     }
@@ -115,8 +98,9 @@ impl Factor {
     /// (and back-substitution is safe).
     #[must_use]
     pub fn well_conditioned(&self, rtol: f64) -> bool {
-        let dmax = self.r.diagonal().amax();
-        dmax > 0.0 && self.r.diagonal().iter().all(|d| d.abs() > rtol * dmax)
+        let n = self.r.ncols();
+        let dmax = (0..n).map(|i| self.r[(i, i)].abs()).fold(0.0, f64::max);
+        dmax > 0.0 && (0..n).all(|i| self.r[(i, i)].abs() > rtol * dmax)
     }
 
     /// The least-squares solution of `A·x ≈ b` (the pseudo-inverse step `x = A# b`):
@@ -124,11 +108,12 @@ impl Factor {
     /// singular values below `rtol·σ_max` treated as zero (the minimum-norm solution).
     #[must_use]
     pub fn solve(&self, rtol: f64) -> DVector<f64> {
-        if self.well_conditioned(rtol)
-            && let Some(x) = self.r.solve_upper_triangular(&self.qtb)
-            && x.iter().all(|v| v.is_finite())
-        {
-            return x;
+        if self.well_conditioned(rtol) {
+            let mut x = self.qtb.clone();
+            back_substitute(&self.r, x.as_mut_slice());
+            if x.iter().all(|v| v.is_finite()) {
+                return x;
+            }
         }
         pinv_solve_svd(&self.r, &self.qtb, rtol)
     }
@@ -161,6 +146,69 @@ impl Factor {
         });
         let b = DVector::from_fn(2 * n, |i, _| if i < n { self.qtb[i] } else { 0.0 });
         Factor::new(&a, &b).solve(rtol)
+    }
+}
+
+/// Solve `R·x = b` in place (`b` becomes x), with R the leading `b.len()`-square block of the
+/// upper-triangular, column-major `r`, column by column (contiguous in storage). A zero
+/// diagonal gives non-finite entries, for the caller to check.
+pub(crate) fn back_substitute(r: &DMatrix<f64>, b: &mut [f64]) {
+    let stride = r.nrows();
+    let data = r.as_slice();
+    for j in (0..b.len()).rev() {
+        let col = &data[j * stride..j * stride + j + 1];
+        let xj = b[j] / col[j];
+        b[j] = xj;
+        axpy(-xj, &col[..j], &mut b[..j]);
+    }
+}
+
+/// Householder triangularisation in place of the column-major `w` (`rows` per column) and of
+/// `rhs`: afterwards the strict upper triangle of w's top n rows is R's, `diag` holds R's
+/// diagonal and the top n entries of `rhs` are Qᵀb.
+fn householder(w: &mut [f64], rhs: &mut [f64], rows: usize, diag: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above), the only requirement of the
+        // target-feature function.
+        unsafe { householder_avx2(w, rhs, rows, diag) };
+        return;
+    }
+    householder_body(w, rhs, rows, diag);
+}
+
+/// [`householder_body`] compiled for AVX2: 4-wide instead of 2-wide packed arithmetic. The same
+/// operations in the same order (no FMA contraction), so the same bits as the baseline.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn householder_avx2(w: &mut [f64], rhs: &mut [f64], rows: usize, diag: &mut [f64]) {
+    householder_body(w, rhs, rows, diag);
+}
+
+#[inline(always)]
+fn householder_body(w: &mut [f64], rhs: &mut [f64], rows: usize, diag: &mut [f64]) {
+    let n = diag.len();
+    for k in 0..n {
+        let (done, rest) = w.split_at_mut((k + 1) * rows);
+        let v = &mut done[k * rows + k..];
+        let norm2 = dot(v, v);
+        if norm2 == 0.0 {
+            continue;
+        }
+        let norm = norm2.sqrt();
+        // Reflect x onto alpha·e1 with alpha of the opposite sign to x0 (no cancellation):
+        // v = x − alpha·e1, ‖v‖² = 2‖x‖(‖x‖ + |x0|).
+        let alpha = if v[0] > 0.0 { -norm } else { norm };
+        let vn2 = 2.0 * norm * (norm + v[0].abs());
+        v[0] -= alpha;
+        diag[k] = alpha;
+        let beta = 2.0 / vn2;
+        for c in rest.chunks_exact_mut(rows) {
+            let c = &mut c[k..];
+            axpy(-beta * dot(v, c), v, c);
+        }
+        let c = &mut rhs[k..];
+        axpy(-beta * dot(v, c), v, c);
     }
 }
 
@@ -256,6 +304,37 @@ mod tests {
             let b: Vec<f64> = (0..n).map(|i| 0.5 * i as f64 - 2.0).collect();
             let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
             assert_eq!(dot(&a, &b), naive, "n = {n}");
+        }
+    }
+    type Kernel = dyn Fn(&mut [f64], &mut [f64], usize, &mut [f64]);
+
+    #[test]
+    fn householder_is_bit_identical_on_every_code_path() {
+        // The AVX2 build of the kernel must give the same bits as the baseline (determinism
+        // across machines), on shapes that exercise every remainder of the 4-wide loops.
+        for (m, n) in [(36, 9), (13, 5), (7, 7), (146, 18), (3, 2)] {
+            let a: Vec<f64> = (0..m * n)
+                .map(|i| ((i * 7919 + 13) % 101) as f64 / 50.0 - 1.0 + 1e-3 * (i as f64).sin())
+                .collect();
+            let b: Vec<f64> = (0..m).map(|i| (i as f64 * 0.7).cos()).collect();
+            let run = |kernel: &Kernel| {
+                let (mut w, mut rhs, mut diag) = (a.clone(), b.clone(), vec![0.0; n]);
+                kernel(&mut w, &mut rhs, m, &mut diag);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                (bits(&w), bits(&rhs), bits(&diag))
+            };
+            let baseline = run(&|w, r, rows, d| householder_body(w, r, rows, d));
+            assert_eq!(
+                run(&|w, r, rows, d| householder(w, r, rows, d)),
+                baseline,
+                "{m}×{n}"
+            );
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: AVX2 is available (checked just above).
+                let avx2 = run(&|w, r, rows, d| unsafe { householder_avx2(w, r, rows, d) });
+                assert_eq!(avx2, baseline, "{m}×{n}");
+            }
         }
     }
 }

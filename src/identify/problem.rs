@@ -126,9 +126,21 @@ impl Problem {
         f: &mut DVector<f64>,
         jac: &mut DMatrix<f64>,
     ) -> Result<(), KinematicsError> {
+        self.linearize_with(model, f, jac, &mut Vec::new())
+    }
+
+    /// [`Problem::linearize_into`] with a reusable scratch buffer for the derivative rows (its
+    /// contents on entry do not matter).
+    pub(crate) fn linearize_with(
+        &self,
+        model: &Model,
+        f: &mut DVector<f64>,
+        jac: &mut DMatrix<f64>,
+        rows: &mut Vec<[f64; 10]>,
+    ) -> Result<(), KinematicsError> {
         let m = self.touches.len();
         // One derivative row per touch: [∂/∂l_i, ∂/∂Δq_i, ∂/∂c_k (x, y, z), −2R].
-        let mut rows = Vec::with_capacity(self.touches.len());
+        rows.clear();
         for (fj, t) in f.as_mut_slice().iter_mut().zip(&self.touches) {
             let k = t.sphere;
             let c = model.centers[k];
@@ -164,9 +176,12 @@ impl Problem {
             };
             let out = &mut jac.as_mut_slice()[col * m..(col + 1) * m];
             match sphere {
-                None => out.iter_mut().zip(&rows).for_each(|(v, row)| *v = row[slot]),
+                None => out
+                    .iter_mut()
+                    .zip(rows.iter())
+                    .for_each(|(v, row)| *v = row[slot]),
                 Some(s) => {
-                    for ((v, row), t) in out.iter_mut().zip(&rows).zip(&self.touches) {
+                    for ((v, row), t) in out.iter_mut().zip(rows.iter()).zip(&self.touches) {
                         *v = if t.sphere == s { row[slot] } else { 0.0 };
                     }
                 }

@@ -222,7 +222,10 @@ pub fn solve(
     let mut model = problem.model(&theta);
     let mut f = DVector::zeros(m);
     let mut jac = DMatrix::zeros(m, n);
-    if let Err(e) = problem.linearize_into(&model, &mut f, &mut jac) {
+    // Reused scratch: the derivative rows of a linearisation and the working copy of a QR.
+    let mut rows = Vec::with_capacity(m);
+    let mut work = Vec::with_capacity(m * n);
+    if let Err(e) = problem.linearize_with(&model, &mut f, &mut jac, &mut rows) {
         let reason = TerminationReason::ModelFailure {
             message: e.to_string(),
         };
@@ -248,7 +251,7 @@ pub fn solve(
         if iterations >= settings.max_iterations {
             break TerminationReason::MaxIterations;
         }
-        let fac = factor.insert(Factor::new(&jac, &f));
+        let fac = factor.insert(Factor::with_workspace(&jac, &f, &mut work));
         // ‖J‖_F = ‖R‖_F and Jᵀf = RᵀQᵀf.
         if fac.at_b().norm() <= settings.gradient_tolerance * fac.r.norm() * f.norm() {
             break TerminationReason::GradientTolerance;
@@ -265,7 +268,7 @@ pub fn solve(
         let t = &theta + &gn;
         problem.update_model(&mut trial, &t);
         if problem
-            .linearize_into(&trial, &mut trial_f, &mut trial_jac)
+            .linearize_with(&trial, &mut trial_f, &mut trial_jac, &mut rows)
             .is_ok()
         {
             let c = trial_f.norm_squared();
@@ -303,7 +306,7 @@ pub fn solve(
             }
             if accepted.is_some()
                 && problem
-                    .linearize_into(&trial, &mut trial_f, &mut trial_jac)
+                    .linearize_with(&trial, &mut trial_f, &mut trial_jac, &mut rows)
                     .is_err()
             {
                 break TerminationReason::NoDescent;

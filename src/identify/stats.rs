@@ -1,7 +1,7 @@
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-use super::lsq::Factor;
+use super::lsq::{Factor, back_substitute};
 use super::{Model, Problem, Unknown};
 
 /// What the data can tell about the unknowns, at the estimate.
@@ -35,6 +35,20 @@ fn inv_normal(vt: &DMatrix<f64>, s: &DVector<f64>) -> DMatrix<f64> {
         scaled.column_mut(c).scale_mut(1.0 / sc);
     }
     &scaled * scaled.transpose()
+}
+
+/// `(RᵀR)⁻¹ = R⁻¹R⁻ᵀ` for a non-singular upper-triangular n×n R: with the square J = QR,
+/// this is `(JᵀJ)⁻¹`. R⁻¹ column by column by back-substitution (it is upper triangular too).
+fn inverse_normal(r: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = r.ncols();
+    let mut r_inv = DMatrix::identity(n, n);
+    for (j, col) in r_inv.as_mut_slice().chunks_exact_mut(n).enumerate() {
+        back_substitute(r, &mut col[..=j]);
+    }
+    // (R⁻¹R⁻ᵀ)_ab = Σ_k (R⁻¹)_ak (R⁻¹)_bk over k ≥ max(a, b).
+    DMatrix::from_fn(n, n, |a, b| {
+        (a.max(b)..n).map(|k| r_inv[(a, k)] * r_inv[(b, k)]).sum()
+    })
 }
 
 fn correlation(cov: &DMatrix<f64>) -> Vec<Vec<f64>> {
@@ -105,12 +119,8 @@ impl Statistics {
         }
         let dof = m as isize - n as isize;
         let sigma_hat = (dof > 0).then(|| (ssr / dof as f64).sqrt());
-        // (JᵀJ)⁻¹ = (RᵀR)⁻¹ = R⁻¹R⁻ᵀ, R⁻¹ by back-substitution (R is non-singular here).
-        let r_inv = identifiable
-            .then(|| r.solve_upper_triangular(&DMatrix::identity(n, n)))
-            .flatten();
-        let (std_uncertainty, correlation) = if let Some(r_inv) = r_inv {
-            let inv = &r_inv * r_inv.transpose();
+        let (std_uncertainty, correlation) = if identifiable {
+            let inv = inverse_normal(r);
             let std = sigma_hat.map(|sh| (0..n).map(|i| sh * inv[(i, i)].sqrt()).collect());
             (std, Some(correlation(&inv)))
         } else {

@@ -53,19 +53,27 @@ fn rod_geometry(params: &Params, qm: &[f64; 3]) -> Result<RodGeometry, Kinematic
     ];
     let r = rho.map(|p| Vector3::new(p[0], p[1], h));
     let det = r[0].dot(&adj[0]);
-    // |r_i| = l_i at an assembled pose: |det| is compared with l0·l1·l2, squared (no square
-    // root on the hot path) and written so that a NaN also fails.
+    check_regular(params, det)?;
+    Ok(RodGeometry { tip, r, adj, det })
+}
+
+/// A (rows `r_iᵀ`) must not be singular (rods coplanar). `|r_i| = l_i` at an assembled pose,
+/// so `|det A|` is compared with `l0·l1·l2`, squared (no square root on the hot path) and
+/// written so that a NaN also fails.
+#[inline(always)]
+fn check_regular(params: &Params, det: f64) -> Result<(), KinematicsError> {
     let [l0, l1, l2] = params.rod;
     let scale = l0 * l1 * l2;
     let regular = det * det > 1e-24 * scale * scale;
-    if !regular {
-        return Err(KinematicsError::Singular {
+    if regular {
+        Ok(())
+    } else {
+        Err(KinematicsError::Singular {
             what: "det of unit rod-direction matrix",
             value: det / scale,
             limit: 1e-12,
-        });
+        })
     }
-    Ok(RodGeometry { tip, r, adj, det })
 }
 
 /// The tip and all its parameter derivatives at encoder reading `qm` (m).
@@ -103,29 +111,41 @@ pub struct TipGradient {
 /// The derivatives of `g·tip` with respect to the parameters at encoder reading `qm` (m),
 /// where `g = g_of(tip)`. The same implicit differentiation as [`param_jacobian`], but one row
 /// instead of two 3×3 blocks: `gᵀA⁻¹` by the adjugate, then scaled per rod (the identification's
-/// hot path).
+/// hot path, written out in scalars).
+///
+/// Every rod ends at the virtual vertex P, at height h over the carriages' plane, so
+/// `r_i = (ρ_i, h)` with ρ_i horizontal; then `det A = h·(ρ1 − ρ0)×(ρ2 − ρ0)` and the adjugate
+/// column `r_j × r_k = (h(ρ_j,y − ρ_k,y), h(ρ_k,x − ρ_j,x), ρ_j × ρ_k)`.
 #[inline]
 pub fn tip_gradient_row(
     params: &Params,
     qm: &[f64; 3],
     g_of: impl Fn(&Vector3<f64>) -> Vector3<f64>,
 ) -> Result<TipGradient, KinematicsError> {
-    let RodGeometry { tip, r, adj: c, det } = rod_geometry(params, qm)?;
-    let gv = g_of(&tip);
+    let tip = forward(params, qm)?;
+    let h = tip.z + params.probe;
+    let mut rx = [0.0; 3];
+    let mut ry = [0.0; 3];
+    for i in 0..3 {
+        let q = qm[i] + params.dq[i];
+        rx[i] = tip.x - q * AXES[i][0];
+        ry[i] = tip.y - q * AXES[i][1];
+    }
+    let det = h * ((rx[1] - rx[0]) * (ry[2] - ry[0]) - (ry[1] - ry[0]) * (rx[2] - rx[0]));
+    check_regular(params, det)?;
+    let g = g_of(&tip);
     let inv_det = 1.0 / det;
     let mut d_rod = [0.0; 3];
     let mut d_q = [0.0; 3];
     for i in 0..3 {
-        let w = gv.dot(&c[i]) * inv_det;
+        let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+        let g_adj =
+            h * (g.x * (ry[j] - ry[k]) + g.y * (rx[k] - rx[j])) + g.z * (rx[j] * ry[k] - ry[j] * rx[k]);
+        let w = g_adj * inv_det;
         d_rod[i] = w * params.rod[i];
-        d_q[i] = w * (r[i].x * AXES[i][0] + r[i].y * AXES[i][1]);
+        d_q[i] = w * (rx[i] * AXES[i][0] + ry[i] * AXES[i][1]);
     }
-    Ok(TipGradient {
-        tip,
-        g: gv,
-        d_rod,
-        d_q,
-    })
+    Ok(TipGradient { tip, g, d_rod, d_q })
 }
 
 /// ∂tip/∂q^m (m/m) at encoder reading `qm` (m): the joint Jacobian of the PCMM.
