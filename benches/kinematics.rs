@@ -1,14 +1,16 @@
 //! Speed of the kinematic core and of one identification (criterion).
 //!
 //! `cargo bench --bench kinematics`. Targets on the 2-core CI machine: FK ≤ 10 ns,
-//! identification of 9 unknowns from 36 touches ≤ 50 µs.
+//! identification of 9 unknowns from 36 touches ≤ 50 µs. FK is measured one call at a time
+//! (`fk`) and as the batch the identification and the verification use (`fk_many`, whose
+//! per-pose time is the reported time divided by 1000; criterion also prints it as a rate).
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Vector3;
 use pcmm::identify::{Problem, SolverSettings, solve};
-use pcmm::kinematics::{Params, forward, inverse, param_jacobian};
+use pcmm::kinematics::{Params, forward, forward_many, inverse, param_jacobian};
 use pcmm::scenario::{Case, Scenario, parse_scenario};
 use pcmm::simulate::{rng_for, simulate_touches};
 
@@ -47,6 +49,26 @@ fn bench(c: &mut Criterion) {
     let tip = Vector3::new(0.03, -0.04, 0.18);
     let q = inverse(&p, &tip).unwrap();
     c.bench_function("fk", |b| b.iter(|| forward(black_box(&p), black_box(&q))));
+    // 1000 poses over the verification volume (DESIGN §1: radius 100 mm, z 100-200 mm).
+    let qs: Vec<[f64; 3]> = (0..1000)
+        .map(|i| {
+            let t = f64::from(i);
+            let r = 0.1 * (0.5 + 0.5 * (0.61 * t).sin()).sqrt();
+            let tip = Vector3::new(
+                r * (0.37 * t).cos(),
+                r * (0.37 * t).sin(),
+                0.15 + 0.05 * (0.13 * t).sin(),
+            );
+            inverse(&p, &tip).unwrap()
+        })
+        .collect();
+    let mut tips = vec![Vector3::zeros(); qs.len()];
+    let mut group = c.benchmark_group("fk_many");
+    group.throughput(Throughput::Elements(qs.len() as u64));
+    group.bench_function("1000_poses", |b| {
+        b.iter(|| forward_many(black_box(&p), black_box(&qs), &mut tips))
+    });
+    group.finish();
     c.bench_function("ik", |b| b.iter(|| inverse(black_box(&p), black_box(&tip))));
     c.bench_function("fk_with_param_jacobian", |b| {
         b.iter(|| param_jacobian(black_box(&p), black_box(&q)))

@@ -2,7 +2,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::Unknown;
-use crate::kinematics::{KinematicsError, Params, forward, param_jacobian, tip_gradient_row};
+use crate::kinematics::{KinematicsError, Params, forward_many, param_jacobian, tip_gradient_row_at};
 
 /// One touch of the probe on a sphere artifact, from any source (analytic simulation, the
 /// physics twin, a real machine's CSV).
@@ -56,6 +56,15 @@ impl Model {
     }
 }
 
+/// Reusable working space of [`Problem::linearize_with`] and [`Problem::residuals_with`]: the
+/// Gauss-Newton loop evaluates the same problem many times. Contents on entry do not matter.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Scratch {
+    qm: Vec<[f64; 3]>,
+    tips: Vec<Vector3<f64>>,
+    rows: Vec<[f64; 10]>,
+}
+
 /// An identification problem: the touches, the unknowns and the known (or starting) values of
 /// every parameter. Holds no solver state.
 #[derive(Debug, Clone)]
@@ -103,12 +112,37 @@ impl Problem {
 
     /// [`Problem::residuals`] into `f` (length: the number of touches).
     pub fn residuals_into(&self, model: &Model, f: &mut DVector<f64>) -> Result<(), KinematicsError> {
-        for (fj, t) in f.as_mut_slice().iter_mut().zip(&self.touches) {
-            let x = forward(&model.params, &t.q)?;
+        self.residuals_with(model, f, &mut Scratch::default())
+    }
+
+    /// [`Problem::residuals_into`] with reusable scratch space.
+    pub(crate) fn residuals_with(
+        &self,
+        model: &Model,
+        f: &mut DVector<f64>,
+        scratch: &mut Scratch,
+    ) -> Result<(), KinematicsError> {
+        self.tips(model, scratch)?;
+        for ((fj, t), x) in f.as_mut_slice().iter_mut().zip(&self.touches).zip(&scratch.tips) {
             let r = model.radii[t.sphere];
             *fj = (x - model.centers[t.sphere]).norm_squared() - r * r;
         }
         Ok(())
+    }
+
+    /// The tip of every touch into `scratch.tips`, by the batched forward kinematics; the
+    /// first touch without one is the error.
+    fn tips(&self, model: &Model, scratch: &mut Scratch) -> Result<(), KinematicsError> {
+        scratch.qm.clear();
+        scratch.qm.extend(self.touches.iter().map(|t| t.q));
+        scratch.tips.resize(self.touches.len(), Vector3::zeros());
+        match forward_many(&model.params, &scratch.qm, &mut scratch.tips)
+            .into_iter()
+            .next()
+        {
+            Some((_, e)) => Err(e),
+            None => Ok(()),
+        }
     }
 
     /// Residuals and the analytic Jacobian `∂f/∂θ` (eq. 9; rows touches, columns unknowns; m).
@@ -126,26 +160,27 @@ impl Problem {
         f: &mut DVector<f64>,
         jac: &mut DMatrix<f64>,
     ) -> Result<(), KinematicsError> {
-        self.linearize_with(model, f, jac, &mut Vec::new())
+        self.linearize_with(model, f, jac, &mut Scratch::default())
     }
 
-    /// [`Problem::linearize_into`] with a reusable scratch buffer for the derivative rows (its
-    /// contents on entry do not matter).
+    /// [`Problem::linearize_into`] with reusable scratch space.
     pub(crate) fn linearize_with(
         &self,
         model: &Model,
         f: &mut DVector<f64>,
         jac: &mut DMatrix<f64>,
-        rows: &mut Vec<[f64; 10]>,
+        scratch: &mut Scratch,
     ) -> Result<(), KinematicsError> {
         let m = self.touches.len();
+        self.tips(model, scratch)?;
         // One derivative row per touch: [∂/∂l_i, ∂/∂Δq_i, ∂/∂c_k (x, y, z), −2R].
+        let rows = &mut scratch.rows;
         rows.clear();
-        for (fj, t) in f.as_mut_slice().iter_mut().zip(&self.touches) {
+        for ((fj, t), &tip) in f.as_mut_slice().iter_mut().zip(&self.touches).zip(&scratch.tips) {
             let k = t.sphere;
             let c = model.centers[k];
             // f = ‖x − c‖² − R²: ∂f/∂x = 2(x − c), so one gradient row of the tip suffices.
-            let row = tip_gradient_row(&model.params, &t.q, |x| 2.0 * (x - c))?;
+            let row = tip_gradient_row_at(&model.params, &t.q, tip, 2.0 * (tip - c))?;
             let r = model.radii[k];
             *fj = (row.tip - c).norm_squared() - r * r;
             let (g, d_rod, d_q) = (row.g, row.d_rod, row.d_q);

@@ -2,6 +2,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use super::lsq::Factor;
+use super::problem::Scratch;
 use super::stats::Statistics;
 use super::{Model, Problem, Unknown};
 
@@ -222,10 +223,10 @@ pub fn solve(
     let mut model = problem.model(&theta);
     let mut f = DVector::zeros(m);
     let mut jac = DMatrix::zeros(m, n);
-    // Reused scratch: the derivative rows of a linearisation and the working copy of a QR.
-    let mut rows = Vec::with_capacity(m);
+    // Reused scratch: of the linearisations and the working copy of a QR.
+    let mut scratch = Scratch::default();
     let mut work = Vec::with_capacity(m * n);
-    if let Err(e) = problem.linearize_with(&model, &mut f, &mut jac, &mut rows) {
+    if let Err(e) = problem.linearize_with(&model, &mut f, &mut jac, &mut scratch) {
         let reason = TerminationReason::ModelFailure {
             message: e.to_string(),
         };
@@ -268,7 +269,7 @@ pub fn solve(
         let t = &theta + &gn;
         problem.update_model(&mut trial, &t);
         if problem
-            .linearize_with(&trial, &mut trial_f, &mut trial_jac, &mut rows)
+            .linearize_with(&trial, &mut trial_f, &mut trial_jac, &mut scratch)
             .is_ok()
         {
             let c = trial_f.norm_squared();
@@ -295,7 +296,7 @@ pub fn solve(
                 let delta = -fac.solve_damped(&damping, settings.rank_tolerance);
                 let t = &theta + &delta;
                 problem.update_model(&mut trial, &t);
-                if problem.residuals_into(&trial, &mut trial_f).is_ok() {
+                if problem.residuals_with(&trial, &mut trial_f, &mut scratch).is_ok() {
                     let c = trial_f.norm_squared();
                     if c.is_finite() && c < cost {
                         accepted = Some((t, delta, StepKind::LevenbergMarquardt { lambda }));
@@ -306,7 +307,7 @@ pub fn solve(
             }
             if accepted.is_some()
                 && problem
-                    .linearize_with(&trial, &mut trial_f, &mut trial_jac, &mut rows)
+                    .linearize_with(&trial, &mut trial_f, &mut trial_jac, &mut scratch)
                     .is_err()
             {
                 break TerminationReason::NoDescent;

@@ -123,6 +123,18 @@ pub fn tip_gradient_row(
     g_of: impl Fn(&Vector3<f64>) -> Vector3<f64>,
 ) -> Result<TipGradient, KinematicsError> {
     let tip = forward(params, qm)?;
+    tip_gradient_row_at(params, qm, tip, g_of(&tip))
+}
+
+/// [`tip_gradient_row`] when the tip of `qm` is already known (from [`super::forward_many`]),
+/// with `g` the vector at that tip.
+#[inline]
+pub fn tip_gradient_row_at(
+    params: &Params,
+    qm: &[f64; 3],
+    tip: Vector3<f64>,
+    g: Vector3<f64>,
+) -> Result<TipGradient, KinematicsError> {
     let h = tip.z + params.probe;
     let mut rx = [0.0; 3];
     let mut ry = [0.0; 3];
@@ -133,7 +145,6 @@ pub fn tip_gradient_row(
     }
     let det = h * ((rx[1] - rx[0]) * (ry[2] - ry[0]) - (ry[1] - ry[0]) * (rx[2] - rx[0]));
     check_regular(params, det)?;
-    let g = g_of(&tip);
     let inv_det = 1.0 / det;
     let mut d_rod = [0.0; 3];
     let mut d_q = [0.0; 3];

@@ -19,7 +19,9 @@ mod params;
 mod singularity;
 
 pub use error::KinematicsError;
-pub use jacobian::{ParamJacobian, TipGradient, joint_jacobian, param_jacobian, tip_gradient_row};
-pub use model::{forward, forward_virtual, inverse, inverse_virtual};
+pub use jacobian::{
+    ParamJacobian, TipGradient, joint_jacobian, param_jacobian, tip_gradient_row, tip_gradient_row_at,
+};
+pub use model::{forward, forward_many, forward_virtual, inverse, inverse_virtual};
 pub use params::{AXES, Params, Stroke};
 pub use singularity::{SingularityLimits, SingularityMeasures, singularity_measures};

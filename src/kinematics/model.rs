@@ -46,59 +46,152 @@ pub fn inverse(params: &Params, tip: &Vector3<f64>) -> Result<[f64; 3], Kinemati
 /// - `2·D·y = (q1+q2)(q0² − q1q2) − (q1+q2)·l0² + q2·l1² + q1·l2²`
 /// - `z = sqrt(l0² − x² − (y − q0)²) − l_p` (upper root: effector above the base).
 ///
-/// Evaluated as `z = sqrt((2D)²·l0² − X²/3 − (Y − 2D·q0)²) / |2D| − l_p`, with `X = 2√3·D·x`
-/// and `Y = 2D·y` the numerators above: the square root does not wait for the division, which
-/// halves the latency of the critical path (the same value to rounding).
-#[inline]
+/// See [`forward_core`] for how it is evaluated.
+#[inline(always)]
 pub fn forward_virtual(params: &Params, q: &[f64; 3]) -> Result<Vector3<f64>, KinematicsError> {
-    let [q0, q1, q2] = *q;
-    let [l0, l1, l2] = params.rod;
-    let (l0s, l1s, l2s) = (l0 * l0, l1 * l1, l2 * l2);
-    let (s, t, p) = (q1 + q2, q2 - q1, q1 * q2);
-    let q0s = q0 * s;
-    let d = q0s + p;
-    // Relative to the size of the terms of D; below this the closed form loses all digits.
-    // Written so that a NaN (non-finite input) also takes the error path.
-    let well_posed = d.abs() > 1e-12 * (q0s.abs() + p.abs());
-    if !well_posed {
-        return Err(if q.iter().all(|v| v.is_finite()) {
-            KinematicsError::IllPosed { d }
-        } else {
-            KinematicsError::NonFinite
-        });
+    let (tip, ok) = forward_core(params, *q);
+    if ok {
+        Ok(tip)
+    } else {
+        Err(forward_error(params, *q))
     }
-    let two_d = d + d;
-    let inv_2d = 1.0 / two_d;
-    // X = t·(q0² − l0² + 2q0·s + p) + 2q0·(l1² − l2²) + q2·l1² − q1·l2²,
-    // Y = s·(q0² − l0² − p) + q2·l1² + q1·l2², with s = q1 + q2, t = q2 − q1, p = q1·q2.
-    let a = q0 * q0 - l0s;
-    let (b, c) = (q2 * l1s, q1 * l2s);
-    let xn = t * (a + (q0s + q0s) + p) + (q0 + q0) * (l1s - l2s) + (b - c);
-    let yn = s * (a - p) + (b + c);
-    let yq = yn - two_d * q0;
-    let scaled = two_d * two_d * l0s - xn * xn * (1.0 / 3.0) - yq * yq;
-    let assembles = scaled >= 0.0;
-    if !assembles {
-        let radicand = scaled * inv_2d * inv_2d;
-        return Err(if radicand.is_finite() && params.is_valid() {
-            KinematicsError::NoAssembly { q0, q1, q2, radicand }
-        } else {
-            KinematicsError::NonFinite
-        });
-    }
-    // The constant is 1/√3.
-    let x = xn * (inv_2d * 0.577_350_269_189_625_8);
-    let y = yn * inv_2d;
-    Ok(Vector3::new(x, y, scaled.sqrt() * inv_2d.abs() - params.probe))
 }
 
 /// Forward kinematics from encoder-derived carriage positions `q^m` (m): adds `Δq` first.
-#[inline]
+/// Always inlined: it is the innermost call of the identification and the verification.
+#[inline(always)]
 pub fn forward(params: &Params, qm: &[f64; 3]) -> Result<Vector3<f64>, KinematicsError> {
-    forward_virtual(
-        params,
-        &[qm[0] + params.dq[0], qm[1] + params.dq[1], qm[2] + params.dq[2]],
-    )
+    forward_virtual(params, &virtual_q(params, qm))
+}
+
+#[inline(always)]
+fn virtual_q(params: &Params, qm: &[f64; 3]) -> [f64; 3] {
+    [qm[0] + params.dq[0], qm[1] + params.dq[1], qm[2] + params.dq[2]]
+}
+
+/// The closed form without branches, for one pose and for the vectorised loop of
+/// [`forward_many`] alike (so both give the same bits): the tip, and whether it is valid.
+///
+/// Subtracting the rod equations `|P − q_i·u_i|² = l_i²` pairwise gives a 2×2 linear system
+/// for (x, y); by Cramer's rule, with `a_i = l_i² − q_i²`, `b_1 = a_1 − a_0`, `b_2 = a_2 − a_0`:
+/// `X = b_1(2q0 + q2) − b_2(2q0 + q1) = 2√3·D·x` and `Y = q1·b_2 + q2·b_1 = 2D·y` (the numerators
+/// of the corrected eq. 4). Then `z = sqrt((2D)²·l0² − X²/3 − (Y − 2D·q0)²) / |2D| − l_p`: the
+/// square root does not wait for the division, which shortens the critical path.
+#[inline(always)]
+fn forward_core(params: &Params, q: [f64; 3]) -> (Vector3<f64>, bool) {
+    let [q0, q1, q2] = q;
+    let [l0, l1, l2] = params.rod;
+    let (s, p) = (q1 + q2, q1 * q2);
+    let q0s = q0 * s;
+    let d = q0s + p;
+    // Relative to the size of the terms of D; below this the closed form loses all digits.
+    // Written so that a NaN (non-finite input) fails too.
+    let well_posed = d.abs() > 1e-12 * (q0s.abs() + p.abs());
+    let l0s = l0 * l0;
+    let a0 = l0s - q0 * q0;
+    let b1 = (l1 * l1 - q1 * q1) - a0;
+    let b2 = (l2 * l2 - q2 * q2) - a0;
+    let two_q0 = q0 + q0;
+    let xn = b1 * (two_q0 + q2) - b2 * (two_q0 + q1);
+    let yn = q1 * b2 + q2 * b1;
+    let two_d = d + d;
+    let inv_2d = 1.0 / two_d;
+    let yq = yn - two_d * q0;
+    let scaled = two_d * two_d * l0s - xn * xn * (1.0 / 3.0) - yq * yq;
+    let assembles = scaled >= 0.0;
+    // The constant is 1/√3. With `!assembles` the root is NaN, and the tip is not used.
+    let x = xn * (inv_2d * 0.577_350_269_189_625_8);
+    let y = yn * inv_2d;
+    let z = scaled.sqrt() * inv_2d.abs() - params.probe;
+    (Vector3::new(x, y, z), well_posed & assembles)
+}
+
+/// Why [`forward_core`] failed for virtual carriage positions `q` (the cold path).
+#[cold]
+#[inline(never)]
+fn forward_error(params: &Params, q: [f64; 3]) -> KinematicsError {
+    let [q0, q1, q2] = q;
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    if !(finite(&q) && finite(&params.rod) && finite(&params.dq) && params.probe.is_finite()) {
+        return KinematicsError::NonFinite;
+    }
+    let (s, p) = (q1 + q2, q1 * q2);
+    let d = q0 * s + p;
+    let well_posed = d.abs() > 1e-12 * ((q0 * s).abs() + p.abs());
+    if !well_posed {
+        return KinematicsError::IllPosed { d };
+    }
+    let [l0, l1, l2] = params.rod;
+    let a0 = l0 * l0 - q0 * q0;
+    let (b1, b2) = ((l1 * l1 - q1 * q1) - a0, (l2 * l2 - q2 * q2) - a0);
+    let (x, y) = (
+        (b1 * (2.0 * q0 + q2) - b2 * (2.0 * q0 + q1)) / (2.0 * 3f64.sqrt() * d),
+        (q1 * b2 + q2 * b1) / (2.0 * d),
+    );
+    let radicand = l0 * l0 - x * x - (y - q0) * (y - q0);
+    if radicand.is_finite() {
+        KinematicsError::NoAssembly { q0, q1, q2, radicand }
+    } else {
+        KinematicsError::NonFinite
+    }
+}
+
+/// Forward kinematics for many encoder readings `qm` (m) at once: the throughput form of
+/// [`forward`] for the identification and the verification, vectorised (and on x86-64 with
+/// AVX2, 4-wide). `tips[j]` gets the tip of `qm[j]`, bit for bit what [`forward`] returns.
+/// Returns the poses without an answer, `(index, error)` in order; their tips are set to zero.
+///
+/// # Panics
+/// If `tips` is shorter than `qm`.
+pub fn forward_many(
+    params: &Params,
+    qm: &[[f64; 3]],
+    tips: &mut [Vector3<f64>],
+) -> Vec<(usize, KinematicsError)> {
+    assert!(
+        tips.len() >= qm.len(),
+        "forward_many: {} tips for {} poses",
+        tips.len(),
+        qm.len()
+    );
+    // Blocks with a small stack buffer of validity flags, checked after each block.
+    const BLOCK: usize = 64;
+    let mut failures = Vec::new();
+    let mut ok = [false; BLOCK];
+    for (b, (qs, ts)) in qm.chunks(BLOCK).zip(tips.chunks_mut(BLOCK)).enumerate() {
+        let flags = &mut ok[..qs.len()];
+        forward_block(params, qs, ts, flags);
+        for (i, _) in flags.iter().enumerate().filter(|(_, f)| !**f) {
+            failures.push((b * BLOCK + i, forward_error(params, virtual_q(params, &qs[i]))));
+            ts[i] = Vector3::zeros();
+        }
+    }
+    failures
+}
+
+fn forward_block(params: &Params, qm: &[[f64; 3]], tips: &mut [Vector3<f64>], ok: &mut [bool]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above), the only requirement of the
+        // target-feature function.
+        unsafe { forward_block_avx2(params, qm, tips, ok) };
+        return;
+    }
+    forward_block_body(params, qm, tips, ok);
+}
+
+/// [`forward_block_body`] compiled for AVX2: the same operations (no FMA), the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn forward_block_avx2(params: &Params, qm: &[[f64; 3]], tips: &mut [Vector3<f64>], ok: &mut [bool]) {
+    forward_block_body(params, qm, tips, ok);
+}
+
+#[inline(always)]
+fn forward_block_body(params: &Params, qm: &[[f64; 3]], tips: &mut [Vector3<f64>], ok: &mut [bool]) {
+    for ((q, t), k) in qm.iter().zip(tips.iter_mut()).zip(ok.iter_mut()) {
+        (*t, *k) = forward_core(params, virtual_q(params, q));
+    }
 }
 
 #[cfg(test)]
@@ -150,5 +243,51 @@ mod tests {
             forward(&p, &[f64::NAN, 0.2, 0.2]).unwrap_err(),
             KinematicsError::NonFinite
         );
+    }
+    #[test]
+    fn forward_many_is_forward_bit_for_bit() {
+        // Poses over and beyond the workspace, with failures of every kind mixed in, in more
+        // than one block of the batch.
+        let p = Params {
+            rod: [0.2902, 0.2901, 0.29005],
+            dq: [-0.001, 0.0008, 0.0003],
+            probe: 0.02,
+        };
+        let mut qm: Vec<[f64; 3]> = (0..150)
+            .map(|i| {
+                let t = i as f64;
+                [
+                    0.2 + 0.03 * (0.37 * t).sin(),
+                    0.2 + 0.03 * (0.23 * t).cos(),
+                    0.2 + 0.0002 * t,
+                ]
+            })
+            .collect();
+        qm[3] = [f64::NAN, 0.2, 0.2];
+        qm[70] = [0.9, 0.9, 0.9];
+        qm[71] = [0.001, -0.0008, -0.0003]; // virtual carriages at the origin
+        qm[149] = [f64::INFINITY, 0.2, 0.2];
+        let mut tips = vec![Vector3::new(1.0, 1.0, 1.0); qm.len()];
+        let failures = forward_many(&p, &qm, &mut tips);
+        let mut expected = Vec::new();
+        for (j, q) in qm.iter().enumerate() {
+            match forward(&p, q) {
+                Ok(t) => {
+                    let bits = |v: &Vector3<f64>| v.map(f64::to_bits);
+                    assert_eq!(bits(&tips[j]), bits(&t), "pose {j}");
+                }
+                Err(e) => {
+                    expected.push((j, e));
+                    assert_eq!(tips[j], Vector3::zeros());
+                }
+            }
+        }
+        assert_eq!(failures, expected);
+        assert_eq!(
+            failures.iter().map(|f| f.0).collect::<Vec<_>>(),
+            vec![3, 70, 71, 149]
+        );
+        assert!(matches!(failures[1].1, KinematicsError::NoAssembly { .. }));
+        assert!(matches!(failures[2].1, KinematicsError::IllPosed { .. }));
     }
 }
