@@ -50,7 +50,7 @@ impl Default for SolverSettings {
 pub enum StepKind {
     /// The starting point (iteration 0).
     Start,
-    /// The paper's step `δ = −J# f` (eq. 10), by SVD.
+    /// The paper's step `δ = −J# f` (eq. 10), by QR (SVD on rank deficiency).
     GaussNewton,
     /// The damped step `(JᵀJ + λ·diag(JᵀJ)) δ = −Jᵀf`, taken when Gauss-Newton did not descend.
     LevenbergMarquardt {

@@ -61,7 +61,19 @@ pub fn forward_virtual(params: &Params, q: &[f64; 3]) -> Result<Vector3<f64>, Ki
 /// Always inlined: it is the innermost call of the identification and the verification.
 #[inline(always)]
 pub fn forward(params: &Params, qm: &[f64; 3]) -> Result<Vector3<f64>, KinematicsError> {
-    forward_virtual(params, &virtual_q(params, qm))
+    let (tip, ok) = forward_core(params, virtual_q(params, qm));
+    if ok {
+        Ok(tip)
+    } else {
+        // By reference to the reading, so that the hot path keeps the carriages in registers.
+        Err(forward_error_encoder(params, qm))
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn forward_error_encoder(params: &Params, qm: &[f64; 3]) -> KinematicsError {
+    forward_error(params, virtual_q(params, qm))
 }
 
 #[inline(always)]
