@@ -7,7 +7,8 @@
 //! allocations dominated; nalgebra's SVD is still used on the n×n factor. The kernels sum in
 //! four interleaved partial sums, a fixed order: results are the same on every run. On x86-64
 //! CPUs with AVX2 the Householder kernel runs as a 4-wide build of the same code (no FMA, so
-//! the same bits; tested), chosen at run time: the one `unsafe` call of the crate.
+//! the same bits; tested), chosen at run time (with `kinematics::forward_many`, one of the two
+//! `unsafe` calls of the crate).
 
 use nalgebra::{DMatrix, DVector};
 

@@ -295,6 +295,17 @@ mod tests {
             }
         }
         assert_eq!(failures, expected);
+        // The baseline (SSE2) build of the block gives the same bits as the AVX2 one used above.
+        for (qs, ts) in qm.chunks(64).zip(tips.chunks(64)) {
+            let mut base = vec![Vector3::zeros(); qs.len()];
+            let mut ok = vec![false; qs.len()];
+            forward_block_body(&p, qs, &mut base, &mut ok);
+            for ((b, t), k) in base.iter().zip(ts).zip(&ok) {
+                if *k {
+                    assert_eq!(b.map(f64::to_bits), t.map(f64::to_bits));
+                }
+            }
+        }
         assert_eq!(
             failures.iter().map(|f| f.0).collect::<Vec<_>>(),
             vec![3, 70, 71, 149]
