@@ -12,6 +12,8 @@
 
 #![warn(missing_docs)]
 
+mod simd;
+
 pub mod identify;
 pub mod kinematics;
 pub mod plan;

@@ -6,9 +6,8 @@
 //! small tall matrices (36×9 in the paper's Table 3), where the generic code's bookkeeping and
 //! allocations dominated; nalgebra's SVD is still used on the n×n factor. The kernels sum in
 //! four interleaved partial sums, a fixed order: results are the same on every run. On x86-64
-//! CPUs with AVX2 the Householder kernel runs as a 4-wide build of the same code (no FMA, so
-//! the same bits; tested), chosen at run time (with `kinematics::forward_many`, one of the two
-//! `unsafe` calls of the crate).
+//! CPUs with AVX2 the Householder kernel runs as a 4-wide build of the same code, chosen at
+//! run time ([`crate::simd`]; the same bits, tested).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -164,26 +163,12 @@ pub(crate) fn back_substitute(r: &DMatrix<f64>, b: &mut [f64]) {
     }
 }
 
-/// Householder triangularisation in place of the column-major `w` (`rows` per column) and of
-/// `rhs`: afterwards the strict upper triangle of w's top n rows is R's, `diag` holds R's
-/// diagonal and the top n entries of `rhs` are Qᵀb.
-fn householder(w: &mut [f64], rhs: &mut [f64], rows: usize, diag: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above), the only requirement of the
-        // target-feature function.
-        unsafe { householder_avx2(w, rhs, rows, diag) };
-        return;
-    }
-    householder_body(w, rhs, rows, diag);
-}
-
-/// [`householder_body`] compiled for AVX2: 4-wide instead of 2-wide packed arithmetic. The same
-/// operations in the same order (no FMA contraction), so the same bits as the baseline.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn householder_avx2(w: &mut [f64], rhs: &mut [f64], rows: usize, diag: &mut [f64]) {
-    householder_body(w, rhs, rows, diag);
+crate::simd::avx2_dispatch! {
+    /// Householder triangularisation in place of the column-major `w` (`rows` per column) and
+    /// of `rhs`: afterwards the strict upper triangle of w's top n rows is R's, `diag` holds R's
+    /// diagonal and the top n entries of `rhs` are Qᵀb.
+    fn householder / householder_avx2 (w: &mut [f64], rhs: &mut [f64], rows: usize, diag: &mut [f64])
+        => householder_body
 }
 
 #[inline(always)]

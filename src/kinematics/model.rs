@@ -181,22 +181,14 @@ pub fn forward_many(
     failures
 }
 
-fn forward_block(params: &Params, qm: &[[f64; 3]], tips: &mut [Vector3<f64>], ok: &mut [bool]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above), the only requirement of the
-        // target-feature function.
-        unsafe { forward_block_avx2(params, qm, tips, ok) };
-        return;
-    }
-    forward_block_body(params, qm, tips, ok);
-}
-
-/// [`forward_block_body`] compiled for AVX2: the same operations (no FMA), the same bits.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn forward_block_avx2(params: &Params, qm: &[[f64; 3]], tips: &mut [Vector3<f64>], ok: &mut [bool]) {
-    forward_block_body(params, qm, tips, ok);
+crate::simd::avx2_dispatch! {
+    /// The tips of a block of poses and their validity (the AVX2 build when available).
+    fn forward_block / forward_block_avx2 (
+        params: &Params,
+        qm: &[[f64; 3]],
+        tips: &mut [Vector3<f64>],
+        ok: &mut [bool],
+    ) => forward_block_body
 }
 
 #[inline(always)]
