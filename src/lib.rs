@@ -20,6 +20,7 @@ pub mod plan;
 pub mod report;
 pub mod scenario;
 pub mod simulate;
+pub mod statics;
 pub mod twin;
 pub mod urdf;
 pub mod viz;

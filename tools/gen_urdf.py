@@ -49,8 +49,8 @@ def geom(kind, dims):
     return f'<sphere radius="{f(dims[0])}"/>'
 
 
-def link(name, m, inertia, shapes, material, collide=True):
-    out = [f'  <link name="{name}">', inertial(m, *inertia)]
+def link(name, m, inertia, shapes, material, collide=True, com=(0, 0, 0)):
+    out = [f'  <link name="{name}">', inertial(m, *inertia, xyz=com)]
     for kind, dims, xyz, rpy in shapes:
         out.append(f'    <visual><origin xyz="{v3(xyz)}" rpy="{v3(rpy)}"/><geometry>{geom(kind, dims)}</geometry>'
                    f'<material name="{material}"/></visual>')
@@ -147,8 +147,10 @@ def main():
             parts.append(joint(f"{rod}_carriage_swing", "revolute", carriage, cross_c, xyz=(D_C, sgn * WIDTH / 2, 0),
                                rpy=rod_rpy, axis=(0, 1, 0), limit=(-1.2, 1.2, 10.0, 5.0)))
             m_rod = 0.03
+            # The tube's mass sits where its visual is: centre of mass at mid-rod.
             parts.append(link(rod, m_rod, (m_rod * 0.006**2 / 2, m_rod * ROD**2 / 12, m_rod * ROD**2 / 12),
-                              [("cylinder", (0.004, ROD - 0.012), (ROD / 2, 0, 0), (0, math.pi / 2, 0))], "rod"))
+                              [("cylinder", (0.004, ROD - 0.012), (ROD / 2, 0, 0), (0, math.pi / 2, 0))], "rod",
+                              com=(ROD / 2, 0, 0)))
             parts.append(joint(f"{rod}_carriage_shear", "revolute", cross_c, rod, axis=(0, 0, 1),
                                limit=(-0.6, 0.6, 10.0, 5.0)))
             # Effector-end joint point relative to the effector frame (world-aligned, at P).

@@ -66,7 +66,7 @@
     <limit lower="-1.2" upper="1.2" effort="10" velocity="5"/>
   </joint>
   <link name="rod_0_a">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
+    <inertial><origin xyz="0.145 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
     <visual><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry><material name="rod"/></visual>
     <collision><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry></collision>
   </link>
@@ -116,7 +116,7 @@
     <limit lower="-1.2" upper="1.2" effort="10" velocity="5"/>
   </joint>
   <link name="rod_0_b">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
+    <inertial><origin xyz="0.145 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
     <visual><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry><material name="rod"/></visual>
     <collision><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry></collision>
   </link>
@@ -175,7 +175,7 @@
     <limit lower="-1.2" upper="1.2" effort="10" velocity="5"/>
   </joint>
   <link name="rod_1_a">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
+    <inertial><origin xyz="0.145 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
     <visual><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry><material name="rod"/></visual>
     <collision><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry></collision>
   </link>
@@ -198,7 +198,7 @@
     <limit lower="-1.2" upper="1.2" effort="10" velocity="5"/>
   </joint>
   <link name="rod_1_b">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
+    <inertial><origin xyz="0.145 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
     <visual><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry><material name="rod"/></visual>
     <collision><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry></collision>
   </link>
@@ -257,7 +257,7 @@
     <limit lower="-1.2" upper="1.2" effort="10" velocity="5"/>
   </joint>
   <link name="rod_2_a">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
+    <inertial><origin xyz="0.145 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
     <visual><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry><material name="rod"/></visual>
     <collision><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry></collision>
   </link>
@@ -280,7 +280,7 @@
     <limit lower="-1.2" upper="1.2" effort="10" velocity="5"/>
   </joint>
   <link name="rod_2_b">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
+    <inertial><origin xyz="0.145 0 0" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="5.4e-07" ixy="0" ixz="0" iyy="0.00021025" iyz="0" izz="0.00021025"/></inertial>
     <visual><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry><material name="rod"/></visual>
     <collision><origin xyz="0.145 0 0" rpy="0 1.5707963267949 0"/><geometry><cylinder radius="0.004" length="0.278"/></geometry></collision>
   </link>

@@ -15,4 +15,7 @@ pub use file::ScenarioFile;
 pub use resolve::{
     Artifact, Case, Scenario, TwinOverride, TwinSettings, load_scenario, parse_params_file, parse_scenario,
 };
-pub use runner::{CaseOutcome, CaseSummary, ParamSummary, RunObserver, RunResult, identify_case, run};
+pub use runner::{
+    AnalyticSource, CaseOutcome, CaseSummary, Measured, ParamSummary, RunObserver, RunResult, SourceError,
+    TouchSource, TouchTruth, identify_case, run, run_with,
+};

@@ -1,5 +1,6 @@
-//! Runs a scenario on the paper's analytic simulation: per case, simulated touches →
-//! identification → verification; Monte-Carlo repeats in parallel, deterministically.
+//! Runs a scenario: per case, touches from a [`TouchSource`] (the paper's analytic
+//! simulation, or the physics twin's probing cycle) → identification → verification;
+//! Monte-Carlo repeats in parallel, deterministically.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -11,6 +12,105 @@ use crate::identify::{
 };
 use crate::plan::PlannedPoint;
 use crate::simulate::{Miss, Verification, rng_for, sample_volume, simulate_touches, verify};
+
+/// What a source knows about one touch that a real machine would not: the truth behind the
+/// reading. SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TouchTruth {
+    /// Index of the touch in the plan.
+    pub index: usize,
+    /// True probe-ball centre at the latch (m).
+    pub tip: [f64; 3],
+    /// Nut minus carriage along each screw at the latch (m): which flank each nut bears on
+    /// (0 without backlash).
+    pub flank: [f64; 3],
+    /// Contact point on the artifact (m), when the source models the contact.
+    pub contact: Option<[f64; 3]>,
+    /// Stylus deflection at the trigger (m), when modelled.
+    pub deflection: Option<f64>,
+    /// Axial force of each carriage on its nut (N, positive outward), when modelled.
+    pub screw_force: Option<[f64; 3]>,
+    /// Simulated time of the trigger (s), when there is a clock.
+    pub time: Option<f64>,
+    /// Latched encoder counts from home, when there are encoders.
+    pub counts: Option<[i64; 3]>,
+}
+
+/// The touches a source made for one plan, in plan order, with the planned points it could
+/// not touch and the truth behind each touch (same order as `touches`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Measured {
+    /// The touches made.
+    pub touches: Vec<Touch>,
+    /// Planned points that gave no touch, with why.
+    pub misses: Vec<Miss>,
+    /// Per touch, the truth behind it.
+    pub truth: Vec<TouchTruth>,
+}
+
+/// A source that cannot go on (a failure of the source itself, not a miss).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct SourceError(pub String);
+
+/// Where touches come from: the analytic simulation ([`AnalyticSource`]) or the physics twin.
+/// Implementations must be deterministic: the same scenario, plan and repeat give the same
+/// touches on every run and thread count.
+pub trait TouchSource: Sync {
+    /// Measure the planned points of one case in Monte-Carlo repeat `repeat` (each repeat an
+    /// independent random stream).
+    fn measure(
+        &self,
+        scenario: &Scenario,
+        planned: &[PlannedPoint],
+        repeat: u64,
+    ) -> Result<Measured, SourceError>;
+}
+
+/// The paper's simulation (§5): inverse kinematics of the true machine plus Gaussian encoder
+/// noise ([`simulate_touches`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct AnalyticSource;
+
+impl TouchSource for AnalyticSource {
+    fn measure(
+        &self,
+        scenario: &Scenario,
+        planned: &[PlannedPoint],
+        repeat: u64,
+    ) -> Result<Measured, SourceError> {
+        let mut rng = rng_for(scenario.seed, repeat);
+        let (touches, misses) = simulate_touches(
+            &scenario.truth,
+            &scenario.stroke,
+            &scenario.limits,
+            planned,
+            scenario.sigma_q,
+            &mut rng,
+        );
+        let missed: Vec<usize> = misses.iter().map(|m| m.index).collect();
+        let truth = planned
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !missed.contains(i))
+            .map(|(index, p)| TouchTruth {
+                index,
+                tip: p.tip.into(),
+                flank: [0.0; 3],
+                contact: None,
+                deflection: None,
+                screw_force: None,
+                time: None,
+                counts: None,
+            })
+            .collect();
+        Ok(Measured {
+            touches,
+            misses,
+            truth,
+        })
+    }
+}
 
 /// Random stream of the verification points (the repeats use streams 0, 1, 2, …).
 const VERIFICATION_STREAM: u64 = u64::MAX;
@@ -42,6 +142,8 @@ pub struct CaseOutcome {
     pub touches: Vec<Touch>,
     /// Planned points that could not be touched.
     pub misses: Vec<Miss>,
+    /// The truth behind each touch (same order as `touches`).
+    pub truth: Vec<TouchTruth>,
     /// The identification.
     pub identification: Identification,
     /// Uncertainty predicted from the scenario's encoder noise, when identifiable.
@@ -109,26 +211,59 @@ pub fn identify_case(
     solve(&problem, &SolverSettings::default(), observer)
 }
 
+/// Every case of one repeat. Cases that touch the same spheres share one measurement (the
+/// plan depends only on the spheres), so a physics source runs once for all their unknown sets.
+fn run_repeat(
+    scenario: &Scenario,
+    source: &dyn TouchSource,
+    repeat: usize,
+    verification_points: &[nalgebra::Vector3<f64>],
+    keep_details: bool,
+    observer: &mut dyn RunObserver,
+) -> Result<Vec<CaseOutcome>, SourceError> {
+    let mut measured: Vec<(&[usize], Measured)> = Vec::new();
+    let mut out = Vec::with_capacity(scenario.cases.len());
+    for (index, case) in scenario.cases.iter().enumerate() {
+        observer.case_started(index, case, scenario);
+        let planned = scenario.plan_for(case);
+        let m = match measured.iter().find(|(k, _)| *k == case.spheres.as_slice()) {
+            Some((_, m)) => m.clone(),
+            None => {
+                let m = source.measure(scenario, &planned, repeat as u64)?;
+                measured.push((&case.spheres, m.clone()));
+                m
+            }
+        };
+        out.push(run_case(
+            scenario,
+            case,
+            planned,
+            m,
+            verification_points,
+            keep_details,
+            observer,
+            index,
+        ));
+    }
+    Ok(out)
+}
+
+#[allow(clippy::too_many_arguments)]
 fn run_case(
     scenario: &Scenario,
     case: &Case,
-    repeat: usize,
+    planned: Vec<PlannedPoint>,
+    measured: Measured,
     verification_points: &[nalgebra::Vector3<f64>],
     keep_details: bool,
     observer: &mut dyn RunObserver,
     index: usize,
 ) -> CaseOutcome {
-    observer.case_started(index, case, scenario);
-    let planned = scenario.plan_for(case);
-    let mut rng = rng_for(scenario.seed, repeat as u64);
-    let (touches, misses) = simulate_touches(
-        &scenario.truth,
-        &scenario.stroke,
-        &scenario.limits,
-        &planned,
-        scenario.sigma_q,
-        &mut rng,
-    );
+    let Measured {
+        touches,
+        misses,
+        truth,
+    } = measured;
     observer.touches(index, &planned, &touches, &misses);
     let problem = Problem {
         touches: touches.clone(),
@@ -161,6 +296,7 @@ fn run_case(
         planned,
         touches,
         misses,
+        truth,
         identification,
         predicted,
         verification,
@@ -236,45 +372,47 @@ fn summarize(scenario: &Scenario, case: &Case, runs: &[&CaseOutcome]) -> CaseSum
     }
 }
 
-/// Run every case of `scenario`; the first repeat is observed and kept in full, the others
-/// (in parallel, each with its own random stream, so the result does not depend on the thread
-/// count) feed the per-case statistics.
+/// Run every case of `scenario` on the paper's analytic simulation ([`run_with`] and
+/// [`AnalyticSource`]).
 pub fn run(scenario: &Scenario, observer: &mut dyn RunObserver) -> RunResult {
+    run_with(scenario, &AnalyticSource, observer).expect("the analytic source does not fail")
+}
+
+/// Run every case of `scenario` with touches from `source`; the first repeat is observed and
+/// kept in full, the others (in parallel, each with its own random stream, so the result does
+/// not depend on the thread count) feed the per-case statistics.
+pub fn run_with(
+    scenario: &Scenario,
+    source: &dyn TouchSource,
+    observer: &mut dyn RunObserver,
+) -> Result<RunResult, SourceError> {
     let mut vrng = rng_for(scenario.seed, VERIFICATION_STREAM);
     let points = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);
-    let cases: Vec<CaseOutcome> = scenario
-        .cases
-        .iter()
-        .enumerate()
-        .map(|(i, c)| run_case(scenario, c, 0, &points, true, observer, i))
-        .collect();
-    let summaries = (scenario.repeats > 1).then(|| {
+    let cases = run_repeat(scenario, source, 0, &points, true, observer)?;
+    let summaries = if scenario.repeats > 1 {
         let others: Vec<Vec<CaseOutcome>> = (1..scenario.repeats)
             .into_par_iter()
-            .map(|r| {
-                scenario
-                    .cases
-                    .iter()
-                    .enumerate()
-                    .map(|(i, c)| run_case(scenario, c, r, &points, false, &mut (), i))
-                    .collect()
-            })
-            .collect();
-        scenario
-            .cases
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let runs: Vec<&CaseOutcome> = std::iter::once(&cases[i])
-                    .chain(others.iter().map(|o| &o[i]))
-                    .collect();
-                summarize(scenario, c, &runs)
-            })
-            .collect()
-    });
-    RunResult {
+            .map(|r| run_repeat(scenario, source, r, &points, false, &mut ()))
+            .collect::<Result<_, _>>()?;
+        Some(
+            scenario
+                .cases
+                .iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    let runs: Vec<&CaseOutcome> = std::iter::once(&cases[i])
+                        .chain(others.iter().map(|o| &o[i]))
+                        .collect();
+                    summarize(scenario, c, &runs)
+                })
+                .collect(),
+        )
+    } else {
+        None
+    };
+    Ok(RunResult {
         scenario: scenario.clone(),
         cases,
         summaries,
-    }
+    })
 }

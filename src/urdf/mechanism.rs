@@ -577,3 +577,98 @@ impl Mechanism {
         pose
     }
 }
+
+impl Mechanism {
+    /// Links rigidly attached to `link` through fixed joints (both ways), `link` included.
+    #[must_use]
+    pub fn rigid_group(&self, link: usize) -> Vec<usize> {
+        let mut group = vec![link];
+        let mut k = 0;
+        while k < group.len() {
+            let l = group[k];
+            for j in self.joints.iter().filter(|j| j.kind == JointKind::Fixed) {
+                for (a, b) in [(j.parent, j.child), (j.child, j.parent)] {
+                    if a == l && !group.contains(&b) {
+                        group.push(b);
+                    }
+                }
+            }
+            k += 1;
+        }
+        group
+    }
+
+    /// The masses that load the mechanism (for [`crate::statics`]): the effector with all that
+    /// is rigidly attached to it, and per rod the links between its carriage-end joint and the
+    /// effector, each split between the two ends by the lever rule along the rod. `gravity` in
+    /// m/s².
+    pub fn mass_model(&self, gravity: f64) -> Result<crate::statics::MassModel, super::UrdfError> {
+        let vl = self.virtual_link()?;
+        let home = self.home_poses();
+        let com = |l: usize| (home[l] * self.links[l].inertial_origin).translation.vector;
+        let effector_group = self.rigid_group(vl.effector);
+        let p = home[vl.effector].translation.vector;
+        let effector_mass: f64 = effector_group.iter().map(|&l| self.links[l].mass).sum();
+        let effector_com = if effector_mass > 0.0 {
+            effector_group
+                .iter()
+                .map(|&l| com(l) * self.links[l].mass)
+                .sum::<Vector3<f64>>()
+                / effector_mass
+                - p
+        } else {
+            Vector3::zeros()
+        };
+        let carriages: Vec<usize> = vl
+            .drive_joint
+            .iter()
+            .map(|&j| self.joints[j].drive.as_ref().map_or(0, |d| d.carriage))
+            .collect();
+        // Is `l` below `top` without passing through the effector's rigid group?
+        let in_chain = |mut l: usize, top: usize| loop {
+            if effector_group.contains(&l) {
+                return false;
+            }
+            if l == top {
+                return true;
+            }
+            match self.parent_joint(l) {
+                Some(j) => l = self.joints[j].parent,
+                None => return false,
+            }
+        };
+        let mut rods = Vec::with_capacity(vl.rods.len());
+        for &(top, anchor) in &vl.rods {
+            let (carriage, _) = self
+                .carriage_above(top, &carriages)
+                .ok_or_else(|| self.err(format!("rod `{}` is not below a carriage", self.links[top].name)))?;
+            let axis = carriages.iter().position(|&c| c == carriage).unwrap_or(0);
+            let c = home[top].translation.vector;
+            let e = p + anchor;
+            let len = (e - c).norm();
+            let n = (e - c) / len;
+            let (mut mass, mut end) = (0.0, 0.0);
+            for l in (0..self.links.len()).filter(|&l| in_chain(l, top)) {
+                let m = self.links[l].mass;
+                let lambda = ((com(l) - c).dot(&n) / len).clamp(0.0, 1.0);
+                mass += m;
+                end += lambda * m;
+            }
+            rods.push(crate::statics::RodMass {
+                axis,
+                carriage_end_home: c,
+                effector_anchor: anchor,
+                effector_end_mass: end,
+                mass,
+            });
+        }
+        Ok(crate::statics::MassModel {
+            effector_mass,
+            effector_com,
+            rods,
+            q_home: vl.q_home,
+            guide_friction: std::array::from_fn(|i| self.joints[vl.guide_joint[i]].friction),
+            gravity,
+        })
+    }
+}
