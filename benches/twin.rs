@@ -1,6 +1,5 @@
-//! Cost of the physics twin (criterion): one step in transit (16 substeps × 4 iterations at
-//! 1 ms), one step while settling (16 × 16 at 0.25 ms), and one move of ~20 mm + settle.
-//! `cargo bench --bench twin`.
+//! Cost of the physics twin (criterion): one step in transit and one fine step (the default
+//! settings of [`TwinConfig`]), and one move of ~20 mm + settle. `cargo bench --bench twin`.
 
 use std::hint::black_box;
 
@@ -22,11 +21,11 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     let mut t = twin();
     let cfg = *t.config();
-    g.bench_function("step_transit_16x4_1ms", |b| {
+    g.bench_function("step_transit", |b| {
         b.iter(|| t.step(black_box(cfg.transit), &mut ()).unwrap())
     });
-    g.bench_function("step_settle_16x16_0.25ms", |b| {
-        b.iter(|| t.step_dt(cfg.settle_dt, black_box(cfg.settle), &mut ()).unwrap())
+    g.bench_function("step_fine", |b| {
+        b.iter(|| t.step(black_box(cfg.fine), &mut ()).unwrap())
     });
     let mut t = twin();
     let a = Vector3::new(0.01, 0.0, 0.16);

@@ -61,8 +61,9 @@ enum Command {
 
 #[derive(Debug, Subcommand)]
 enum TwinCommand {
-    /// Print the nominal virtual-link model derived from the URDF and the twin's fidelity
-    /// figures: (a) all imperfections zero, (b) backlash, (c) clearance.
+    /// Print the virtual-link model derived from the URDF and the twin's fidelity figures:
+    /// (a) all imperfections zero, (b) backlash, (c) clearance, (d) screw preload. Exits 1 when
+    /// a check fails.
     Check(TwinCheckArgs),
 }
 
@@ -71,19 +72,23 @@ struct TwinCheckArgs {
     /// URDF of the machine (default: the scenario's, else urdf/pcmm.urdf).
     #[arg(long)]
     urdf: Option<PathBuf>,
-    /// Scenario whose [twin] overrides to apply.
+    /// Scenario whose [twin] overrides to apply: checks (b) and (c) then use its backlash and
+    /// clearance where it sets them.
     #[arg(long)]
     scenario: Option<PathBuf>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
     /// Poses of check (a), spread over the verification volume.
-    #[arg(long, default_value_t = 50)]
-    poses: usize,
-    /// Backlash width for check (b), µm.
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u16).range(1..))]
+    poses: u16,
+    /// Poses of checks (b)-(d).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u16).range(1..))]
+    check_poses: u16,
+    /// Backlash width for check (b) when the machine has none (on axis 0), µm.
     #[arg(long, default_value_t = 10.0)]
     backlash_um: f64,
-    /// Clearance for check (c), µm (radial = axial, on every clearance site).
+    /// Clearance for check (c) when the machine has none (radial = axial, every site), µm.
     #[arg(long, default_value_t = 10.0)]
     clearance_um: f64,
     #[command(flatten)]
@@ -371,7 +376,7 @@ fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
 }
 
 fn twin_check(a: &TwinCheckArgs) -> Result<ExitCode> {
-    use pcmm::twin::{TwinConfig, backlash_check, clearance_check, fidelity_poses, zero_check};
+    use pcmm::twin::{FidelityOptions, TwinConfig, fidelity_report};
     let scenario = a.scenario.as_deref().map(scenario::load_scenario).transpose()?;
     let urdf = a
         .urdf
@@ -382,120 +387,41 @@ fn twin_check(a: &TwinCheckArgs) -> Result<ExitCode> {
     if let Some(s) = &scenario {
         s.twin.apply(&mut mech)?;
     }
-    if !(a.backlash_um > 0.0 && a.clearance_um > 0.0) {
-        bail!("--backlash-um and --clearance-um must be positive");
+    for (name, v) in [
+        ("--backlash-um", a.backlash_um),
+        ("--clearance-um", a.clearance_um),
+    ] {
+        if !(v.is_finite() && v > 0.0 && v <= 1000.0) {
+            bail!("{name} must be a positive number of µm up to 1000, found {v}");
+        }
     }
-    let vl = mech.virtual_link()?;
+    let opts = FidelityOptions {
+        zero_poses: usize::from(a.poses),
+        check_poses: usize::from(a.check_poses),
+        default_backlash: a.backlash_um * 1e-6,
+        default_clearance: a.clearance_um * 1e-6,
+        ..FidelityOptions::default()
+    };
     let cfg = TwinConfig::default();
-    let volume = pcmm::simulate::VerificationVolume::default();
-    let t0 = std::time::Instant::now();
-    let poses = fidelity_poses(&volume, a.poses);
-    let zero = match a.viz.target() {
-        None => zero_check(&mech, cfg, &poses, &mut ())?,
+    let name = urdf.display().to_string();
+    let report = match a.viz.target() {
+        None => fidelity_report(&mech, &name, cfg, &opts, &mut ())?,
         Some(target) => {
             let mut rec = pcmm::viz::Recorder::open(&target, "twin check")?;
             rec.log_machine(&mech)?;
-            let z = zero_check(&mech, cfg, &poses, &mut rec)?;
+            let r = fidelity_report(&mech, &name, cfg, &opts, &mut rec)?;
             rec.finish()?;
-            z
+            r
         }
     };
-    let wall = t0.elapsed().as_secs_f64();
-    let at = Vector3::new(0.02, -0.01, 0.17);
-    let b = backlash_check(&mech, cfg, 0, a.backlash_um * 1e-6, None, at)?;
-    let b0 = backlash_check(&mech, cfg, 0, a.backlash_um * 1e-6, Some(0.0), at)?;
-    let c = clearance_check(&mech, cfg, a.clearance_um * 1e-6, at)?;
-    let p = vl.params;
     if a.json {
-        let v = serde_json::json!({
-            "urdf": urdf.display().to_string(),
-            "nominal": {"l0": p.rod[0] * 1e3, "l1": p.rod[1] * 1e3, "l2": p.rod[2] * 1e3, "lp": p.probe * 1e3,
-                        "q_home_mm": vl.q_home.map(|q| q * 1e3), "joint_radius_difference_mm": vl.joint_radius_difference * 1e3},
-            "zero_imperfection_poses": zero.poses,
-            "zero_imperfection_max_error_nm": zero.max_error * 1e9,
-            "zero_imperfection_median_error_nm": zero.median_error * 1e9,
-            "zero_imperfection_steps": zero.steps,
-            "zero_imperfection_wall_s": wall,
-            "backlash_um": a.backlash_um,
-            "backlash_shift_ratio": b.shift_ratio,
-            "backlash_tip_shift_um": b.tip_shift * 1e6,
-            "backlash_tip_shift_for_b_um": b.tip_shift_for_b * 1e6,
-            "backlash_flank_changed": b.flank_changed,
-            "backlash_flank_change_after_nut_travel_um": b.flank_change_after_nut_travel.map(|x| x * 1e6),
-            "backlash_guide_friction_n": b.friction,
-            "backlash_frictionless_shift_ratio": b0.shift_ratio,
-            "clearance_um": a.clearance_um,
-            "clearance_tip_error_um": c.tip_error * 1e6,
-            "clearance_bound_um": c.bound * 1e6,
-            "clearance_free_tip_error_um": c.tip_error_without * 1e6,
-        });
-        sayln!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(ExitCode::SUCCESS);
+        sayln!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        say!("{}", report::twin_check_text(&report));
     }
-    sayln!(
-        "Twin of {} — nominal virtual-link model derived from the URDF",
-        urdf.display()
-    );
-    sayln!(
-        "  l0 = {:.9} mm, l1 = {:.9} mm, l2 = {:.9} mm, lp = {:.9} mm",
-        p.rod[0] * 1e3,
-        p.rod[1] * 1e3,
-        p.rod[2] * 1e3,
-        p.probe * 1e3
-    );
-    sayln!(
-        "  home q = {:.6} / {:.6} / {:.6} mm; carriage travel = q + {:.6} mm",
-        vl.q_home[0] * 1e3,
-        vl.q_home[1] * 1e3,
-        vl.q_home[2] * 1e3,
-        vl.joint_radius_difference * 1e3
-    );
-    sayln!(
-        "\n(a) all imperfections zero, {} poses over the verification volume, after settling:",
-        zero.poses
-    );
-    sayln!(
-        "    |tip − FK(encoder q)| max {:.1} nm, median {:.1} nm  ({} steps, {:.1} s wall)",
-        zero.max_error * 1e9,
-        zero.median_error * 1e9,
-        zero.steps,
-        wall
-    );
-    for (label, r) in [("machine's guide friction", &b), ("no guide friction", &b0)] {
-        sayln!(
-            "\n(b) backlash {:.1} µm on axis 0, {label} ({:.2} N), gravity on: pose approached with q0 rising, then falling",
-            a.backlash_um,
-            r.friction
-        );
-        sayln!(
-            "    carriage − nut offset {:+.3} µm → {:+.3} µm: shift ratio {:.4}; tip shift {:.3} µm (analytic for that shift {:.3} µm, for a q error of b {:.3} µm)",
-            r.offset_increasing * 1e6,
-            r.offset_decreasing * 1e6,
-            r.shift_ratio,
-            r.tip_shift * 1e6,
-            r.tip_shift_expected * 1e6,
-            r.tip_shift_for_b * 1e6
-        );
-        match (r.flank_changed, r.flank_change_after_nut_travel) {
-            (true, Some(t)) => sayln!(
-                "    the loaded flank changed {:.1} µm of nut travel after the reversal",
-                t * 1e6
-            ),
-            (true, None) => sayln!("    the loaded flank changed"),
-            (false, _) => {
-                sayln!("    no flank change: the gravity preload holds the carriage on one flank of the nut")
-            }
-        }
-    }
-    sayln!(
-        "\n(c) clearance {:.1} µm in every effector joint, gravity on:",
-        a.clearance_um
-    );
-    sayln!(
-        "    tip error {:.3} µm (without clearance {:.3} µm); geometric bound {:.3} µm",
-        c.tip_error * 1e6,
-        c.tip_error_without * 1e6,
-        c.bound * 1e6
-    );
-    Ok(ExitCode::SUCCESS)
+    Ok(if report.passed() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }

@@ -124,6 +124,27 @@ pub fn virtual_statics(
     Ok(out)
 }
 
+/// Unit direction (carriage end → effector end) of each physical rod at tip `tip` (m), in the
+/// order of [`MassModel::rods`]: the carriage ends move along their rails with the virtual
+/// carriages, the effector ends with the virtual vertex P.
+pub fn rod_directions(
+    model: &MassModel,
+    params: &Params,
+    tip: &Vector3<f64>,
+) -> Result<Vec<Vector3<f64>>, KinematicsError> {
+    let q = inverse_virtual(params, tip)?;
+    let p = tip + Vector3::new(0.0, 0.0, params.probe);
+    Ok(model
+        .rods
+        .iter()
+        .map(|rod| {
+            let u = Vector3::new(AXES[rod.axis][0], AXES[rod.axis][1], 0.0);
+            let c = rod.carriage_end_home + u * (q[rod.axis] - model.q_home[rod.axis]);
+            (p + rod.effector_anchor - c).normalize()
+        })
+        .collect())
+}
+
 /// Force (N, world) of each physical rod on the effector at its joint, in the order of
 /// [`MassModel::rods`], at tip `tip` (m) under gravity and `tip_force` (N) on the probe ball.
 ///
@@ -136,8 +157,6 @@ pub fn rod_end_forces(
     tip: &Vector3<f64>,
     tip_force: &Vector3<f64>,
 ) -> Result<Vec<Vector3<f64>>, KinematicsError> {
-    let (_, q) = virtual_directions(params, tip)?;
-    let p = tip + Vector3::new(0.0, 0.0, params.probe);
     let g = Vector3::new(0.0, 0.0, -model.gravity);
     let mut j = Matrix6::zeros();
     let mut force = model.effector_mass * g + tip_force;
@@ -147,12 +166,12 @@ pub fn rod_end_forces(
     if model.rods.len() != 6 {
         return Err(singular(0.0));
     }
-    for (k, rod) in model.rods.iter().enumerate() {
-        let i = rod.axis;
-        let u = Vector3::new(AXES[i][0], AXES[i][1], 0.0);
-        let c = rod.carriage_end_home + u * (q[i] - model.q_home[i]);
-        let e = p + rod.effector_anchor;
-        let n = (e - c).normalize();
+    for (k, (rod, n)) in model
+        .rods
+        .iter()
+        .zip(rod_directions(model, params, tip)?)
+        .enumerate()
+    {
         let m = rod.effector_anchor.cross(&n);
         j.set_column(k, &Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z));
         let w = rod.effector_end_mass * g;

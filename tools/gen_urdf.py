@@ -81,16 +81,10 @@ def rpy_of(r):
     return (roll, pitch, yaw)
 
 
-def matmul(a, b):
-    return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-
 
 def transpose(a):
     return [[a[j][i] for j in range(3)] for i in range(3)]
 
-
-def mv(a, v):
-    return [sum(a[i][k] * v[k] for k in range(3)) for i in range(3)]
 
 
 def main():
@@ -156,29 +150,16 @@ def main():
             # Effector-end joint point relative to the effector frame (world-aligned, at P).
             e_off = [R_E * ux - sgn * WIDTH / 2 * uy, R_E * uy + sgn * WIDTH / 2 * ux, 0.0]  # R_E u + sgn (W/2) t
             clearance = '    <pcmm:clearance radial_um="0" axial_um="0"/>'
-            if i == 0 and side == "a":
-                cross_e = f"{rod}_cross_e"
-                parts.append(link(cross_e, 0.005, (2e-7, 2e-7, 2e-7),
-                                  [("sphere", (0.004,), (0, 0, 0), (0, 0, 0))], "joint", collide=False))
-                parts.append(joint(f"{rod}_effector_shear", "revolute", rod, cross_e, xyz=(ROD, 0, 0), axis=(0, 0, 1),
-                                   limit=(-0.6, 0.6, 10.0, 5.0)))
-                # The swing joint's axis passes through its child's frame origin (URDF), so the
-                # child is a mount link at the rod end E, world-aligned; the effector hangs on
-                # it by a fixed joint (the twin merges the two into one body).
-                r_world_cross = matmul(r_rail, r_rod)
-                r_cross_mount = transpose(r_world_cross)
-                t_eff = mv(r_rail, t)  # tangent in world = mount/effector coordinates
-                mount = f"{rod}_effector_mount"
-                parts.append(link(mount, 0.0, (0, 0, 0), [], "joint", collide=False))
-                parts.append(joint(f"{rod}_effector_swing", "revolute", cross_e, mount, rpy=rpy_of(r_cross_mount),
-                                   axis=t_eff, limit=(-1.2, 1.2, 10.0, 5.0), extra=clearance))
-                parts.append(joint(f"{mount}_to_effector", "fixed", mount, "effector", xyz=[-c for c in e_off]))
-            else:
-                closures.append(
-                    f'  <pcmm:loop_closure name="{rod}_effector" type="spherical" parent="{rod}" child="effector"'
-                    f' parent_xyz="{v3((ROD, 0, 0))}" child_xyz="{v3(e_off)}">\n{clearance}\n  </pcmm:loop_closure>')
+            # Every effector end is a ball joint (loop closure): with six two-pivot rods the
+            # effector is statically determinate, and each joint's play is a ball in a socket.
+            closures.append(
+                f'  <pcmm:loop_closure name="{rod}_effector" type="spherical" parent="{rod}" child="effector"'
+                f' parent_xyz="{v3((ROD, 0, 0))}" child_xyz="{v3(e_off)}">\n{clearance}\n  </pcmm:loop_closure>')
     parts.append(link("effector", 0.15, inertia_cyl(0.15, 0.065, 0.012),
                       [("cylinder", (0.065, 0.012), (0, 0, 0), (0, 0, 0))], "effector"))
+    # The effector hangs on the six rods only (loop closures); in the URDF tree it is a child
+    # of the base through a floating joint, at the home pose (virtual vertex P).
+    parts.append(joint("base_to_effector", "floating", "base", "effector", xyz=(0, 0, W_HOME)))
     parts.append(link("probe_body", 0.05, inertia_cyl(0.05, 0.0125, 0.008),
                       [("cylinder", (0.0125, 0.008), (0, 0, -0.004), (0, 0, 0))], "probe"))
     parts.append(joint("effector_to_probe", "fixed", "effector", "probe_body", xyz=(0, 0, -0.006)))

@@ -77,33 +77,6 @@
     <axis xyz="0 0 1"/>
     <limit lower="-0.6" upper="0.6" effort="10" velocity="5"/>
   </joint>
-  <link name="rod_0_a_cross_e">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.005"/><inertia ixx="2e-07" ixy="0" ixz="0" iyy="2e-07" iyz="0" izz="2e-07"/></inertial>
-    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.004"/></geometry><material name="joint"/></visual>
-  </link>
-  <joint name="rod_0_a_effector_shear" type="revolute">
-    <origin xyz="0.29 0 0" rpy="0 0 0"/>
-    <parent link="rod_0_a"/>
-    <child link="rod_0_a_cross_e"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="-0.6" upper="0.6" effort="10" velocity="5"/>
-  </joint>
-  <link name="rod_0_a_effector_mount">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
-  </link>
-  <joint name="rod_0_a_effector_swing" type="revolute">
-    <origin xyz="0 0 0" rpy="-2.51522369835791 3.58948199750086e-17 -1.5707963267949"/>
-    <parent link="rod_0_a_cross_e"/>
-    <child link="rod_0_a_effector_mount"/>
-    <axis xyz="-1 6.12323399573677e-17 0"/>
-    <limit lower="-1.2" upper="1.2" effort="10" velocity="5"/>
-    <pcmm:clearance radial_um="0" axial_um="0"/>
-  </joint>
-  <joint name="rod_0_a_effector_mount_to_effector" type="fixed">
-    <origin xyz="0.02 -0.05 -0" rpy="0 0 0"/>
-    <parent link="rod_0_a_effector_mount"/>
-    <child link="effector"/>
-  </joint>
   <link name="rod_0_b_cross_c">
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.005"/><inertia ixx="2e-07" ixy="0" ixz="0" iyy="2e-07" iyz="0" izz="2e-07"/></inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.004"/></geometry><material name="joint"/></visual>
@@ -296,6 +269,11 @@
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.065" length="0.012"/></geometry><material name="effector"/></visual>
     <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.065" length="0.012"/></geometry></collision>
   </link>
+  <joint name="base_to_effector" type="floating">
+    <origin xyz="0 0 0.17" rpy="0 0 0"/>
+    <parent link="base"/>
+    <child link="effector"/>
+  </joint>
   <link name="probe_body">
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="2.21979166666667e-06" ixy="0" ixz="0" iyy="2.21979166666667e-06" iyz="0" izz="3.90625e-06"/></inertial>
     <visual><origin xyz="0 0 -0.004" rpy="0 0 0"/><geometry><cylinder radius="0.0125" length="0.008"/></geometry><material name="probe"/></visual>
@@ -331,6 +309,9 @@
     <parent link="ball"/>
     <child link="tip"/>
   </joint>
+  <pcmm:loop_closure name="rod_0_a_effector" type="spherical" parent="rod_0_a" child="effector" parent_xyz="0.29 0 0" child_xyz="-0.02 0.05 0">
+    <pcmm:clearance radial_um="0" axial_um="0"/>
+  </pcmm:loop_closure>
   <pcmm:loop_closure name="rod_0_b_effector" type="spherical" parent="rod_0_b" child="effector" parent_xyz="0.29 0 0" child_xyz="0.02 0.05 0">
     <pcmm:clearance radial_um="0" axial_um="0"/>
   </pcmm:loop_closure>

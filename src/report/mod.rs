@@ -4,7 +4,9 @@
 mod csv_touches;
 mod json;
 mod table;
+mod twin;
 
 pub use csv_touches::{TouchRow, read_touches, write_touches};
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
 pub use table::{identify_table, run_table};
+pub use twin::twin_check_text;

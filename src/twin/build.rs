@@ -1,11 +1,12 @@
 //! Mechanism → rapier world ("describe, then insert"). The only place that converts between
 //! nalgebra (the description) and glam (rapier's public math).
 
-use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::prelude::*;
 
-use crate::urdf::{Clearance, JointKind, Mechanism, ShapeKind};
+use super::clearance::{ClearanceJoint, PlayRegion, insert_clearance, x_onto};
+use crate::urdf::{JointKind, Mechanism};
 
 /// nalgebra isometry → rapier pose.
 pub(crate) fn to_pose(i: &Isometry3<f64>) -> Pose {
@@ -51,12 +52,6 @@ fn axis_frame(axis: &Vector3<f64>) -> Isometry3<f64> {
     Isometry3::from_parts(nalgebra::Translation3::identity(), r)
 }
 
-/// Collision groups: the mechanism's own parts never collide with each other; group 2 is for
-/// artifacts and stands.
-pub(crate) const MECHANISM: Group = Group::GROUP_1;
-/// Artifacts.
-pub(crate) const ARTIFACTS: Group = Group::GROUP_2;
-
 /// Handles of what was inserted, in the description's order.
 #[derive(Debug, Clone)]
 pub(crate) struct Built {
@@ -66,6 +61,48 @@ pub(crate) struct Built {
     pub link_in_body: Vec<Isometry3<f64>>,
     /// The backlash (nut–carriage) joint per drive joint index.
     pub backlash_joints: Vec<(usize, ImpulseJointHandle)>,
+    /// Every joint with free play (closures and the tree joint into the effector).
+    pub clearance: Vec<ClearanceJoint>,
+}
+
+/// World direction (unit) of the rod whose effector end is `end` (world, at home): from the
+/// carriage-end joint point of the rod chain that `link` belongs to.
+fn rod_world_direction(
+    home: &[Isometry3<f64>],
+    mech: &Mechanism,
+    link: usize,
+    end: &Point3<f64>,
+) -> Vector3<f64> {
+    // Walk up to the link whose parent is a carriage (a drive's carriage): its origin is the
+    // rod's carriage-end joint point.
+    let carriages: Vec<usize> = mech
+        .joints
+        .iter()
+        .filter_map(|j| j.drive.as_ref().map(|d| d.carriage))
+        .collect();
+    let mut l = link;
+    while let Some(j) = mech.parent_joint(l) {
+        if carriages.contains(&mech.joints[j].parent) {
+            let c = home[l].translation.vector;
+            return (end.coords - c).normalize();
+        }
+        l = mech.joints[j].parent;
+    }
+    Vector3::z()
+}
+
+/// The rod direction at `link` (a link of a rod chain whose origin is the rod's effector end),
+/// in the frame of `link`'s body.
+fn rod_direction_in(
+    home: &[Isometry3<f64>],
+    link_in_body: &[Isometry3<f64>],
+    link: usize,
+    mech: &Mechanism,
+) -> Vector3<f64> {
+    let end = Point3::from(home[link].translation.vector);
+    let d = rod_world_direction(home, mech, link, &end);
+    let body_rot = (home[link] * link_in_body[link].inverse()).rotation;
+    body_rot.inverse() * d
 }
 
 fn play_limits(
@@ -93,7 +130,9 @@ fn play_limits(
 }
 
 /// Insert the mechanism into `world` at its home pose. Returns the handles.
-pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld) -> Built {
+/// `lag` (s) is the longest step the twin will take: the clearance joints are re-aimed once per
+/// step.
+pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld, lag: f64) -> Built {
     let n = mech.links.len();
     let home = mech.home_poses();
     // Body groups: a link joins its parent's body through a fixed joint.
@@ -151,44 +190,22 @@ pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld) -> Built {
     let body_of_link: Vec<RigidBodyHandle> = (0..n)
         .map(|l| body_of_group[group[l]].expect("group body"))
         .collect();
-    // Colliders (massless: the mass comes from the inertials).
-    for (l, link) in mech.links.iter().enumerate() {
-        for s in &link.collisions {
-            let (shape, extra) = match s.kind {
-                ShapeKind::Box { size } => (
-                    ColliderBuilder::cuboid(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0),
-                    Isometry3::identity(),
-                ),
-                ShapeKind::Sphere { radius } => (ColliderBuilder::ball(radius), Isometry3::identity()),
-                // rapier's cylinder is along y; URDF's along z.
-                ShapeKind::Cylinder { radius, length } => (
-                    ColliderBuilder::cylinder(length / 2.0, radius),
-                    Isometry3::from_parts(
-                        nalgebra::Translation3::identity(),
-                        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
-                    ),
-                ),
-            };
-            let c = shape
-                .density(0.0)
-                .position(to_pose(&(link_in_body[l] * s.origin * extra)))
-                .collision_groups(InteractionGroups::new(
-                    MECHANISM,
-                    ARTIFACTS,
-                    InteractionTestMode::And,
-                ))
-                .build();
-            world
-                .colliders
-                .insert_with_parent(c, body_of_link[l], &mut world.bodies);
-        }
-    }
+    // No rapier colliders: nothing in this world touches through rapier's contact solver (its
+    // default allowed penetration is millimetres). Contacts of the probe are parry queries of
+    // the probe module on the link poses, and the links' collision shapes serve the move checks
+    // there.
     // Tree joints.
     let mut backlash_joints = Vec::new();
+    let mut clearance = Vec::new();
+    let mut multibody_joints = Vec::new();
     for (ji, j) in mech.joints.iter().enumerate() {
         if j.kind == JointKind::Fixed {
             // Merged into the parent's body, or (children of the root) a fixed body of its own:
             // two fixed bodies need no constraint between them.
+            continue;
+        }
+        if j.kind == JointKind::Floating {
+            // The child is held by the loop closures alone.
             continue;
         }
         let b1 = body_of_link[j.parent];
@@ -227,28 +244,34 @@ pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld) -> Built {
             JointAxis::AngX
         };
         if let Some(c) = j.clearance {
-            // Free play: the joint's own freedom, plus limited translations (radial across the
-            // axis, axial along it); the two other rotations locked.
-            let Clearance { radial, axial } = c;
-            let base = GenericJointBuilder::new(JointAxesMask::empty())
-                .local_frame1(frame1)
-                .local_frame2(frame2);
-            let lin: Vec<(JointAxis, f64)> = if j.kind == JointKind::Prismatic {
-                vec![(JointAxis::LinY, radial), (JointAxis::LinZ, radial)]
-            } else {
-                vec![
-                    (JointAxis::LinX, axial),
-                    (JointAxis::LinY, radial),
-                    (JointAxis::LinZ, radial),
-                ]
-            };
-            let (b, mut locked) = play_limits(base, &lin);
-            locked |= JointAxesMask::ANG_Y | JointAxesMask::ANG_Z;
+            // A journal with free play: the joint's own rotation, the other two locked, and the
+            // axial slab and radial disc of its clearance (socket = the parent).
+            let f1 = link_in_body[j.parent] * j.origin * f;
+            let f2 = link_in_body[j.child] * f;
+            let mut angular = JointAxesMask::ANG_Y | JointAxesMask::ANG_Z;
             if j.kind == JointKind::Prismatic {
-                locked |= JointAxesMask::ANG_X;
+                angular |= JointAxesMask::ANG_X;
             }
-            let joint = b.locked_axes(locked).contacts_enabled(false).build();
-            world.impulse_joints.insert(b1, b2, joint, true);
+            let region = PlayRegion::Cylinder {
+                axis: f1.rotation * Vector3::x(),
+                a: c.axial / 2.0,
+                r: c.radial / 2.0,
+            };
+            // Expected load: the rod below pushes the child away from its carriage end.
+            let load = rod_direction_in(&home, &link_in_body, j.parent, mech);
+            clearance.push(insert_clearance(
+                &mut world.impulse_joints,
+                b1,
+                b2,
+                f1.translation.vector,
+                f2.translation.vector,
+                f1,
+                f2,
+                angular,
+                region,
+                load,
+                lag,
+            ));
             continue;
         }
         let mut b = GenericJointBuilder::new(locked_kind)
@@ -263,44 +286,67 @@ pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld) -> Built {
                 .motor_max_force(free_axis, j.friction);
         }
         let joint = b.build();
-        if world.multibody_joints.insert(b1, b2, joint, true).is_none() {
+        match world.multibody_joints.insert(b1, b2, joint, true) {
+            Some(h) => multibody_joints.push(h),
             // rapier refuses a multibody link that would close a loop; the validated tree never
             // does, but keep the joint as an impulse joint rather than dropping it.
-            world.impulse_joints.insert(b1, b2, joint, true);
+            None => {
+                world.impulse_joints.insert(b1, b2, joint, true);
+            }
         }
     }
-    // Loop closures: spherical, with free play when a clearance is given.
+    // Loop closures: ball joints (socket on the child, the effector), with free play when a
+    // clearance is given: an ellipsoid whose axis is the rod's direction at home.
     for c in &mech.closures {
         let b1 = body_of_link[c.parent];
         let b2 = body_of_link[c.child];
-        // World-aligned joint frames at home, so that the play box is the same in both.
-        let p1 = link_in_body[c.parent] * nalgebra::Translation3::from(c.parent_anchor);
-        let p2 = link_in_body[c.child] * nalgebra::Translation3::from(c.child_anchor);
-        let r1 = (home[c.parent] * link_in_body[c.parent].inverse())
-            .rotation
-            .inverse();
-        let r2 = (home[c.child] * link_in_body[c.child].inverse())
-            .rotation
-            .inverse();
-        let f1 = Isometry3::from_parts(p1.translation, r1);
-        let f2 = Isometry3::from_parts(p2.translation, r2);
-        let play = c.clearance.map_or(0.0, |k| k.radial.max(k.axial));
-        let (b, locked) = play_limits(
-            GenericJointBuilder::new(JointAxesMask::empty())
-                .local_frame1(to_pose(&f1))
-                .local_frame2(to_pose(&f2)),
-            &[
-                (JointAxis::LinX, play),
-                (JointAxis::LinY, play),
-                (JointAxis::LinZ, play),
-            ],
+        let ball_anchor = (link_in_body[c.parent] * Point3::from(c.parent_anchor)).coords;
+        let socket_anchor = (link_in_body[c.child] * Point3::from(c.child_anchor)).coords;
+        let k = c.clearance.unwrap_or_default();
+        // The rod (carriage end → this point) in the socket body's frame.
+        let socket_body_rot = (home[c.child] * link_in_body[c.child].inverse()).rotation;
+        let world_dir = rod_world_direction(
+            &home,
+            mech,
+            c.parent,
+            &(home[c.parent] * Point3::from(c.parent_anchor)),
         );
-        let joint = b.locked_axes(locked).contacts_enabled(false).build();
-        world.impulse_joints.insert(b1, b2, joint, true);
+        let axis = socket_body_rot.inverse() * world_dir;
+        let region = PlayRegion::Ellipsoid {
+            axis,
+            a: k.axial / 2.0,
+            r: k.radial / 2.0,
+        };
+        let frame =
+            |anchor: Vector3<f64>| Isometry3::from_parts(nalgebra::Translation3::from(anchor), x_onto(&axis));
+        // Compression pushes the socket along the rod, away from the carriage: the ball sits
+        // towards the carriage.
+        clearance.push(insert_clearance(
+            &mut world.impulse_joints,
+            b2,
+            b1,
+            socket_anchor,
+            ball_anchor,
+            frame(socket_anchor),
+            frame(ball_anchor),
+            JointAxesMask::empty(),
+            region,
+            -axis,
+            lag,
+        ));
+    }
+    // rapier gives every free angular degree of freedom of a multibody a viscous damping of
+    // 0.1 N·m·s/rad by default: at the rods' swing rates in a move that is ~0.1 N at a rod end,
+    // a load the machine's bearings do not have. The URDF's <dynamics damping> is zero.
+    for h in multibody_joints {
+        if let Some((mb, _)) = world.multibody_joints.get_mut(h) {
+            mb.damping_mut().fill(0.0);
+        }
     }
     Built {
         body_of_link,
         link_in_body,
         backlash_joints,
+        clearance,
     }
 }

@@ -1,60 +1,85 @@
 //! The twin: world, drives, controller, stepping and readings.
 
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::build::{Built, insert, to_iso, to_na, to_vec};
 use super::drive::Trapezoid;
-use crate::kinematics::{KinematicsError, inverse};
+use crate::kinematics::{KinematicsError, Params, forward, inverse, joint_jacobian};
 use crate::urdf::{Mechanism, UrdfError, VirtualLink};
 
-/// Solver settings for one phase: rapier substeps per step × PGS iterations per substep.
+/// One stepping regime: step length and rapier's solver effort per step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Stepping {
-    /// `IntegrationParameters::num_solver_iterations` (substeps).
+pub struct Phase {
+    /// Step length (s).
+    pub dt: f64,
+    /// Solver substeps per step (`IntegrationParameters::num_solver_iterations`).
     pub substeps: usize,
-    /// `IntegrationParameters::num_internal_pgs_iterations`.
+    /// PGS iterations per substep (`IntegrationParameters::num_internal_pgs_iterations`).
     pub iterations: usize,
+    /// Run each substep as a rapier step of its own: the servos, the clearance planes and the
+    /// force readings then follow every substep (the nut's load is averaged over them, where
+    /// rapier keeps only the last substep's impulse, which alternates on a limit at rest).
+    /// Costs a little per substep; used where readings are taken.
+    pub split: bool,
 }
 
-/// Twin settings. Defaults: 1 ms steps with 4 substeps × 1 iteration in transit (closures held
-/// to a few µm, enough to move), 0.25 ms steps with 16 × 16 while settling for 0.1 s (the
-/// static error scales with the substep squared; measured ≤ 50 nm over the verification
-/// volume, see the README).
+impl Phase {
+    /// Length of one solver substep (s): the constraint error under load grows with its square.
+    #[must_use]
+    pub fn substep(&self) -> f64 {
+        self.dt / self.substeps.max(1) as f64
+    }
+}
+
+/// Twin settings.
+///
+/// The static error of rapier's soft constraints under gravity grows with the substep length
+/// squared and falls with the PGS iterations; the cost is ~17 µs per substep plus ~0.6 µs per
+/// iteration here. So moves run coarse (`transit`, a few hundred nm of closure error) and
+/// readings are taken fine (`fine`, ≈ 10-30 nm); after a switch to fine the error settles in
+/// about 2 ms. Measured figures: README, "Fidelity versus speed".
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TwinConfig {
-    /// Time step in transit (s).
-    pub dt: f64,
-    /// Time step while settling (s): the static closure error scales with the substep
-    /// squared, so the readings are taken at a finer step.
-    pub settle_dt: f64,
-    /// Solver settings while the axes move.
-    pub transit: Stepping,
-    /// Solver settings while settling at a pose (where readings are taken).
-    pub settle: Stepping,
-    /// Settling time after a move (s).
-    pub settle_time: f64,
+    /// While the axes move.
+    pub transit: Phase,
+    /// Where readings are taken: settling at a pose, the last stretch of a probing approach.
+    pub fine: Phase,
+    /// Settling ends when the tip has moved less than this per second over the last
+    /// `settle_window` (m/s).
+    pub settle_speed: f64,
+    /// See `settle_speed` (s).
+    pub settle_window: f64,
+    /// Settling never takes longer than this (s); a reading is still taken.
+    pub settle_max: f64,
     /// Gravitational acceleration along −z (m/s²).
     pub gravity: f64,
+    /// Longest move the controller accepts (s of simulated time).
+    pub max_move_time: f64,
 }
 
 impl Default for TwinConfig {
     fn default() -> Self {
         Self {
-            dt: 1e-3,
-            settle_dt: 0.25e-3,
-            transit: Stepping {
-                substeps: 16,
-                iterations: 4,
+            transit: Phase {
+                dt: 0.25e-3,
+                substeps: 2,
+                iterations: 8,
+                split: false,
             },
-            settle: Stepping {
-                substeps: 16,
+            fine: Phase {
+                dt: 0.25e-3,
+                substeps: 8,
                 iterations: 16,
+                split: true,
             },
-            settle_time: 0.1,
+            settle_speed: 2e-6,
+            settle_window: 3e-3,
+            settle_max: 0.1,
             gravity: 9.81,
+            max_move_time: 30.0,
         }
     }
 }
@@ -66,7 +91,7 @@ pub enum TwinError {
     /// The machine description is unusable.
     #[error(transparent)]
     Urdf(#[from] UrdfError),
-    /// The commanded tip is not reachable by the nominal model.
+    /// The commanded tip is not reachable by the controller's model.
     #[error("target not reachable: {0}")]
     Kinematics(#[from] KinematicsError),
     /// A carriage target is outside the guide's travel.
@@ -89,6 +114,16 @@ pub enum TwinError {
         /// Simulated time (s).
         time: f64,
     },
+    /// A move would take longer than the configured limit.
+    #[error(
+        "a move of {duration_s:.1} s exceeds the limit of {limit_s:.1} s (drive speed or acceleration too low?)"
+    )]
+    TooLong {
+        /// Its duration (s).
+        duration_s: f64,
+        /// The limit (s).
+        limit_s: f64,
+    },
 }
 
 /// What the twin reads at an instant.
@@ -96,7 +131,7 @@ pub enum TwinError {
 pub struct Reading {
     /// Simulated time (s).
     pub time: f64,
-    /// True probe-ball centre from the world (m).
+    /// True probe-ball centre from the world (m): where the rigid stylus puts it.
     pub tip: [f64; 3],
     /// Encoder-derived virtual carriage positions `q^m` (m), with the nominal zero.
     pub q: [f64; 3],
@@ -106,6 +141,29 @@ pub struct Reading {
     pub q_nut: [f64; 3],
     /// Encoder counts from home.
     pub counts: [i64; 3],
+}
+
+impl Reading {
+    /// Nut minus carriage along each screw (m).
+    #[must_use]
+    pub fn flank(&self) -> [f64; 3] {
+        std::array::from_fn(|i| self.q_nut[i] - self.q_true[i])
+    }
+
+    /// The reading a fraction `s` ∈ [0, 1] of the way from `self` to `next` (positions linear in
+    /// time; counts from `self`, the caller latches its own).
+    #[must_use]
+    pub fn lerp(&self, next: &Reading, s: f64) -> Reading {
+        let l = |a: f64, b: f64| a + (b - a) * s;
+        Reading {
+            time: l(self.time, next.time),
+            tip: std::array::from_fn(|i| l(self.tip[i], next.tip[i])),
+            q: self.q,
+            q_true: std::array::from_fn(|i| l(self.q_true[i], next.q_true[i])),
+            q_nut: std::array::from_fn(|i| l(self.q_nut[i], next.q_nut[i])),
+            counts: self.counts,
+        }
+    }
 }
 
 /// Observer of the twin's stepping (rerun logging implements it); `()` observes nothing.
@@ -129,10 +187,59 @@ struct Axis {
     /// Physical offset of the nut at count 0 (m): ramps to the homing error at start.
     offset: f64,
     zero_error: f64,
-    profile: Option<(Trapezoid, f64)>,
-    vmax_counts: f64,
-    amax_counts: f64,
+    vmax: f64,
+    amax: f64,
     travel_limits: (f64, f64),
+}
+
+/// What the servos are doing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Motion {
+    /// Each motor along its own profile (counts).
+    Axes([Trapezoid; 3]),
+    /// The tip along a straight line of the controller's model: `start + dir·s(t)`.
+    Line {
+        start: Vector3<f64>,
+        dir: Vector3<f64>,
+        s: Trapezoid,
+    },
+    /// Decelerating along a line from speed `v0` at `a` until at rest.
+    Stop {
+        start: Vector3<f64>,
+        dir: Vector3<f64>,
+        v0: f64,
+        a: f64,
+    },
+}
+
+impl Motion {
+    fn duration(&self) -> f64 {
+        match self {
+            Self::Axes(p) => p.iter().map(Trapezoid::duration).fold(0.0, f64::max),
+            Self::Line { s, .. } => s.duration(),
+            Self::Stop { v0, a, .. } => v0 / a,
+        }
+    }
+
+    /// The commanded tip at time `tau` into the motion (Cartesian motions only).
+    fn tip(&self, tau: f64) -> Option<Vector3<f64>> {
+        match *self {
+            Self::Axes(_) => None,
+            Self::Line { start, dir, s } => Some(start + dir * s.position(tau)),
+            Self::Stop { start, dir, v0, a } => {
+                let t = tau.clamp(0.0, v0 / a);
+                Some(start + dir * (v0 * t - 0.5 * a * t * t))
+            }
+        }
+    }
+
+    fn speed(&self, tau: f64) -> f64 {
+        match *self {
+            Self::Axes(_) => 0.0,
+            Self::Line { s, .. } => s.velocity(tau),
+            Self::Stop { v0, a, .. } => (v0 - a * tau).max(0.0),
+        }
+    }
 }
 
 /// A physics twin of the PCMM.
@@ -143,8 +250,18 @@ pub struct Twin {
     built: Built,
     cfg: TwinConfig,
     axes: Vec<Axis>,
+    /// The controller's kinematic model (what the control software believes).
+    control: Params,
+    motion: Option<(Motion, f64)>,
+    /// The controller's commanded tip after the last Cartesian motion.
+    cmd_tip: Vector3<f64>,
+    /// Force on the probe ball for the next step (N, world).
+    tip_force: Vector3<f64>,
     time: f64,
     steps: u64,
+    last_phase: Phase,
+    /// Nut loads over the last step (N).
+    screw: [f64; 3],
 }
 
 impl std::fmt::Debug for Twin {
@@ -158,13 +275,21 @@ impl std::fmt::Debug for Twin {
 
 impl Twin {
     /// Build the world from `mech` at its home pose, then home the axes (apply each drive's
-    /// zero-offset error through a slow move) and settle.
+    /// zero-offset error through a slow move) and settle. The controller believes the
+    /// virtual-link model derived from `mech` (see [`Twin::with_controller`]).
     pub fn new(mech: Mechanism, cfg: TwinConfig) -> Result<Self, TwinError> {
+        let params = mech.virtual_link()?.params;
+        Self::with_controller(mech, cfg, params)
+    }
+
+    /// As [`Twin::new`], with the controller's kinematic model `control` (e.g. the nominal
+    /// design while `mech` is the true machine).
+    pub fn with_controller(mech: Mechanism, cfg: TwinConfig, control: Params) -> Result<Self, TwinError> {
         let vl = mech.virtual_link()?;
         let mut world = PhysicsWorld::new();
         world.gravity = rapier3d_f64::math::Vector::new(0.0, 0.0, -cfg.gravity);
-        world.integration_parameters.dt = cfg.dt;
-        let built = insert(&mech, &mut world);
+        world.integration_parameters.dt = cfg.transit.dt;
+        let built = insert(&mech, &mut world, cfg.transit.dt.max(cfg.fine.dt));
         let home = mech.home_poses();
         let mut axes = Vec::new();
         for axis in 0..3 {
@@ -182,12 +307,12 @@ impl Twin {
                 counts: 0.0,
                 offset: 0.0,
                 zero_error: d.zero_offset_error,
-                profile: None,
-                vmax_counts: d.max_speed / d.count_length(),
-                amax_counts: d.max_accel / d.count_length(),
+                vmax: d.max_speed,
+                amax: d.max_accel,
                 travel_limits: (g.lower, g.upper),
             });
         }
+        let cmd_tip = forward(&control, &vl.q_home)?;
         let mut twin = Self {
             world,
             mech,
@@ -195,8 +320,14 @@ impl Twin {
             built,
             cfg,
             axes,
+            control,
+            motion: None,
+            cmd_tip,
+            tip_force: Vector3::zeros(),
             time: 0.0,
             steps: 0,
+            last_phase: cfg.transit,
+            screw: [0.0; 3],
         };
         twin.home(&mut ())?;
         Ok(twin)
@@ -208,10 +339,16 @@ impl Twin {
         &self.mech
     }
 
-    /// The nominal virtual-link model derived from the description.
+    /// The virtual-link model derived from the description (the machine as built).
     #[must_use]
     pub fn virtual_link(&self) -> &VirtualLink {
         &self.vl
+    }
+
+    /// The controller's kinematic model.
+    #[must_use]
+    pub fn controller(&self) -> &Params {
+        &self.control
     }
 
     /// Settings.
@@ -239,9 +376,38 @@ impl Twin {
         to_iso(body.position()) * self.built.link_in_body[l]
     }
 
+    /// The true probe-ball centre (m).
+    #[must_use]
+    pub fn tip(&self) -> Vector3<f64> {
+        self.link_pose(self.vl.tip).translation.vector
+    }
+
+    /// Where the controller believes the tip is commanded to be (m).
+    #[must_use]
+    pub fn commanded_tip(&self) -> Vector3<f64> {
+        self.cmd_tip
+    }
+
+    /// Whether a motion is under way.
+    #[must_use]
+    pub fn moving(&self) -> bool {
+        self.motion.is_some()
+    }
+
+    /// The commanded path speed of a Cartesian motion now (m/s); 0 at rest or in axis moves.
+    #[must_use]
+    pub fn path_speed(&self) -> f64 {
+        self.motion.map_or(0.0, |(m, t0)| m.speed(self.time - t0))
+    }
+
+    /// Set the force (N, world) that acts on the probe ball during the next step (a probing
+    /// contact): it loads the effector and, through it, the joints' clearances.
+    pub fn set_tip_force(&mut self, f: Vector3<f64>) {
+        self.tip_force = f;
+    }
+
     fn apply_homing(&mut self, observer: &mut dyn TwinObserver) -> Result<(), TwinError> {
-        let errs: Vec<f64> = self.axes.iter().map(|a| a.zero_error).collect();
-        if errs.iter().all(|e| *e == 0.0) {
+        if self.axes.iter().all(|a| a.zero_error == 0.0) {
             return Ok(());
         }
         // Ramp the physical nut offsets to the homing errors (counts stay 0).
@@ -253,7 +419,7 @@ impl Twin {
         let duration = ramps.iter().map(Trapezoid::duration).fold(0.0, f64::max);
         let t0 = self.time;
         while self.time - t0 < duration {
-            let t = self.time + self.cfg.dt - t0;
+            let t = self.time + self.cfg.transit.dt - t0;
             for (a, r) in self.axes.iter_mut().zip(&ramps) {
                 a.offset = r.position(t);
             }
@@ -271,26 +437,86 @@ impl Twin {
         self.settle(observer)
     }
 
-    /// One step of `dt` with the given solver settings: drives advance, then physics.
-    pub fn step(&mut self, stepping: Stepping, observer: &mut dyn TwinObserver) -> Result<(), TwinError> {
-        self.step_dt(self.cfg.dt, stepping, observer)
+    /// Motor positions (counts from home, continuous) that the servos command at time `t` (s):
+    /// the active motion evaluated there (also a little past its current step, to latch after
+    /// a latency), or the held positions.
+    pub fn counts_at(&self, t: f64) -> Result<[f64; 3], TwinError> {
+        let Some((m, t0)) = self.motion else {
+            return Ok(std::array::from_fn(|i| self.axes[i].counts));
+        };
+        let tau = t - t0;
+        match m {
+            Motion::Axes(p) => Ok(std::array::from_fn(|i| p[i].position(tau))),
+            _ => {
+                let tip = m.tip(tau).expect("Cartesian motion");
+                self.counts_of_tip(&tip)
+            }
+        }
     }
 
-    /// One step of `dt` (s) with the given solver settings.
-    pub fn step_dt(
-        &mut self,
-        dt: f64,
-        stepping: Stepping,
-        observer: &mut dyn TwinObserver,
-    ) -> Result<(), TwinError> {
-        let t_next = self.time + dt;
-        for a in &mut self.axes {
-            if let Some((p, t0)) = a.profile {
-                a.counts = p.position(t_next - t0);
-                if t_next - t0 >= p.duration() {
-                    a.profile = None;
-                }
+    /// Continuous motor positions (counts from home) that put the tip at `tip` (m) by the
+    /// controller's model.
+    fn counts_of_tip(&self, tip: &Vector3<f64>) -> Result<[f64; 3], TwinError> {
+        let qm = inverse(&self.control, tip)?;
+        Ok(std::array::from_fn(|i| {
+            (qm[i] - self.vl.q_home[i]) / self.axes[i].count_len
+        }))
+    }
+
+    /// The encoder counts a latch at time `t` reads (whole counts from home).
+    pub fn latch(&self, t: f64) -> Result<[i64; 3], TwinError> {
+        Ok(self.counts_at(t)?.map(|c| c.floor() as i64))
+    }
+
+    /// The encoder-derived carriage positions `q^m` (m) of whole counts.
+    #[must_use]
+    pub fn q_of_counts(&self, counts: &[i64; 3]) -> [f64; 3] {
+        std::array::from_fn(|i| self.vl.q_home[i] + counts[i] as f64 * self.axes[i].count_len)
+    }
+
+    /// One step of `phase` (see [`Phase::split`]), then the observer.
+    pub fn step(&mut self, phase: Phase, observer: &mut dyn TwinObserver) -> Result<(), TwinError> {
+        let (calls, sub) = if phase.split && phase.substeps > 1 {
+            (
+                phase.substeps,
+                Phase {
+                    dt: phase.dt / phase.substeps as f64,
+                    substeps: 1,
+                    split: false,
+                    ..phase
+                },
+            )
+        } else {
+            (1, phase)
+        };
+        let mut load = [0.0; 3];
+        for _ in 0..calls {
+            self.world_step(sub)?;
+            for (i, l) in load.iter_mut().enumerate() {
+                *l += self.last_substep_screw_force(i) / calls as f64;
             }
+        }
+        self.screw = load;
+        self.steps += 1;
+        observer.observe_step(self);
+        Ok(())
+    }
+
+    /// One rapier step of `phase`: the servos advance to the commanded positions at its end,
+    /// the joints with clearance are re-aimed, the tip force is applied, then physics.
+    fn world_step(&mut self, phase: Phase) -> Result<(), TwinError> {
+        let t_next = self.time + phase.dt;
+        let counts = self.counts_at(t_next)?;
+        if let Some((m, t0)) = self.motion
+            && t_next - t0 >= m.duration()
+        {
+            if let Some(tip) = m.tip(m.duration()) {
+                self.cmd_tip = tip;
+            }
+            self.motion = None;
+        }
+        for (a, c) in self.axes.iter_mut().zip(counts) {
+            a.counts = c;
             let s = a.counts * a.count_len + a.offset;
             let target = a.nut_home + a.u * s;
             let h = self.built.body_of_link[a.nut_link];
@@ -298,42 +524,76 @@ impl Twin {
                 b.set_next_kinematic_translation(to_vec(&target));
             }
         }
+        for c in &mut self.built.clearance {
+            c.update(&self.world.bodies, &mut self.world.impulse_joints, phase.dt);
+        }
+        let tip_world = self.tip();
+        let eff = self.built.body_of_link[self.vl.effector];
+        if let Some(b) = self.world.bodies.get_mut(eff) {
+            b.reset_forces(false);
+            if self.tip_force != Vector3::zeros() {
+                b.add_force_at_point(to_vec(&self.tip_force), to_vec(&tip_world), true);
+            }
+        }
         let ip = &mut self.world.integration_parameters;
         // Warm-starting reuses the last step's impulses; after a change of step they would be
         // applied over the wrong duration (a kick of dt_old/dt_new), so skip it once.
-        ip.warmstart_coefficient = if ip.dt == dt { 1.0 } else { 0.0 };
-        ip.dt = dt;
-        ip.num_solver_iterations = stepping.substeps.max(1);
-        ip.num_internal_pgs_iterations = stepping.iterations.max(1);
+        ip.warmstart_coefficient = if ip.dt == phase.dt && self.last_phase == phase {
+            1.0
+        } else {
+            0.0
+        };
+        ip.dt = phase.dt;
+        ip.num_solver_iterations = phase.substeps.max(1);
+        ip.num_internal_pgs_iterations = phase.iterations.max(1);
+        self.last_phase = phase;
         self.world.step();
         self.time = t_next;
-        self.steps += 1;
-        let eff = self.world.bodies[self.built.body_of_link[self.vl.effector]].translation();
-        if !(eff.x.is_finite() && eff.y.is_finite() && eff.z.is_finite()) {
+        let e = self.world.bodies[eff].translation();
+        if !(e.x.is_finite() && e.y.is_finite() && e.z.is_finite()) {
             return Err(TwinError::Unstable { time: self.time });
         }
-        observer.observe_step(self);
         Ok(())
     }
 
-    /// Settle for the configured time with the fine solver settings, then read.
+    /// Settle with the fine settings until the tip is still (see [`TwinConfig::settle_speed`])
+    /// or the time limit passes, then read.
     pub fn settle(&mut self, observer: &mut dyn TwinObserver) -> Result<Reading, TwinError> {
-        let n = (self.cfg.settle_time / self.cfg.settle_dt).round() as usize;
-        for _ in 0..n {
-            self.step_dt(self.cfg.settle_dt, self.cfg.settle, observer)?;
+        let fine = self.cfg.fine;
+        let window = (self.cfg.settle_window / fine.dt).ceil().max(1.0) as usize;
+        let max = (self.cfg.settle_max / fine.dt).ceil() as usize;
+        let mut history: std::collections::VecDeque<Vector3<f64>> = std::collections::VecDeque::new();
+        for k in 0..max.max(window + 1) {
+            self.step(fine, observer)?;
+            history.push_back(self.tip());
+            if history.len() > window + 1 {
+                history.pop_front();
+            }
+            if history.len() == window + 1 && k >= window {
+                let moved = (history[window] - history[0]).norm();
+                let still = history
+                    .iter()
+                    .zip(history.iter().skip(1))
+                    .all(|(a, b)| (b - a).norm() <= self.cfg.settle_speed * fine.dt);
+                if still && moved <= self.cfg.settle_speed * self.cfg.settle_window {
+                    break;
+                }
+            }
         }
         Ok(self.reading())
     }
 
-    /// Start moves of the motors to `targets` (counts from home) and step in transit until
-    /// every axis has arrived; then settle and read.
-    pub fn move_counts(
-        &mut self,
-        targets: [i64; 3],
-        observer: &mut dyn TwinObserver,
-    ) -> Result<Reading, TwinError> {
+    /// Step with `phase` until the current motion is over.
+    pub fn run_motion(&mut self, phase: Phase, observer: &mut dyn TwinObserver) -> Result<(), TwinError> {
+        while self.motion.is_some() {
+            self.step(phase, observer)?;
+        }
+        Ok(())
+    }
+
+    fn check_travel(&self, counts: &[f64; 3]) -> Result<(), TwinError> {
         for (axis, a) in self.axes.iter().enumerate() {
-            let travel = targets[axis] as f64 * a.count_len + a.zero_error;
+            let travel = counts[axis] * a.count_len + a.zero_error;
             if travel < a.travel_limits.0 || travel > a.travel_limits.1 {
                 return Err(TwinError::OutOfTravel {
                     axis,
@@ -343,27 +603,143 @@ impl Twin {
                 });
             }
         }
-        for (a, &t) in self.axes.iter_mut().zip(&targets) {
-            let p = Trapezoid::new(a.counts, t as f64, a.vmax_counts, a.amax_counts);
-            a.profile = Some((p, self.time));
+        Ok(())
+    }
+
+    fn start(&mut self, m: Motion) -> Result<f64, TwinError> {
+        let d = m.duration();
+        if d.is_nan() || d > self.cfg.max_move_time {
+            return Err(TwinError::TooLong {
+                duration_s: d,
+                limit_s: self.cfg.max_move_time,
+            });
         }
-        while self.axes.iter().any(|a| a.profile.is_some()) {
-            self.step(self.cfg.transit, observer)?;
+        self.motion = Some((m, self.time));
+        Ok(d)
+    }
+
+    /// Start moves of the motors to `targets` (counts from home), each along its own profile.
+    pub fn start_axes(&mut self, targets: [i64; 3]) -> Result<f64, TwinError> {
+        self.check_travel(&targets.map(|t| t as f64))?;
+        let p: [Trapezoid; 3] = std::array::from_fn(|i| {
+            let a = &self.axes[i];
+            Trapezoid::new(
+                a.counts,
+                targets[i] as f64,
+                a.vmax / a.count_len,
+                a.amax / a.count_len,
+            )
+        });
+        let d = self.start(Motion::Axes(p))?;
+        let q = self.q_of_counts(&targets);
+        self.cmd_tip = forward(&self.control, &q).unwrap_or(self.cmd_tip);
+        Ok(d)
+    }
+
+    /// Start a coordinated straight-line move of the tip from the commanded position to `to`
+    /// (m), all three axes synchronised so that the tip follows the line (controller's model).
+    /// The path speed is at most `speed` (m/s, default: as fast as the drives allow) and the
+    /// path acceleration at most `accel` (m/s², default: the drives' limit); both are also
+    /// limited so that no motor exceeds its own limits anywhere on the line. Returns the
+    /// duration (s).
+    pub fn start_line(
+        &mut self,
+        to: &Vector3<f64>,
+        speed: Option<f64>,
+        accel: Option<f64>,
+    ) -> Result<f64, TwinError> {
+        let start = self.cmd_tip;
+        let delta = to - start;
+        let len = delta.norm();
+        if len == 0.0 {
+            return Ok(0.0);
         }
+        let dir = delta / len;
+        // The largest motor gain |dq_i/ds| along the line (at a few points; it varies slowly).
+        let mut gain = [0.0f64; 3];
+        for k in 0..=4 {
+            let p = start + delta * (k as f64 / 4.0);
+            let qm = inverse(&self.control, &p)?;
+            self.check_travel(&std::array::from_fn(|i| {
+                (qm[i] - self.vl.q_home[i]) / self.axes[i].count_len
+            }))?;
+            let j = joint_jacobian(&self.control, &qm)?;
+            let dq = j.try_inverse().ok_or(KinematicsError::Singular {
+                what: "joint Jacobian on the path",
+                value: j.determinant(),
+                limit: 0.0,
+            })? * dir;
+            for i in 0..3 {
+                gain[i] = gain[i].max(dq[i].abs());
+            }
+        }
+        // 5 % margin for the variation between the sampled points.
+        let limit = |lim: fn(&Axis) -> f64| {
+            (0..3)
+                .map(|i| lim(&self.axes[i]) / (gain[i] * 1.05).max(1e-12))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let v = limit(|a| a.vmax).min(speed.unwrap_or(f64::INFINITY));
+        let a = limit(|a| a.amax).min(accel.unwrap_or(f64::INFINITY));
+        let d = self.start(Motion::Line {
+            start,
+            dir,
+            s: Trapezoid::new(0.0, len, v, a),
+        })?;
+        Ok(d)
+    }
+
+    /// Stop the current Cartesian motion, decelerating at `accel` (m/s²) from its speed at
+    /// time `from` (s, not before the last step), along its line. Returns the stopping
+    /// distance (m).
+    pub fn start_stop(&mut self, from: f64, accel: f64) -> f64 {
+        let Some((m, t0)) = self.motion else { return 0.0 };
+        let (Some(start), Some(dir)) = (
+            m.tip(from - t0),
+            match m {
+                Motion::Line { dir, .. } | Motion::Stop { dir, .. } => Some(dir),
+                Motion::Axes(_) => None,
+            },
+        ) else {
+            return 0.0;
+        };
+        let v0 = m.speed(from - t0);
+        if v0 <= 0.0 {
+            self.motion = None;
+            self.cmd_tip = start;
+            return 0.0;
+        }
+        self.motion = Some((
+            Motion::Stop {
+                start,
+                dir,
+                v0,
+                a: accel,
+            },
+            from,
+        ));
+        v0 * v0 / (2.0 * accel)
+    }
+
+    /// Move the motors to `targets` (counts from home), step in transit until every axis has
+    /// arrived, then settle and read.
+    pub fn move_counts(
+        &mut self,
+        targets: [i64; 3],
+        observer: &mut dyn TwinObserver,
+    ) -> Result<Reading, TwinError> {
+        self.start_axes(targets)?;
+        self.run_motion(self.cfg.transit, observer)?;
         self.settle(observer)
     }
 
-    /// Encoder targets that put the tip at `tip` (m) according to the nominal model.
+    /// Encoder targets that put the tip at `tip` (m) according to the controller's model.
     pub fn counts_for(&self, tip: &Vector3<f64>) -> Result<[i64; 3], TwinError> {
-        let qm = inverse(&self.vl.params, tip)?;
-        let mut c = [0i64; 3];
-        for i in 0..3 {
-            c[i] = ((qm[i] - self.vl.q_home[i]) / self.axes[i].count_len).round() as i64;
-        }
-        Ok(c)
+        Ok(self.counts_of_tip(tip)?.map(|c| c.round() as i64))
     }
 
-    /// Move the tip to `tip` (m) through the nominal inverse kinematics, settle and read.
+    /// Move the tip to `tip` (m) through the controller's inverse kinematics (each axis on its
+    /// own profile), settle and read.
     pub fn move_to(
         &mut self,
         tip: &Vector3<f64>,
@@ -376,7 +752,7 @@ impl Twin {
     /// The current reading.
     #[must_use]
     pub fn reading(&self) -> Reading {
-        let tip = self.link_pose(self.vl.tip).translation.vector;
+        let tip = self.tip();
         let mut q = [0.0; 3];
         let mut q_true = [0.0; 3];
         let mut q_nut = [0.0; 3];
@@ -399,16 +775,131 @@ impl Twin {
         }
     }
 
-    /// Constraint force (N) that the backlash joint of `axis` transmits along the screw, from
-    /// its last impulse: the axial preload of the carriage against the nut.
+    /// The axial force (N) that the carriage of `axis` exerts on its nut along the screw,
+    /// positive outward (along `u_i`), over the last step: the preload that decides which flank
+    /// the nut bears on. From the impulses of the nut–carriage joint (its lock, or the limit of
+    /// its dead band): averaged over the step's substeps in a split phase, the last substep's
+    /// otherwise.
     #[must_use]
     pub fn screw_force(&self, axis: usize) -> f64 {
+        self.screw[axis]
+    }
+
+    fn last_substep_screw_force(&self, axis: usize) -> f64 {
         let dj = self.vl.drive_joint[axis];
+        let h = self.world.integration_parameters.dt
+            / self.world.integration_parameters.num_solver_iterations.max(1) as f64;
         self.built
             .backlash_joints
             .iter()
             .find(|(j, _)| *j == dj)
             .and_then(|(_, h)| self.world.impulse_joints.get(*h))
-            .map_or(0.0, |j| j.impulses[0] / self.world.integration_parameters.dt)
+            .map_or(0.0, |j| {
+                let limit = j.data.limits(JointAxis::LinX).map_or(0.0, |l| l.impulse);
+                (j.impulses[0] + limit) / h
+            })
+    }
+
+    /// Offsets of every joint with clearance from its socket centre (m, socket frames): for
+    /// checks and logging.
+    #[must_use]
+    pub fn clearance_offsets(&self) -> Vec<Vector3<f64>> {
+        self.built
+            .clearance
+            .iter()
+            .map(|c| c.offset(&self.world.bodies))
+            .collect()
+    }
+
+    /// The play region of each rod's effector-end joint, in world axes, in the order of
+    /// [`VirtualLink::rods`] (`None`: no clearance there). Matched by position: the joint whose
+    /// socket centre is at the rod's effector end.
+    pub(crate) fn clearance_regions_world(&self) -> Vec<Option<super::clearance::PlayRegion>> {
+        use super::clearance::PlayRegion;
+        let p = self.link_pose(self.vl.effector).translation.vector;
+        self.vl
+            .rods
+            .iter()
+            .map(|(_, anchor)| {
+                let e = p + anchor;
+                self.built.clearance.iter().find_map(|c| {
+                    let pose = to_iso(self.world.bodies[c.socket].position());
+                    let centre = (pose * Point3::from(c.socket_anchor)).coords;
+                    if (centre - e).norm() > 1e-4 {
+                        return None;
+                    }
+                    let rot = |v: Vector3<f64>| pose.rotation * v;
+                    Some(match c.region {
+                        PlayRegion::Ellipsoid { axis, a, r } => PlayRegion::Ellipsoid {
+                            axis: rot(axis),
+                            a,
+                            r,
+                        },
+                        PlayRegion::Cylinder { axis, a, r } => PlayRegion::Cylinder {
+                            axis: rot(axis),
+                            a,
+                            r,
+                        },
+                    })
+                })
+            })
+            .collect()
+    }
+
+    /// Force (N, world) that each joint with clearance transmits to its ball body over the
+    /// last substep, in the order of the joints (for checks).
+    #[must_use]
+    pub fn clearance_forces(&self) -> Vec<Vector3<f64>> {
+        let ip = &self.world.integration_parameters;
+        let h = ip.dt / ip.num_solver_iterations.max(1) as f64;
+        self.built
+            .clearance
+            .iter()
+            .map(|c| {
+                let mut f = Vector3::zeros();
+                for handle in std::iter::once(c.fixed).chain(c.plane) {
+                    if let Some(j) = self.world.impulse_joints.get(handle) {
+                        let socket = to_iso(self.world.bodies[c.socket].position());
+                        let frame = socket * to_iso(&j.data.local_frame1);
+                        let mut local = Vector3::new(j.impulses[0], j.impulses[1], j.impulses[2]);
+                        for (i, axis) in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ]
+                            .into_iter()
+                            .enumerate()
+                        {
+                            local[i] += j.data.limits(axis).map_or(0.0, |l| l.impulse);
+                        }
+                        f += frame.rotation * local / h;
+                    }
+                }
+                f
+            })
+            .collect()
+    }
+
+    /// World position of a point fixed in link `l` (m).
+    #[must_use]
+    pub fn point_of(&self, l: usize, p: &Vector3<f64>) -> Vector3<f64> {
+        (self.link_pose(l) * Point3::from(*p)).coords
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Physics that became non-finite is reported as `Unstable` with the time, not carried on
+    /// into NaN readings. (rapier clamps infinite forces and velocities, so the state is broken
+    /// directly here.)
+    #[test]
+    fn non_finite_physics_is_reported_as_unstable() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
+        let m = crate::urdf::load_urdf(&path).unwrap();
+        let mut t = Twin::new(m, TwinConfig::default()).unwrap();
+        let eff = t.built.body_of_link[t.vl.effector];
+        let b = &mut t.world.bodies[eff];
+        b.set_translation(rapier3d_f64::math::Vector::new(f64::NAN, 0.0, 0.1), true);
+        let cfg = *t.config();
+        let e = t.step(cfg.transit, &mut ()).unwrap_err();
+        assert!(matches!(e, TwinError::Unstable { time } if time > 0.0), "{e:?}");
     }
 }

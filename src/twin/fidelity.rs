@@ -1,15 +1,46 @@
-//! Fidelity checks of the twin against the analytic model: (a) with every imperfection at zero
-//! the tip agrees with FK(encoder q); (b) backlash shifts the carriage against the encoder by
-//! its width when the loaded flank changes, and the tip by the analytic effect of that q error;
-//! (c) clearance in the effector joints moves the tip within its geometric bound.
+//! Fidelity checks of the twin against the analytic model and hand statics:
+//! (a) with every imperfection at zero the tip agrees with FK(encoder q);
+//! (b) backlash: at several poses, reversing an axis moves its carriage across the dead band
+//!     exactly when the statics say the guide friction beats the gravity preload, and the tip
+//!     moves by the analytic effect of that carriage shift;
+//! (c) clearance: the tip error equals the linearised prediction from the joint play, loaded
+//!     by the statics' joint forces;
+//! (d) preload: the axial force the twin's nuts carry equals the statics of the rods.
+//!
+//! Every check states its bound and whether it passed ([`FidelityReport::passed`]).
 
-use nalgebra::{Matrix6, Point3, Vector3, Vector6};
+use nalgebra::{Matrix6, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 use super::{Reading, Twin, TwinConfig, TwinError, TwinObserver};
-use crate::kinematics::forward;
+use crate::kinematics::{AXES, Params, forward};
 use crate::simulate::VerificationVolume;
+use crate::statics::{rod_directions, rod_end_forces, virtual_statics};
 use crate::urdf::{Clearance, Mechanism, Override};
+
+/// Bound of check (a) (m): tip against FK of the encoders, every imperfection zero.
+pub const ZERO_BOUND: f64 = 50e-9;
+/// Check (b): the carriage shift on reversal, relative to the backlash, must be within this of
+/// 1 where the flank must change and of 0 where it must not.
+pub const BACKLASH_RATIO_TOLERANCE: f64 = 0.05;
+/// Check (b): the tip shift must match the analytic effect of the measured carriage shift
+/// within this fraction of the effect of the full width.
+pub const BACKLASH_TIP_TOLERANCE: f64 = 0.03;
+/// Check (b): a pose is only judged where the preload and the friction differ by more than
+/// this (N); closer, the statics cannot say which flank wins.
+pub const PRELOAD_MARGIN: f64 = 0.2;
+/// Check (c): measured and predicted tip error may differ by this fraction of the prediction …
+pub const CLEARANCE_RELATIVE_BAND: f64 = 0.05;
+/// … plus this (m): the solver's resolution with play. A joint's play limit is enforced only
+/// once crossed, so under load each joint point sits ~10-30 nm past its boundary, and the
+/// mechanism turns such differences into ~0.1-0.2 µm at the tip whatever the clearance.
+pub const CLEARANCE_ABSOLUTE_BAND: f64 = 0.25e-6;
+/// Check (b): path speed (m/s) and acceleration (m/s²) of the last approach to each pose.
+const SLOW_SPEED: f64 = 5e-3;
+/// See [`SLOW_SPEED`].
+const SLOW_ACCEL: f64 = 0.05;
+/// Check (d): the nut force must match the statics within this fraction.
+pub const PRELOAD_TOLERANCE: f64 = 0.05;
 
 /// `n` poses spread over the verification volume, in an order that keeps moves short:
 /// z levels from low to high, on each a ring of points (alternating direction) plus the axis.
@@ -48,25 +79,32 @@ fn apply(m: &mut Mechanism, name: &str, what: Override) -> Result<(), TwinError>
     })
 }
 
-/// Tip error of a reading against FK of its encoder readings with the nominal model (m).
-fn fk_error(twin: &Twin, r: &Reading) -> Result<Vector3<f64>, TwinError> {
-    let fk = forward(&twin.virtual_link().params, &r.q)?;
-    Ok(Vector3::from(r.tip) - fk)
+/// Tip error of a reading against FK of its encoder readings with `params` (m).
+fn fk_error(params: &Params, r: &Reading) -> Result<Vector3<f64>, TwinError> {
+    Ok(Vector3::from(r.tip) - forward(params, &r.q)?)
+}
+
+fn median(v: &[f64]) -> Option<f64> {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s.get(s.len() / 2).copied()
 }
 
 /// Result of check (a).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ZeroCheck {
-    /// Poses measured.
-    pub poses: usize,
     /// |tip from the world − FK(q from the encoders)| at each pose (m).
     pub errors: Vec<f64>,
-    /// Largest (m).
-    pub max_error: f64,
-    /// Median (m).
-    pub median_error: f64,
+    /// Largest (m); `None` over no pose.
+    pub max_error: Option<f64>,
+    /// Median (m); `None` over no pose.
+    pub median_error: Option<f64>,
+    /// The bound (m).
+    pub bound: f64,
     /// Simulated steps.
     pub steps: u64,
+    /// Every pose within the bound (and at least one pose).
+    pub passed: bool,
 }
 
 /// Check (a): all imperfections zero; at each pose, after settling, compare the world's tip
@@ -78,51 +116,59 @@ pub fn zero_check(
     observer: &mut dyn TwinObserver,
 ) -> Result<ZeroCheck, TwinError> {
     let mut twin = Twin::new(mech.without_imperfections(), cfg)?;
+    let params = twin.virtual_link().params;
     let mut errors = Vec::with_capacity(poses.len());
     for p in poses {
         let r = twin.move_to(p, observer)?;
-        errors.push(fk_error(&twin, &r)?.norm());
+        errors.push(fk_error(&params, &r)?.norm());
     }
-    let mut sorted = errors.clone();
-    sorted.sort_by(f64::total_cmp);
+    let max_error = errors.iter().copied().reduce(f64::max);
     Ok(ZeroCheck {
-        poses: errors.len(),
-        max_error: sorted.last().copied().unwrap_or(0.0),
-        median_error: sorted.get(sorted.len() / 2).copied().unwrap_or(0.0),
+        median_error: median(&errors),
+        passed: max_error.is_some_and(|m| m <= ZERO_BOUND),
+        max_error,
         errors,
+        bound: ZERO_BOUND,
         steps: twin.steps(),
     })
 }
 
-/// Result of check (b).
+/// One pose of check (b).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct BacklashCheck {
-    /// Axis with the backlash.
+pub struct BacklashPose {
+    /// The pose (m).
+    pub at: [f64; 3],
+    /// Axis reversed.
     pub axis: usize,
-    /// Dead-band width (m).
+    /// Its dead-band width (m).
     pub backlash: f64,
-    /// Guide friction of that axis (N).
+    /// Its guide friction (N).
     pub friction: f64,
-    /// Carriage − nut offset after approaching the pose with q increasing (m).
+    /// Outward load of the carriage on the nut from the rods, by the statics (N).
+    pub preload_statics: f64,
+    /// The same measured in the twin at rest before the reversal (N).
+    pub preload_twin: f64,
+    /// Whether the statics say the flank must change on reversal (friction > preload), `None`
+    /// when the two are within [`PRELOAD_MARGIN`].
+    pub flank_must_change: Option<bool>,
+    /// Carriage − nut after approaching with q rising (m).
     pub offset_increasing: f64,
-    /// The same after approaching it with q decreasing (m).
+    /// The same after approaching with q falling (m).
     pub offset_decreasing: f64,
-    /// (offset_increasing − offset_decreasing) / backlash, in absolute value: 1 when the loaded
-    /// flank changed on reversal, 0 when a preload held the nut on one flank.
+    /// (offset_decreasing − offset_increasing) / backlash: 1 when the flank changed as the
+    /// statics predict, 0 when it stayed.
     pub shift_ratio: f64,
     /// Change of the tip error (world − FK(encoders)) between the two approaches (m).
     pub tip_shift: f64,
     /// Analytic effect of the measured carriage shift: |FK(q + Δ e_axis) − FK(q)| (m).
     pub tip_shift_expected: f64,
-    /// Analytic effect of a q error of the full width b (m).
+    /// Analytic effect of a carriage shift of the full width b (m).
     pub tip_shift_for_b: f64,
-    /// Whether the flank changed (shift ratio above 0.5).
-    pub flank_changed: bool,
     /// Nut travel after the reversal at which the carriage crossed the middle of the dead band
-    /// (m), when it did.
+    /// (m), interpolated within the step; `None` when it did not cross.
     pub flank_change_after_nut_travel: Option<f64>,
-    /// Axial force of the carriage on the nut before the reversal (N).
-    pub screw_force_before: f64,
+    /// The pose agrees with the statics and the analytic model.
+    pub passed: bool,
 }
 
 struct FlankWatch {
@@ -130,6 +176,7 @@ struct FlankWatch {
     start_nut: f64,
     start_offset: f64,
     half: f64,
+    last: Option<(f64, f64)>,
     crossed_at: Option<f64>,
 }
 
@@ -139,44 +186,54 @@ impl TwinObserver for FlankWatch {
             return;
         }
         let r = twin.reading();
-        let off = r.q_true[self.axis] - r.q_nut[self.axis];
-        if (off - self.start_offset).abs() >= self.half {
-            self.crossed_at = Some((r.q_nut[self.axis] - self.start_nut).abs());
+        let nut = r.q_nut[self.axis];
+        let moved = (r.q_true[self.axis] - nut - self.start_offset).abs();
+        if let Some((last_nut, last_moved)) = self.last
+            && moved >= self.half
+            && moved > last_moved
+        {
+            // Linear in between: where |offset − start| reached half the width.
+            let s = ((self.half - last_moved) / (moved - last_moved)).clamp(0.0, 1.0);
+            let at = last_nut + s * (nut - last_nut);
+            self.crossed_at = Some((at - self.start_nut).abs());
         }
+        self.last = Some((nut, moved));
     }
 }
 
-/// Check (b): backlash `b` (m) on `axis`, optionally with the guide friction set to `friction`
-/// (N). The pose `at` is approached once with q_axis increasing and once decreasing, moving by
-/// `stroke` (m) of tip travel along the axis direction.
-pub fn backlash_check(
+/// The pose `at` (m) approached once with q_axis rising and once falling (moves of `stroke`
+/// of tip travel along u_axis), on a twin of `mech` whose axis has backlash `b` (m).
+fn backlash_pose(
     mech: &Mechanism,
     cfg: TwinConfig,
     axis: usize,
-    b: f64,
-    friction: Option<f64>,
     at: Vector3<f64>,
-) -> Result<BacklashCheck, TwinError> {
-    let mut m = mech.without_imperfections();
-    let vl = m.virtual_link()?;
-    let drive_name = m.joints[vl.drive_joint[axis]].name.clone();
-    let guide_name = m.joints[vl.guide_joint[axis]].name.clone();
-    apply(&mut m, &drive_name, Override::Backlash(b))?;
-    if let Some(f) = friction {
-        apply(&mut m, &guide_name, Override::Friction(f))?;
-    }
-    let friction = m.joints[vl.guide_joint[axis]].friction;
-    let mut twin = Twin::new(m, cfg)?;
+) -> Result<BacklashPose, TwinError> {
+    let vl = mech.virtual_link()?;
+    let b = mech.joints[vl.drive_joint[axis]]
+        .drive
+        .as_ref()
+        .map_or(0.0, |d| d.backlash);
+    let friction = mech.joints[vl.guide_joint[axis]].friction;
+    let mass = mech.mass_model(cfg.gravity)?;
+    let preload = virtual_statics(&mass, &vl.params, &at, &Vector3::zeros())?.carriage_load[axis];
+    let mut twin = Twin::new(mech.clone(), cfg)?;
+    let params = vl.params;
     // Moving the tip along u_axis raises q_axis (q = a + sqrt(…), a = P·u).
-    let u = Vector3::new(
-        crate::kinematics::AXES[axis][0],
-        crate::kinematics::AXES[axis][1],
-        0.0,
-    );
+    let u = Vector3::new(AXES[axis][0], AXES[axis][1], 0.0);
+    // Fast moves to 10 mm on either side, then a slow straight approach to the pose, so that
+    // the carriage arrives with the quasi-static load the statics describe (at the machine's
+    // full acceleration the carriage's and the effector's inertia alone reach ~0.5 N).
     let stroke = 0.010;
-    twin.move_to(&(at - u * stroke), &mut ())?;
-    let r1 = twin.move_to(&at, &mut ())?;
-    let f_before = twin.screw_force(axis);
+    let approach =
+        |twin: &mut Twin, from: Vector3<f64>, watch: &mut dyn TwinObserver| -> Result<Reading, TwinError> {
+            twin.move_to(&from, &mut ())?;
+            twin.start_line(&at, Some(SLOW_SPEED), Some(SLOW_ACCEL))?;
+            twin.run_motion(twin.config().transit, watch)?;
+            twin.settle(watch)
+        };
+    let r1 = approach(&mut twin, at - u * stroke, &mut ())?;
+    let preload_twin = twin.screw_force(axis);
     twin.move_to(&(at + u * stroke), &mut ())?;
     let r_b = twin.reading();
     let mut watch = FlankWatch {
@@ -184,14 +241,14 @@ pub fn backlash_check(
         start_nut: r_b.q_nut[axis],
         start_offset: r_b.q_true[axis] - r_b.q_nut[axis],
         half: b / 2.0,
+        last: None,
         crossed_at: None,
     };
-    let r2 = twin.move_to(&at, &mut watch)?;
+    let r2 = approach(&mut twin, at + u * stroke, &mut watch)?;
     let d1 = r1.q_true[axis] - r1.q_nut[axis];
     let d2 = r2.q_true[axis] - r2.q_nut[axis];
-    let e1 = fk_error(&twin, &r1)?;
-    let e2 = fk_error(&twin, &r2)?;
-    let params = twin.virtual_link().params;
+    let e1 = fk_error(&params, &r1)?;
+    let e2 = fk_error(&params, &r2)?;
     let shifted = |qm: &[f64; 3], d: f64| {
         let mut q = *qm;
         q[axis] += d;
@@ -200,107 +257,500 @@ pub fn backlash_check(
     let base = forward(&params, &r2.q)?;
     let expected = (shifted(&r2.q, d1 - d2)? - base).norm();
     let for_b = (shifted(&r2.q, b)? - base).norm();
-    let ratio = if b > 0.0 { ((d1 - d2) / b).abs() } else { 0.0 };
-    Ok(BacklashCheck {
+    // Rising, friction beats the preload and the carriage trails the nut (carriage − nut =
+    // −b/2); falling, both push it outward (+b/2): a flank change makes this 1.
+    let ratio = if b > 0.0 { (d2 - d1) / b } else { 0.0 };
+    let flank_must_change = ((friction - preload).abs() > PRELOAD_MARGIN).then_some(friction > preload);
+    let tip_shift = (e1 - e2).norm();
+    let passed = b > 0.0
+        && flank_must_change.is_none_or(|change| {
+            let target = if change { 1.0 } else { 0.0 };
+            (ratio - target).abs() <= BACKLASH_RATIO_TOLERANCE
+        })
+        && (tip_shift - expected).abs() <= BACKLASH_TIP_TOLERANCE * for_b;
+    Ok(BacklashPose {
+        at: at.into(),
         axis,
         backlash: b,
         friction,
+        preload_statics: preload,
+        preload_twin,
+        flank_must_change,
         offset_increasing: d1,
         offset_decreasing: d2,
         shift_ratio: ratio,
-        tip_shift: (e1 - e2).norm(),
+        tip_shift,
         tip_shift_expected: expected,
         tip_shift_for_b: for_b,
-        flank_changed: ratio > 0.5,
         flank_change_after_nut_travel: watch.crossed_at,
-        screw_force_before: f_before,
+        passed,
     })
+}
+
+/// Result of check (b).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BacklashCheck {
+    /// One entry per pose and axis with backlash.
+    pub poses: Vec<BacklashPose>,
+    /// Every judged pose passed (and there is at least one).
+    pub passed: bool,
+}
+
+/// Check (b) on `mech` as given (its backlash and friction): every axis with backlash is
+/// reversed at each of `poses`. Clearance and homing errors are set to zero to isolate the
+/// dead band.
+pub fn backlash_check(
+    mech: &Mechanism,
+    cfg: TwinConfig,
+    poses: &[Vector3<f64>],
+) -> Result<BacklashCheck, TwinError> {
+    let vl = mech.virtual_link()?;
+    let mut m = mech.without_imperfections();
+    let mut axes = Vec::new();
+    for axis in 0..3 {
+        let name = mech.joints[vl.drive_joint[axis]].name.clone();
+        let b = mech.joints[vl.drive_joint[axis]]
+            .drive
+            .as_ref()
+            .map_or(0.0, |d| d.backlash);
+        if b > 0.0 {
+            apply(&mut m, &name, Override::Backlash(b))?;
+            axes.push(axis);
+        }
+    }
+    let mut out = Vec::new();
+    for &axis in &axes {
+        // One axis at a time: the others without their dead band.
+        let mut one = m.clone();
+        for &other in axes.iter().filter(|&&o| o != axis) {
+            let name = m.joints[vl.drive_joint[other]].name.clone();
+            apply(&mut one, &name, Override::Backlash(0.0))?;
+        }
+        for p in poses {
+            out.push(backlash_pose(&one, cfg, axis, *p)?);
+        }
+    }
+    Ok(BacklashCheck {
+        passed: !out.is_empty() && out.iter().all(|p| p.passed),
+        poses: out,
+    })
+}
+
+/// `mech` with backlash `b` (m) on drive `axis` and, when given, guide friction `friction` (N)
+/// on that axis (for the CLI's default checks).
+pub fn with_backlash(
+    mech: &Mechanism,
+    axis: usize,
+    b: f64,
+    friction: Option<f64>,
+) -> Result<Mechanism, TwinError> {
+    let vl = mech.virtual_link()?;
+    let mut m = mech.clone();
+    let drive = m.joints[vl.drive_joint[axis]].name.clone();
+    apply(&mut m, &drive, Override::Backlash(b))?;
+    if let Some(f) = friction {
+        let guide = m.joints[vl.guide_joint[axis]].name.clone();
+        apply(&mut m, &guide, Override::Friction(f))?;
+    }
+    Ok(m)
+}
+
+/// Check (c): a pose is only judged where every rod carries at least this axial force (N):
+/// on a nearly unloaded rod the joint point may rest anywhere in its play (frictionless, its
+/// side is then decided by the path, not by the load), and the prediction does not apply.
+pub const CLEARANCE_MIN_AXIAL_FORCE: f64 = 0.25;
+
+/// One pose of check (c).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClearancePose {
+    /// The pose (m).
+    pub at: [f64; 3],
+    /// The smallest axial force of a rod there, by the statics (N, + compression).
+    pub min_axial_force: f64,
+    /// Whether the pose is judged (see [`CLEARANCE_MIN_AXIAL_FORCE`]).
+    pub judged: bool,
+    /// Tip error with clearance minus without, both against FK of the encoders (m).
+    pub measured: [f64; 3],
+    /// The linearised prediction (m).
+    pub predicted: [f64; 3],
+    /// Allowed |measured − predicted| (m).
+    pub band: f64,
+    /// Within the band.
+    pub passed: bool,
 }
 
 /// Result of check (c).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClearanceCheck {
-    /// Clearance set on every clearance site (m).
-    pub clearance: f64,
-    /// |tip from the world − FK(encoders)| at the pose (m).
-    pub tip_error: f64,
-    /// The same without clearance, at the same pose (m).
-    pub tip_error_without: f64,
-    /// Linearised geometric bound: each joint's play lets the effector's joint point sit up to
-    /// (√3/2)·c from where the rod puts it; mapped through the effector's six-rod Jacobian to
-    /// the tip (translation and tilt over the probe lever) (m).
-    pub bound: f64,
+    /// Clearance per site, as applied: (name, radial m, axial m).
+    pub sites: Vec<(String, f64, f64)>,
+    /// Per pose.
+    pub poses: Vec<ClearancePose>,
+    /// Every judged pose within its band (and at least one judged pose and one site with play).
+    pub passed: bool,
 }
 
-/// Check (c): clearance `c` (m, radial = axial) on every clearance site; settle at `at`.
+/// The smallest axial rod force (N, + compression) at tip `at` (m) under gravity, by the
+/// statics of `mech`.
+fn min_axial_force(
+    mech: &Mechanism,
+    params: &Params,
+    gravity: f64,
+    at: &Vector3<f64>,
+) -> Result<f64, TwinError> {
+    let mass = mech.mass_model(gravity)?;
+    let forces = rod_end_forces(&mass, params, at, &Vector3::zeros())?;
+    let dirs = rod_directions(&mass, params, at)?;
+    Ok(mass
+        .rods
+        .iter()
+        .zip(forces.iter().zip(&dirs))
+        // The rod's own weight share is vertical: the axial part is along n.
+        .map(|(rod, (f, n))| (f + Vector3::new(0.0, 0.0, rod.effector_end_mass * gravity)).dot(n))
+        .fold(f64::INFINITY, f64::min))
+}
+
+/// The linearised tip displacement (m) that joint play causes at tip `at` (m) under gravity:
+/// each joint point is pressed to the support point of its play region in the direction of
+/// the force the rod exerts on the effector (statics), which changes that rod's effective
+/// length by the support point's component along the rod; the effector's six-rod Jacobian maps
+/// the length changes to a translation and tilt, and the tilt acts over the probe's lever.
+pub fn clearance_prediction(twin: &Twin, at: &Vector3<f64>) -> Result<Vector3<f64>, TwinError> {
+    let mech = twin.mechanism();
+    let vl = twin.virtual_link();
+    let mass = mech.mass_model(twin.config().gravity)?;
+    let forces = rod_end_forces(&mass, &vl.params, at, &Vector3::zeros())?;
+    let regions = twin.clearance_regions_world();
+    let p = at + Vector3::new(0.0, 0.0, vl.params.probe);
+    let mut j = Matrix6::zeros();
+    let mut rhs = Vector6::zeros();
+    for (k, (rod, n)) in mass
+        .rods
+        .iter()
+        .zip(rod_directions(&mass, &vl.params, at)?)
+        .enumerate()
+    {
+        let m = rod.effector_anchor.cross(&n);
+        j.set_row(k, &Vector6::new(n.x, n.y, n.z, m.x, m.y, m.z).transpose());
+        // The joint point is pressed against its socket along the force the rod exerts on the
+        // effector: the socket's centre sits behind it by the support point, which shortens
+        // the rod's effective length by the support point's component along it.
+        if let Some(region) = regions.get(k).and_then(|r| *r) {
+            rhs[k] = -n.dot(&region.support(&forces[k]));
+        }
+    }
+    let x = j.lu().solve(&rhs).ok_or(TwinError::Kinematics(
+        crate::kinematics::KinematicsError::Singular {
+            what: "six-rod Jacobian of the effector",
+            value: 0.0,
+            limit: 0.0,
+        },
+    ))?;
+    let d = Vector3::new(x[0], x[1], x[2]);
+    let th = Vector3::new(x[3], x[4], x[5]);
+    Ok(d + th.cross(&(at - p)))
+}
+
+/// Check (c) on `mech` with its clearances as given (backlash and homing errors set to zero):
+/// at each pose, the tip error against FK of the encoders minus the same without clearance
+/// is compared with [`clearance_prediction`].
 pub fn clearance_check(
     mech: &Mechanism,
     cfg: TwinConfig,
-    c: f64,
-    at: Vector3<f64>,
+    poses: &[Vector3<f64>],
 ) -> Result<ClearanceCheck, TwinError> {
-    let clean = mech.without_imperfections();
-    let mut twin0 = Twin::new(clean.clone(), cfg)?;
-    let r0 = twin0.move_to(&at, &mut ())?;
-    let e0 = fk_error(&twin0, &r0)?.norm();
-    let mut m = clean;
-    for site in m.clearance_sites() {
+    let vl = mech.virtual_link()?;
+    let mut with = mech.without_imperfections();
+    let mut sites = Vec::new();
+    for j in &mech.joints {
+        if let Some(c) = j.clearance {
+            apply(&mut with, &j.name, Override::Clearance(c))?;
+            sites.push((j.name.clone(), c.radial, c.axial));
+        }
+    }
+    for c in &mech.closures {
+        if let Some(k) = c.clearance {
+            apply(&mut with, &c.name, Override::Clearance(k))?;
+            sites.push((c.name.clone(), k.radial, k.axial));
+        }
+    }
+    let any_play = sites.iter().any(|(_, r, a)| *r > 0.0 || *a > 0.0);
+    let mut clean = Twin::new(mech.without_imperfections(), cfg)?;
+    let mut twin = Twin::new(with, cfg)?;
+    let mut out = Vec::new();
+    for at in poses {
+        let r0 = clean.move_to(at, &mut ())?;
+        let r = twin.move_to(at, &mut ())?;
+        let measured = fk_error(&vl.params, &r)? - fk_error(&vl.params, &r0)?;
+        let predicted = clearance_prediction(&twin, at)?;
+        let band = CLEARANCE_RELATIVE_BAND * predicted.norm() + CLEARANCE_ABSOLUTE_BAND;
+        let min_axial = min_axial_force(mech, &vl.params, cfg.gravity, at)?;
+        let judged = min_axial >= CLEARANCE_MIN_AXIAL_FORCE;
+        out.push(ClearancePose {
+            at: (*at).into(),
+            min_axial_force: min_axial,
+            judged,
+            measured: measured.into(),
+            predicted: predicted.into(),
+            band,
+            passed: !judged || (measured - predicted).norm() <= band,
+        });
+    }
+    Ok(ClearanceCheck {
+        sites,
+        passed: any_play && out.iter().any(|p| p.judged) && out.iter().all(|p| p.passed),
+        poses: out,
+    })
+}
+
+/// `mech` with clearance `c` (m, radial = axial) on every site that carries a clearance
+/// element (for the CLI's default check).
+pub fn with_clearance(mech: &Mechanism, c: f64) -> Result<Mechanism, TwinError> {
+    let mut m = mech.clone();
+    for site in mech.clearance_sites() {
         apply(
             &mut m,
             &site,
             Override::Clearance(Clearance { radial: c, axial: c }),
         )?;
     }
-    let mut twin = Twin::new(m, cfg)?;
-    let r = twin.move_to(&at, &mut ())?;
-    let e = fk_error(&twin, &r)?.norm();
-    // Bound: J6 (rows [n_k, r_k × n_k]) maps effector twist (δ, θ) to rod-length changes.
-    let vl = twin.virtual_link().clone();
-    let pe = twin.link_pose(vl.effector);
-    let p = pe.translation.vector;
-    let mut j6 = Matrix6::zeros();
-    for (k, (cl, anchor)) in vl.rods.iter().enumerate().take(6) {
-        let ck = twin.link_pose(*cl).translation.vector;
-        let ek = (pe * Point3::from(*anchor)).coords;
-        let n = (ek - ck).normalize();
-        let rk = ek - p;
-        let row = Vector6::new(n.x, n.y, n.z, 0.0, 0.0, 0.0) + {
-            let m = rk.cross(&n);
-            Vector6::new(0.0, 0.0, 0.0, m.x, m.y, m.z)
-        };
-        j6.set_row(k, &row.transpose());
-    }
-    let rt = Vector3::from(r.tip) - p;
-    let bound = match j6.try_inverse() {
-        Some(inv) => {
-            let mut sum = 0.0;
-            for k in 0..6 {
-                let col = inv.column(k);
-                let d = Vector3::new(col[0], col[1], col[2]);
-                let th = Vector3::new(col[3], col[4], col[5]);
-                sum += (d + th.cross(&rt)).norm();
-            }
-            sum * 3f64.sqrt() / 2.0 * c
-        }
-        None => f64::INFINITY,
-    };
-    Ok(ClearanceCheck {
-        clearance: c,
-        tip_error: e,
-        tip_error_without: e0,
-        bound,
-    })
+    Ok(m)
 }
 
-/// All fidelity figures of the default checks, as `pcmm twin check` prints them.
+/// One axis of check (d).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PreloadAxis {
+    /// Axis.
+    pub axis: usize,
+    /// Outward force of the carriage on the nut in the twin (N).
+    pub twin: f64,
+    /// The same by the statics (N).
+    pub statics: f64,
+    /// Within [`PRELOAD_TOLERANCE`].
+    pub passed: bool,
+}
+
+/// Result of check (d).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PreloadCheck {
+    /// The pose (m).
+    pub at: [f64; 3],
+    /// Per axis.
+    pub axes: Vec<PreloadAxis>,
+    /// All axes within the tolerance.
+    pub passed: bool,
+}
+
+/// Check (d): at rest at each pose, with the guide friction off (it would take an indefinite
+/// share of the load at rest), the twin's nut forces against the statics of the rods.
+pub fn preload_check(
+    mech: &Mechanism,
+    cfg: TwinConfig,
+    poses: &[Vector3<f64>],
+) -> Result<Vec<PreloadCheck>, TwinError> {
+    let vl = mech.virtual_link()?;
+    let mut m = mech.without_imperfections();
+    for axis in 0..3 {
+        let name = m.joints[vl.guide_joint[axis]].name.clone();
+        apply(&mut m, &name, Override::Friction(0.0))?;
+    }
+    let mass = m.mass_model(cfg.gravity)?;
+    let mut twin = Twin::new(m, cfg)?;
+    let mut out = Vec::new();
+    for at in poses {
+        twin.move_to(at, &mut ())?;
+        let s = virtual_statics(&mass, &vl.params, at, &Vector3::zeros())?;
+        let axes: Vec<PreloadAxis> = (0..3)
+            .map(|axis| {
+                let t = twin.screw_force(axis);
+                let st = s.carriage_load[axis];
+                PreloadAxis {
+                    axis,
+                    twin: t,
+                    statics: st,
+                    passed: (t - st).abs() <= PRELOAD_TOLERANCE * st.abs(),
+                }
+            })
+            .collect();
+        out.push(PreloadCheck {
+            at: (*at).into(),
+            passed: axes.iter().all(|a| a.passed),
+            axes,
+        });
+    }
+    Ok(out)
+}
+
+/// All fidelity figures, as `pcmm twin check` prints them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FidelityReport {
+    /// The URDF.
+    pub urdf: String,
+    /// The virtual-link model derived from it (m).
+    pub nominal: Params,
+    /// Virtual carriage positions at home (m).
+    pub q_home: [f64; 3],
+    /// Carriage travel = q + this (m).
+    pub joint_radius_difference: f64,
+    /// What each check was run with (the scenario's imperfections or the defaults).
+    pub notes: Vec<String>,
     /// Check (a).
     pub zero: ZeroCheck,
-    /// Check (b) with the machine's own guide friction.
+    /// Wall time of check (a) (s).
+    pub zero_wall_s: f64,
+    /// Check (b) with the machine's guide friction.
     pub backlash: BacklashCheck,
-    /// Check (b) with no guide friction (gravity preload only).
+    /// Check (b) with no guide friction (the gravity preload alone holds one flank).
     pub backlash_frictionless: BacklashCheck,
     /// Check (c).
     pub clearance: ClearanceCheck,
+    /// Check (d).
+    pub preload: Vec<PreloadCheck>,
+}
+
+impl FidelityReport {
+    /// Every check passed.
+    #[must_use]
+    pub fn passed(&self) -> bool {
+        self.zero.passed
+            && self.backlash.passed
+            && self.backlash_frictionless.passed
+            && self.clearance.passed
+            && self.preload.iter().all(|p| p.passed)
+    }
+}
+
+/// What `pcmm twin check` runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FidelityOptions {
+    /// Poses of check (a).
+    pub zero_poses: usize,
+    /// Poses of checks (b)-(d).
+    pub check_poses: usize,
+    /// Backlash for check (b) on axis 0 when the machine has none (m).
+    pub default_backlash: f64,
+    /// Clearance for check (c) on every site when the machine has none (m).
+    pub default_clearance: f64,
+    /// Where the poses lie.
+    pub volume: VerificationVolume,
+}
+
+impl Default for FidelityOptions {
+    fn default() -> Self {
+        Self {
+            zero_poses: 50,
+            check_poses: 5,
+            default_backlash: 10e-6,
+            default_clearance: 10e-6,
+            volume: VerificationVolume::default(),
+        }
+    }
+}
+
+/// Run every check on `mech` (the URDF with any scenario overrides already applied; `urdf`
+/// names it): each check uses the machine's own imperfection where it has one and the
+/// option's default otherwise, and says which in [`FidelityReport::notes`].
+pub fn fidelity_report(
+    mech: &Mechanism,
+    urdf: &str,
+    cfg: TwinConfig,
+    opts: &FidelityOptions,
+    observer: &mut dyn TwinObserver,
+) -> Result<FidelityReport, TwinError> {
+    let vl = mech.virtual_link()?;
+    let mut notes = Vec::new();
+    let t0 = std::time::Instant::now();
+    let zero = zero_check(
+        mech,
+        cfg,
+        &fidelity_poses(&opts.volume, opts.zero_poses),
+        observer,
+    )?;
+    let zero_wall_s = t0.elapsed().as_secs_f64();
+    notes.push("(a) guide friction as given; clearance, backlash and homing errors zero".to_string());
+    let poses = fidelity_poses(&opts.volume, opts.check_poses);
+    let backlash_axes: Vec<(usize, f64)> = (0..3)
+        .filter_map(|i| {
+            let b = mech.joints[vl.drive_joint[i]]
+                .drive
+                .as_ref()
+                .map_or(0.0, |d| d.backlash);
+            (b > 0.0).then_some((i, b))
+        })
+        .collect();
+    let with_b = if backlash_axes.is_empty() {
+        notes.push(format!(
+            "(b) the machine has no backlash: {:.1} µm on axis 0 (the default)",
+            opts.default_backlash * 1e6
+        ));
+        with_backlash(mech, 0, opts.default_backlash, None)?
+    } else {
+        notes.push(format!(
+            "(b) the machine's own backlash: {}",
+            backlash_axes
+                .iter()
+                .map(|(i, b)| format!("axis {i} {:.1} µm", b * 1e6))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+        mech.clone()
+    };
+    let backlash = backlash_check(&with_b, cfg, &poses)?;
+    let mut frictionless = with_b.clone();
+    for i in 0..3 {
+        let name = frictionless.joints[vl.guide_joint[i]].name.clone();
+        apply(&mut frictionless, &name, Override::Friction(0.0))?;
+    }
+    let backlash_frictionless = backlash_check(&frictionless, cfg, &poses)?;
+    notes.push("(b) again without guide friction: the gravity preload alone".to_string());
+    let has_clearance = mech
+        .joints
+        .iter()
+        .filter_map(|j| j.clearance)
+        .chain(mech.closures.iter().filter_map(|c| c.clearance))
+        .any(|c| c.radial > 0.0 || c.axial > 0.0);
+    let with_c = if has_clearance {
+        notes.push("(c) the machine's own clearances".to_string());
+        mech.clone()
+    } else {
+        notes.push(format!(
+            "(c) the machine has no clearance: {:.1} µm radial and axial on every site (the default)",
+            opts.default_clearance * 1e6
+        ));
+        with_clearance(mech, opts.default_clearance)?
+    };
+    // Where every rod is loaded: elsewhere the joints' side of their play is not decided by
+    // the load and the check cannot judge (see CLEARANCE_MIN_AXIAL_FORCE).
+    let mut candidates = Vec::new();
+    for p in fidelity_poses(&opts.volume, 8 * opts.check_poses) {
+        if min_axial_force(mech, &vl.params, cfg.gravity, &p)? >= CLEARANCE_MIN_AXIAL_FORCE {
+            candidates.push(p);
+        }
+    }
+    // Evenly over the candidates (they run from low to high z).
+    let n = opts.check_poses.min(candidates.len());
+    let loaded: Vec<Vector3<f64>> = (0..n)
+        .map(|k| candidates[k * candidates.len() / n.max(1)])
+        .collect();
+    notes.push(format!(
+        "(c) at {} poses where every rod carries at least {:.2} N",
+        loaded.len(),
+        CLEARANCE_MIN_AXIAL_FORCE
+    ));
+    let clearance = clearance_check(&with_c, cfg, &loaded)?;
+    notes.push("(d) guide friction off (at rest it would take an indefinite share of the load)".to_string());
+    let preload = preload_check(mech, cfg, &poses)?;
+    Ok(FidelityReport {
+        urdf: urdf.to_string(),
+        nominal: vl.params,
+        q_home: vl.q_home,
+        joint_radius_difference: vl.joint_radius_difference,
+        notes,
+        zero,
+        zero_wall_s,
+        backlash,
+        backlash_frictionless,
+        clearance,
+        preload,
+    })
 }

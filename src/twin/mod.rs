@@ -4,17 +4,21 @@
 //! the probe tip through the nominal inverse kinematics; fidelity checks against the analytic
 //! model.
 //!
-//! Stepping: 1 ms steps; coarse solver settings in transit and fine ones while settling at a
-//! pose, where the readings are taken ([`Stepping`]).
+//! Stepping: coarse solver settings while the axes move, fine ones where readings are taken
+//! ([`Phase`], [`TwinConfig`]).
 
 mod build;
+mod clearance;
 mod controller;
 mod drive;
 mod fidelity;
 
-pub use controller::{Reading, Stepping, Twin, TwinConfig, TwinError, TwinObserver};
+pub use controller::{Phase, Reading, Twin, TwinConfig, TwinError, TwinObserver};
 pub use drive::Trapezoid;
 pub use fidelity::{
-    BacklashCheck, ClearanceCheck, FidelityReport, ZeroCheck, backlash_check, clearance_check,
-    fidelity_poses, zero_check,
+    BACKLASH_RATIO_TOLERANCE, BACKLASH_TIP_TOLERANCE, BacklashCheck, BacklashPose, CLEARANCE_ABSOLUTE_BAND,
+    CLEARANCE_MIN_AXIAL_FORCE, CLEARANCE_RELATIVE_BAND, ClearanceCheck, ClearancePose, FidelityOptions,
+    FidelityReport, PRELOAD_MARGIN, PRELOAD_TOLERANCE, PreloadAxis, PreloadCheck, ZERO_BOUND, ZeroCheck,
+    backlash_check, clearance_check, clearance_prediction, fidelity_poses, fidelity_report, preload_check,
+    with_backlash, with_clearance, zero_check,
 };

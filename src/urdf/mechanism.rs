@@ -15,6 +15,8 @@ pub enum JointKind {
     Continuous,
     /// One translation along `axis`.
     Prismatic,
+    /// No constraint: the child moves freely (held by loop closures).
+    Floating,
 }
 
 /// Shape of a visual or collision element (m).
@@ -282,16 +284,18 @@ impl Mechanism {
         for c in &self.closures {
             ends.push((c.parent, pose[c.child] * Point3::from(c.child_anchor)));
         }
+        // A tree joint into the effector from one rod (a joint other than a floating one) ends
+        // that rod there: the rod end is the origin of the link just above the effector.
         let into_eff = self
             .parent_joint(effector)
             .ok_or_else(|| self.err("the effector has no parent joint".into()))?;
-        // The tree reaches the effector from one rod through the effector-end universal joint;
-        // the rod end is the origin of the link just above the effector (the joint cross).
-        let tree_end_link = self.joints[into_eff].parent;
-        ends.push((
-            tree_end_link,
-            Point3::from(pose[tree_end_link].translation.vector),
-        ));
+        if self.joints[into_eff].kind != JointKind::Floating {
+            let tree_end_link = self.joints[into_eff].parent;
+            ends.push((
+                tree_end_link,
+                Point3::from(pose[tree_end_link].translation.vector),
+            ));
+        }
         let p = Point3::from(pose[effector].translation.vector);
         let mut per_axis: Vec<Vec<(Point3<f64>, Point3<f64>)>> = vec![Vec::new(); 3];
         let mut rods = Vec::new();

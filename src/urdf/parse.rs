@@ -255,16 +255,19 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
             urdf_rs::JointType::Revolute => JointKind::Revolute,
             urdf_rs::JointType::Continuous => JointKind::Continuous,
             urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            urdf_rs::JointType::Floating => JointKind::Floating,
             ref other => {
                 return Err(ctx.elem_err(
                     node,
                     jname,
-                    format!("joint type {other:?} is not supported (fixed, revolute, continuous, prismatic)"),
+                    format!("joint type {other:?} is not supported (fixed, revolute, continuous, prismatic, floating)"),
                 ));
             }
         };
         let axis = Vector3::from(j.axis.xyz.0);
-        if kind != JointKind::Fixed && (axis.norm() <= 1e-12 || !axis.norm().is_finite()) {
+        if !matches!(kind, JointKind::Fixed | JointKind::Floating)
+            && (axis.norm() <= 1e-12 || !axis.norm().is_finite())
+        {
             return Err(ctx.elem_err(node, jname, "the joint axis is the zero vector".into()));
         }
         let mut desc = JointDesc {
@@ -273,7 +276,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
             parent,
             child,
             origin: iso(&j.origin),
-            axis: if kind == JointKind::Fixed {
+            axis: if matches!(kind, JointKind::Fixed | JointKind::Floating) {
                 Vector3::x()
             } else {
                 axis.normalize()

@@ -36,7 +36,7 @@ fn derived_nominal_equals_the_design() {
         assert!((q - q_home).abs() < 1e-12);
     }
     assert_eq!(vl.rods.len(), 6);
-    assert_eq!(m.closures.len(), 5);
+    assert_eq!(m.closures.len(), 6);
     // Nothing imperfect by default, but every effector joint can carry clearance.
     assert_eq!(m.clearance_sites().len(), 6);
     assert!(
@@ -154,25 +154,18 @@ fn not_xml_is_a_parse_error() {
 
 /// The mass model for the statics, from the shipped URDF's inertials by hand: the effector
 /// group (effector 150 g, probe body 50 g, stylus 2 g, ball 0.3 g) and per rod half of the
-/// 30 g tube (centre of mass at mid-rod) at the effector end; the tree rod also carries its
-/// 5 g effector-end cross there, every rod's carriage-end cross (5 g) sits at the carriage.
+/// 30 g tube (centre of mass at mid-rod) at the effector end; every rod's carriage-end cross
+/// (5 g) sits at the carriage.
 #[test]
 fn mass_model_lumps_the_inertials_by_the_lever_rule() {
     let m = parse_urdf(&shipped(), "pcmm.urdf").unwrap();
     let mm = m.mass_model(9.81).unwrap();
     assert!((mm.effector_mass - 0.2023).abs() < 1e-12, "{}", mm.effector_mass);
     assert_eq!(mm.rods.len(), 6);
-    let mut tree = 0;
     for r in &mm.rods {
-        if (r.mass - 0.040).abs() < 1e-12 {
-            tree += 1;
-            assert!((r.effector_end_mass - 0.020).abs() < 1e-9, "{r:?}");
-        } else {
-            assert!((r.mass - 0.035).abs() < 1e-12, "{r:?}");
-            assert!((r.effector_end_mass - 0.015).abs() < 1e-9, "{r:?}");
-        }
+        assert!((r.mass - 0.035).abs() < 1e-12, "{r:?}");
+        assert!((r.effector_end_mass - 0.015).abs() < 1e-9, "{r:?}");
     }
-    assert_eq!(tree, 1);
     assert_eq!(
         (0..3)
             .map(|a| mm.rods.iter().filter(|r| r.axis == a).count())
