@@ -57,6 +57,43 @@ enum Command {
         #[command(subcommand)]
         command: TwinCommand,
     },
+    /// Run the scenario's [sweep] grid × Monte-Carlo repeats in parallel (resumable; one shard
+    /// of it on a cluster) and write sweep.csv, summary.json, summary.md and plots.
+    Sweep(SweepArgs),
+    /// Join the shard folders of a sweep into the files of an unsharded run.
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, Args)]
+struct SweepArgs {
+    /// Scenario file with a [sweep] table.
+    scenario: PathBuf,
+    /// Output folder (default: out/<scenario name>-sweep, or -quick); a shard writes into
+    /// <out>/shard-<K>-of-<N>.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// The reduced grid ([sweep.quick]).
+    #[arg(long)]
+    quick: bool,
+    /// Run part K of N of the grid (default: from SLURM_ARRAY_TASK_ID/COUNT, else the whole).
+    #[arg(long, value_name = "K/N", conflicts_with = "shards")]
+    shard: Option<String>,
+    /// Number of shards of a Kubernetes Indexed Job (K from JOB_COMPLETION_INDEX).
+    #[arg(long, value_name = "N")]
+    shards: Option<usize>,
+}
+
+#[derive(Debug, Args)]
+struct MergeArgs {
+    /// The shard folders (every shard of one sweep).
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Output folder (default: the first shard folder's parent).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -198,7 +235,140 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Twin {
             command: TwinCommand::Check(a),
         } => twin_check(&a),
+        Command::Sweep(a) => sweep(&a),
+        Command::Merge(a) => merge(&a),
     }
+}
+
+/// Progress of a sweep on stderr: an indicatif bar on a terminal, plain lines otherwise.
+struct SweepProgress {
+    bar: Option<indicatif::ProgressBar>,
+    plain: std::sync::Mutex<(usize, usize, std::time::Instant)>,
+}
+
+impl SweepProgress {
+    fn new() -> Self {
+        use std::io::IsTerminal as _;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new(0);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:30} {pos}/{len} tasks, {elapsed} elapsed, ETA {eta} — {msg}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        });
+        Self {
+            bar,
+            plain: std::sync::Mutex::new((0, 0, std::time::Instant::now())),
+        }
+    }
+}
+
+impl pcmm::sweep::Progress for SweepProgress {
+    fn start(&self, total: usize, done: usize) {
+        eprintln!("sweep: {total} tasks (grid point × repeat), {done} already done");
+        if let Some(b) = &self.bar {
+            b.set_length(total as u64);
+            b.set_position(done as u64);
+            b.reset_eta();
+        }
+        let mut p = self
+            .plain
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        *p = (done, total, std::time::Instant::now());
+    }
+
+    fn task_done(&self, point: &pcmm::sweep::GridPoint, repeat: usize) {
+        if let Some(b) = &self.bar {
+            b.set_message(format!("{} #{repeat}", point.key()));
+            b.inc(1);
+            return;
+        }
+        let mut p = self
+            .plain
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        p.0 += 1;
+        let (done, total, t0) = *p;
+        // Plain lines: about twenty over the run, and the last.
+        if done == total || done % (total / 20).max(1) == 0 {
+            eprintln!(
+                "sweep: {done}/{total} tasks, {:.1} s — {} #{repeat}",
+                t0.elapsed().as_secs_f64(),
+                point.key()
+            );
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_with_message("done");
+        }
+    }
+}
+
+fn report_outcome(o: &pcmm::sweep::SweepOutcome, wall: f64) {
+    sayln!(
+        "{}: {} grid points, {} tasks run now, {} found done; {:.2} s wall, {:.2} s in tasks",
+        o.dir.display(),
+        o.points,
+        o.tasks_run,
+        o.tasks_skipped,
+        wall,
+        o.task_wall_s
+    );
+    for f in &o.outputs {
+        sayln!("wrote {}", f.display());
+    }
+}
+
+fn sweep(a: &SweepArgs) -> Result<ExitCode> {
+    let shard = pcmm::sweep::Shard::resolve(a.shard.as_deref(), a.shards, |k| std::env::var(k).ok())
+        .map_err(anyhow::Error::msg)?;
+    let out = match &a.out {
+        Some(o) => o.clone(),
+        None => {
+            let s = scenario::load_scenario(&a.scenario)?;
+            PathBuf::from("out").join(format!("{}-{}", s.name, if a.quick { "quick" } else { "sweep" }))
+        }
+    };
+    let opts = pcmm::sweep::SweepOptions {
+        scenario: a.scenario.clone(),
+        out,
+        jobs: a.jobs,
+        quick: a.quick,
+        shard,
+    };
+    let t0 = std::time::Instant::now();
+    let o = pcmm::sweep::run_sweep(&opts, &SweepProgress::new())?;
+    report_outcome(&o, t0.elapsed().as_secs_f64());
+    if shard.count > 1 {
+        sayln!(
+            "shard {}/{} done; when every shard is: pcmm merge {}/shard-*-of-{}",
+            shard.index,
+            shard.count,
+            opts.out.display(),
+            shard.count
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn merge(a: &MergeArgs) -> Result<ExitCode> {
+    let out = match &a.out {
+        Some(o) => o.clone(),
+        None => a.dirs[0]
+            .parent()
+            .map(Path::to_path_buf)
+            .context("give --out: the first folder has no parent")?,
+    };
+    let t0 = std::time::Instant::now();
+    let o = pcmm::sweep::merge(&a.dirs, &out)?;
+    report_outcome(&o, t0.elapsed().as_secs_f64());
+    Ok(ExitCode::SUCCESS)
 }
 
 fn load_params(path: Option<&Path>) -> Result<Params> {

@@ -14,6 +14,7 @@
 
 mod simd;
 
+pub mod flank;
 pub mod identify;
 pub mod kinematics;
 pub mod plan;
@@ -21,6 +22,7 @@ pub mod report;
 pub mod scenario;
 pub mod simulate;
 pub mod statics;
+pub mod sweep;
 pub mod twin;
 pub mod urdf;
 pub mod viz;

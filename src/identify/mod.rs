@@ -15,12 +15,14 @@
 //! are a few dozen lines over a QR and nalgebra's SVD.
 
 mod lsq;
+mod observability;
 mod problem;
 mod solver;
 mod stats;
 mod unknown;
 
-pub use problem::{Model, Problem, Touch};
+pub use observability::{Observability, observability};
+pub use problem::{Backlash, Model, Problem, Touch};
 pub use solver::{
     Identification, IdentifyObserver, IterState, SolverSettings, StepKind, TerminationReason, solve,
 };

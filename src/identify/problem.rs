@@ -25,6 +25,42 @@ pub struct Model {
     pub centers: Vec<Vector3<f64>>,
     /// Effective radius per sphere: sphere radius + probe-ball radius (m).
     pub radii: Vec<f64>,
+    /// Ball-screw backlash and the flank of each touch (none by default: the paper's model).
+    pub backlash: Backlash,
+}
+
+/// Ball-screw backlash in the virtual link model. The encoder reads the nut; the carriage sits
+/// `b_i/2` beyond it on the side it bears on, so the virtual carriage of touch `j` is
+/// `q_i = q^m_i + Δq_i + s_ji·b_i/2` with `s_ji = +1` when carriage `i` bears outward on its
+/// nut (carriage − nut = +b_i/2: the gravity preload alone gives this) and `−1` inward.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Backlash {
+    /// Full backlash width `b_i` of each axis (m).
+    pub width: [f64; 3],
+    /// The sign `s_ji` per touch (in the order of the problem's touches) and axis; empty: no
+    /// backlash term (every touch as if `s = 0`).
+    pub bearing: Vec<[f64; 3]>,
+}
+
+impl Backlash {
+    /// The virtual-carriage offset `s_ji·b_i/2` of touch `j` (m).
+    #[must_use]
+    pub fn offset(&self, j: usize) -> [f64; 3] {
+        match self.bearing.get(j) {
+            Some(s) => std::array::from_fn(|i| s[i] * self.width[i] * 0.5),
+            None => [0.0; 3],
+        }
+    }
+
+    /// The encoder reading `q` of touch `j` shifted by its offset (m).
+    #[must_use]
+    pub fn shifted(&self, j: usize, q: &[f64; 3]) -> [f64; 3] {
+        if self.bearing.is_empty() {
+            return *q;
+        }
+        let o = self.offset(j);
+        [q[0] + o[0], q[1] + o[1], q[2] + o[2]]
+    }
 }
 
 impl Model {
@@ -39,6 +75,7 @@ impl Model {
             Unknown::SphereY(k) => self.centers[k].y,
             Unknown::SphereZ(k) => self.centers[k].z,
             Unknown::Radius => self.radii[0],
+            Unknown::Backlash(i) => self.backlash.width[i],
         }
     }
 
@@ -52,6 +89,7 @@ impl Model {
             Unknown::SphereY(k) => self.centers[k].y = v,
             Unknown::SphereZ(k) => self.centers[k].z = v,
             Unknown::Radius => self.radii.iter_mut().for_each(|r| *r = v),
+            Unknown::Backlash(i) => self.backlash.width[i] = v,
         }
     }
 }
@@ -134,7 +172,10 @@ impl Problem {
     /// first touch without one is the error.
     fn tips(&self, model: &Model, scratch: &mut Scratch) -> Result<(), KinematicsError> {
         scratch.qm.clear();
-        scratch.qm.extend(self.touches.iter().map(|t| t.q));
+        let b = &model.backlash;
+        scratch
+            .qm
+            .extend(self.touches.iter().enumerate().map(|(j, t)| b.shifted(j, &t.q)));
         scratch.tips.resize(self.touches.len(), Vector3::zeros());
         match forward_many(&model.params, &scratch.qm, &mut scratch.tips)
             .into_iter()
@@ -176,11 +217,17 @@ impl Problem {
         // One derivative row per touch: [∂/∂l_i, ∂/∂Δq_i, ∂/∂c_k (x, y, z), −2R].
         let rows = &mut scratch.rows;
         rows.clear();
-        for ((fj, t), &tip) in f.as_mut_slice().iter_mut().zip(&self.touches).zip(&scratch.tips) {
+        for (((fj, t), &tip), q) in f
+            .as_mut_slice()
+            .iter_mut()
+            .zip(&self.touches)
+            .zip(&scratch.tips)
+            .zip(&scratch.qm)
+        {
             let k = t.sphere;
             let c = model.centers[k];
             // f = ‖x − c‖² − R²: ∂f/∂x = 2(x − c), so one gradient row of the tip suffices.
-            let row = tip_gradient_row_at(&model.params, &t.q, tip, 2.0 * (tip - c))?;
+            let row = tip_gradient_row_at(&model.params, q, tip, 2.0 * (tip - c))?;
             let r = model.radii[k];
             *fj = (row.tip - c).norm_squared() - r * r;
             let (g, d_rod, d_q) = (row.g, row.d_rod, row.d_q);
@@ -198,9 +245,18 @@ impl Problem {
             ]);
         }
         // Column by column (nalgebra stores columns contiguously). ∂f/∂l_p = −g_z: the tip
-        // moves down with the probe length, as the sphere centre moves up.
+        // moves down with the probe length, as the sphere centre moves up. ∂f/∂b_i =
+        // (s_ji/2)·∂f/∂q_i.
         for (col, u) in self.unknowns.iter().enumerate() {
+            let out = &mut jac.as_mut_slice()[col * m..(col + 1) * m];
             let (slot, sphere) = match *u {
+                Unknown::Backlash(i) => {
+                    for (j, (v, row)) in out.iter_mut().zip(rows.iter()).enumerate() {
+                        let s = model.backlash.bearing.get(j).map_or(0.0, |s| s[i]);
+                        *v = 0.5 * s * row[3 + i];
+                    }
+                    continue;
+                }
                 Unknown::Rod(i) => (i, None),
                 Unknown::Dq(i) => (3 + i, None),
                 Unknown::Probe => (8, None),
@@ -209,7 +265,6 @@ impl Problem {
                 Unknown::SphereZ(s) => (8, Some(s)),
                 Unknown::Radius => (9, None),
             };
-            let out = &mut jac.as_mut_slice()[col * m..(col + 1) * m];
             match sphere {
                 None => out
                     .iter_mut()
@@ -229,8 +284,9 @@ impl Problem {
     pub fn noise_gradients(&self, model: &Model) -> Result<Vec<Vector3<f64>>, KinematicsError> {
         self.touches
             .iter()
-            .map(|t| {
-                let pj = param_jacobian(&model.params, &t.q)?;
+            .enumerate()
+            .map(|(j, t)| {
+                let pj = param_jacobian(&model.params, &model.backlash.shifted(j, &t.q))?;
                 let e = pj.tip - model.centers[t.sphere];
                 Ok(2.0 * pj.d_q.transpose() * e)
             })
@@ -254,10 +310,23 @@ mod tests {
             Vector3::new(0.0003, -0.1195, 0.2209),
             Vector3::new(0.05, 0.05, 0.15),
         ];
+        let bearing: Vec<[f64; 3]> = (0..6)
+            .map(|j| {
+                [
+                    1.0,
+                    if j % 2 == 0 { -1.0 } else { 1.0 },
+                    if j < 3 { 1.0 } else { -1.0 },
+                ]
+            })
+            .collect();
         let base = Model {
             params,
             centers: centers.clone(),
             radii: vec![0.0137, 0.0137],
+            backlash: Backlash {
+                width: [4e-6, 7e-6, 2e-6],
+                bearing,
+            },
         };
         let mut touches = Vec::new();
         for (k, c) in centers.iter().enumerate() {
@@ -275,10 +344,11 @@ mod tests {
                 });
             }
         }
-        let unknowns: Vec<Unknown> = "l0 l1 l2 dq0 dq1 dq2 lp sphere1.x sphere1.y sphere1.z sphere2.z R"
-            .split(' ')
-            .map(|s| s.parse().unwrap())
-            .collect();
+        let unknowns: Vec<Unknown> =
+            "l0 l1 l2 dq0 dq1 dq2 lp sphere1.x sphere1.y sphere1.z sphere2.z R b0 b1 b2"
+                .split(' ')
+                .map(|s| s.parse().unwrap())
+                .collect();
         let p = Problem {
             touches,
             unknowns,

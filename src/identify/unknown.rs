@@ -21,12 +21,15 @@ pub enum Unknown {
     SphereZ(usize),
     /// Effective radius `R` = sphere radius + probe-ball radius (m), shared by all spheres.
     Radius,
+    /// Ball-screw backlash width `b_i` of axis `i` (m): enters as `±b_i/2` on `q_i`, with the
+    /// sign of the flank each carriage bears on (see [`super::Backlash`]).
+    Backlash(usize),
 }
 
 /// A name that is not an unknown.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 #[error(
-    "unknown parameter name `{0}`: expected one of l0 l1 l2 dq0 dq1 dq2 lp R sphere<k>.x sphere<k>.y sphere<k>.z (k from 1)"
+    "unknown parameter name `{0}`: expected one of l0 l1 l2 dq0 dq1 dq2 lp R b0 b1 b2 sphere<k>.x sphere<k>.y sphere<k>.z (k from 1)"
 )]
 pub struct ParseUnknownError(pub String);
 
@@ -43,6 +46,9 @@ impl FromStr for Unknown {
             "dq2" => Self::Dq(2),
             "lp" => Self::Probe,
             "R" => Self::Radius,
+            "b0" => Self::Backlash(0),
+            "b1" => Self::Backlash(1),
+            "b2" => Self::Backlash(2),
             _ => {
                 let rest = s.strip_prefix("sphere").ok_or_else(err)?;
                 let (k, axis) = rest.split_once('.').ok_or_else(err)?;
@@ -71,6 +77,7 @@ impl fmt::Display for Unknown {
             Self::SphereY(k) => write!(f, "sphere{}.y", k + 1),
             Self::SphereZ(k) => write!(f, "sphere{}.z", k + 1),
             Self::Radius => write!(f, "R"),
+            Self::Backlash(i) => write!(f, "b{i}"),
         }
     }
 }
@@ -100,6 +107,7 @@ mod tests {
             Unknown::SphereY(3),
             Unknown::SphereZ(11),
             Unknown::Radius,
+            Unknown::Backlash(1),
         ] {
             assert_eq!(u.to_string().parse::<Unknown>().unwrap(), u);
         }
@@ -111,6 +119,7 @@ mod tests {
             "sphere.x",
             "r",
             "dq",
+            "b3",
         ] {
             assert!(bad.parse::<Unknown>().is_err(), "{bad}");
         }

@@ -8,6 +8,10 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+mod reverse;
+
+pub use reverse::{ReversePlan, reverse_approaches};
+
 /// The point layout on one sphere.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Layout {
@@ -32,13 +36,17 @@ pub struct PlannedPoint {
     pub normal: Vector3<f64>,
     /// Probe-ball centre at contact (m).
     pub tip: Vector3<f64>,
+    /// Unit direction of the probe's motion at contact, into the surface (`d·normal < 0`):
+    /// `−normal` unless the plan chooses another ([`reverse_approaches`]). A ball moving along
+    /// any such `d` first meets the sphere exactly at `tip`, so the touch is the same point.
+    pub direction: Vector3<f64>,
 }
 
 impl PlannedPoint {
-    /// Direction of the probe's motion into the surface (`−normal`).
+    /// Direction of the probe's motion into the surface ([`PlannedPoint::direction`]).
     #[must_use]
     pub fn approach(&self) -> Vector3<f64> {
-        -self.normal
+        self.direction
     }
 }
 
@@ -89,6 +97,7 @@ pub fn plan(layout: Layout, centers: &[Vector3<f64>], radii: &[f64], counts: &[u
                 sphere: k,
                 normal,
                 tip: c + normal * *r,
+                direction: -normal,
             });
         }
     }

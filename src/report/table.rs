@@ -15,6 +15,7 @@ fn order_key(u: &Unknown) -> (u8, usize, u8) {
         Unknown::SphereX(k) => (4, k, 0),
         Unknown::SphereY(k) => (4, k, 1),
         Unknown::SphereZ(k) => (4, k, 2),
+        Unknown::Backlash(i) => (5, i, 0),
     }
 }
 

@@ -37,6 +37,10 @@ pub struct ScenarioFile {
     /// The physics twin: its URDF and per-joint overrides of the imperfections.
     #[serde(default)]
     pub twin: Option<TwinFile>,
+    /// A grid of scenario values for `pcmm sweep`; validated by [`crate::sweep::parse_sweep`]
+    /// (which names each key and its line), so kept as a raw table here.
+    #[serde(default)]
+    pub sweep: Option<toml::Table>,
 }
 
 /// The `[twin]` section.

@@ -7,8 +7,8 @@
 mod error;
 mod file;
 mod resolve;
-mod runner;
-mod spans;
+pub(crate) mod runner;
+pub(crate) mod spans;
 
 pub use error::ScenarioError;
 pub use file::ScenarioFile;
@@ -17,5 +17,5 @@ pub use resolve::{
 };
 pub use runner::{
     AnalyticSource, CaseOutcome, CaseSummary, Measured, ParamSummary, RunObserver, RunResult, SourceError,
-    TouchSource, TouchTruth, identify_case, run, run_with,
+    TouchSource, TouchTruth, VERIFICATION_STREAM, identify_case, run, run_with,
 };

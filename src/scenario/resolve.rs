@@ -157,6 +157,7 @@ impl Scenario {
                 .iter()
                 .map(|a| a.radius + self.ball_radius)
                 .collect(),
+            backlash: crate::identify::Backlash::default(),
         }
     }
 
@@ -171,6 +172,7 @@ impl Scenario {
                 .iter()
                 .map(|a| a.radius + self.ball_radius)
                 .collect(),
+            backlash: crate::identify::Backlash::default(),
         }
     }
 }
@@ -415,6 +417,14 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
                 .map_err(|e: crate::identify::ParseUnknownError| v.err(&p, e.to_string()))?;
             if unknowns.contains(&u) {
                 return Err(v.err(&p, format!("`{name}` listed twice")));
+            }
+            if matches!(u, Unknown::Backlash(_)) {
+                return Err(v.err(
+                    &p,
+                    format!(
+                        "`{name}` (ball-screw backlash) needs a flank model for every touch: `pcmm sweep` adds b0 b1 b2 to a case through `[sweep] flank_models`"
+                    ),
+                ));
             }
             if let Some(s) = u.sphere()
                 && !spheres.contains(&s)

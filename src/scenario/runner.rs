@@ -36,6 +36,23 @@ pub struct TouchTruth {
     pub counts: Option<[i64; 3]>,
 }
 
+impl TouchTruth {
+    /// The truth of a touch exactly at its planned tip (m): no flank, nothing else modelled.
+    #[must_use]
+    pub fn planned(index: usize, tip: [f64; 3]) -> Self {
+        Self {
+            index,
+            tip,
+            flank: [0.0; 3],
+            contact: None,
+            deflection: None,
+            screw_force: None,
+            time: None,
+            counts: None,
+        }
+    }
+}
+
 /// The touches a source made for one plan, in plan order, with the planned points it could
 /// not touch and the truth behind each touch (same order as `touches`).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -93,16 +110,7 @@ impl TouchSource for AnalyticSource {
             .iter()
             .enumerate()
             .filter(|(i, _)| !missed.contains(i))
-            .map(|(index, p)| TouchTruth {
-                index,
-                tip: p.tip.into(),
-                flank: [0.0; 3],
-                contact: None,
-                deflection: None,
-                screw_force: None,
-                time: None,
-                counts: None,
-            })
+            .map(|(index, p)| TouchTruth::planned(index, p.tip.into()))
             .collect();
         Ok(Measured {
             touches,
@@ -113,7 +121,7 @@ impl TouchSource for AnalyticSource {
 }
 
 /// Random stream of the verification points (the repeats use streams 0, 1, 2, …).
-const VERIFICATION_STREAM: u64 = u64::MAX;
+pub const VERIFICATION_STREAM: u64 = u64::MAX;
 
 /// Observer of a scenario run; `()` observes nothing. Only the first repeat is observed.
 pub trait RunObserver {
@@ -305,7 +313,8 @@ fn run_case(
     outcome
 }
 
-fn mean_std(v: &[f64]) -> (f64, f64) {
+/// Mean and sample standard deviation (0, 0 for an empty sample).
+pub(crate) fn mean_std(v: &[f64]) -> (f64, f64) {
     if v.is_empty() {
         return (0.0, 0.0);
     }

@@ -5,7 +5,9 @@ use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use crate::identify::Touch;
-use crate::kinematics::{Params, SingularityLimits, Stroke, forward, inverse, singularity_measures};
+use crate::kinematics::{
+    KinematicsError, Params, SingularityLimits, Stroke, forward, inverse, singularity_measures,
+};
 use crate::plan::PlannedPoint;
 
 /// The deterministic random stream `stream` of `seed`: independent streams for repeats,
@@ -40,24 +42,51 @@ pub fn simulate_touches(
     sigma_q: f64,
     rng: &mut impl Rng,
 ) -> (Vec<Touch>, Vec<Miss>) {
+    let (touches, misses, _) =
+        simulate_flanked_touches(truth, stroke, limits, plan, sigma_q, rng, |_| Ok([0.0; 3]));
+    (touches, misses)
+}
+
+/// [`simulate_touches`] on a machine whose encoders read the ball-screw nuts: `flank(p)` gives,
+/// per axis, nut − carriage (m) at the trigger of planned touch `p`, and the reading is the
+/// carriage's plus that flank. Returns the flank of every touch too (same order as the
+/// touches). The noise draws are those of [`simulate_touches`], so zero flanks give its
+/// touches bit for bit.
+pub fn simulate_flanked_touches(
+    truth: &Params,
+    stroke: &Stroke,
+    limits: &SingularityLimits,
+    plan: &[PlannedPoint],
+    sigma_q: f64,
+    rng: &mut impl Rng,
+    flank: impl Fn(&PlannedPoint) -> Result<[f64; 3], KinematicsError>,
+) -> (Vec<Touch>, Vec<Miss>, Vec<[f64; 3]>) {
     let normal = Normal::new(0.0, sigma_q.max(0.0)).expect("finite non-negative sigma");
     let mut touches = Vec::with_capacity(plan.len());
+    let mut flanks = Vec::with_capacity(plan.len());
     let mut misses = Vec::new();
     for (index, p) in plan.iter().enumerate() {
         let reading = inverse(truth, &p.tip).and_then(|qm| {
             let virt = [qm[0] + truth.dq[0], qm[1] + truth.dq[1], qm[2] + truth.dq[2]];
             stroke.check(&virt)?;
             singularity_measures(truth, &qm)?.check(limits)?;
-            Ok(qm)
+            Ok((qm, flank(p)?))
         });
         // Draw the noise even for a miss, so that one miss does not shift the others' noise.
         let noise = [normal.sample(rng), normal.sample(rng), normal.sample(rng)];
         match reading {
-            Ok(qm) => touches.push(Touch {
-                q: [qm[0] + noise[0], qm[1] + noise[1], qm[2] + noise[2]],
-                sphere: p.sphere,
-                approach: Some(p.approach().into()),
-            }),
+            Ok((qm, f)) => {
+                touches.push(Touch {
+                    q: [
+                        qm[0] + f[0] + noise[0],
+                        qm[1] + f[1] + noise[1],
+                        qm[2] + f[2] + noise[2],
+                    ],
+                    sphere: p.sphere,
+                    approach: Some(p.approach().into()),
+                });
+                flanks.push(f);
+            }
             Err(e) => misses.push(Miss {
                 index,
                 sphere: p.sphere,
@@ -65,7 +94,7 @@ pub fn simulate_touches(
             }),
         }
     }
-    (touches, misses)
+    (touches, misses, flanks)
 }
 
 /// The verification volume for the probe tip: a vertical cylinder (DESIGN §1). Metres.

@@ -5,5 +5,6 @@
 mod analytic;
 
 pub use analytic::{
-    Miss, Verification, VerificationVolume, rng_for, sample_volume, simulate_touches, verify,
+    Miss, Verification, VerificationVolume, rng_for, sample_volume, simulate_flanked_touches,
+    simulate_touches, verify,
 };

@@ -1,0 +1,266 @@
+//! One task of a sweep: one grid point, one Monte-Carlo repeat. Touches from the point's
+//! source (one measurement per set of spheres, shared by every case and fit method on it),
+//! then per case and method: identification, flank referee, uncertainty and verification.
+//! Pure computation: the same point and repeat give the same record on any thread.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use crate::flank::{FlankPhysics, predict, true_bearing};
+use crate::identify::{
+    Backlash, Problem, SolverSettings, Unknown, observability, predicted_covariance, solve,
+};
+use crate::plan::{Layout, PlannedPoint, reverse_approaches};
+use crate::scenario::{Case, Measured, Scenario, TouchSource};
+use crate::simulate::verify;
+
+use super::SweepError;
+use super::spec::{GridPoint, Method, PlanKind, SweepSpec};
+
+/// One fit (case × method) in one repeat. Lengths in µm or mm as the names say.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitRecord {
+    /// Case name (the unknown set as written).
+    pub case: String,
+    /// Fit method: `none` (the case as written) or the flank model of the aware fit.
+    pub method: String,
+    /// Touches measured.
+    pub touches: usize,
+    /// Touches left out because the flank model was not certain of them.
+    pub dropped: usize,
+    /// Share of the flanks (touch × axis) that the model predicted right, against the source's
+    /// true flank (or, without backlash, the sign of its screw force); `None` for the paper's
+    /// fit or when the source tells neither.
+    pub flank_right_share: Option<f64>,
+    /// Converged by a documented stopping rule.
+    pub converged: bool,
+    /// Why the solver stopped.
+    pub termination: String,
+    /// The unknowns, in order.
+    pub unknowns: Vec<String>,
+    /// Identified − true per unknown (µm).
+    pub error_um: Vec<f64>,
+    /// Cramér–Rao bound of each unknown for the scenario's encoder noise (µm), when identifiable.
+    pub crlb_um: Option<Vec<f64>>,
+    /// Singular values of the Jacobian at the estimate (mm), largest first.
+    pub singular_values_mm: Vec<f64>,
+    /// σ_max/σ_min; `None` when rank-deficient.
+    pub condition_number: Option<f64>,
+    /// Observability index O1 (mm).
+    pub o1_mm: Option<f64>,
+    /// Observability index O3, σ_min (mm).
+    pub o3_mm: Option<f64>,
+    /// Observability index O4, σ_min²/σ_max (mm).
+    pub o4_mm: Option<f64>,
+    /// Largest verification error over the volume (µm), when converged.
+    pub verification_max_um: Option<f64>,
+    /// RMS verification error (µm), when converged.
+    pub verification_rms_um: Option<f64>,
+}
+
+/// Everything one task produced.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskRecord {
+    /// Grid point index.
+    pub point: usize,
+    /// Grid point key ([`GridPoint::key`]).
+    pub key: String,
+    /// Monte-Carlo repeat.
+    pub repeat: usize,
+    /// One per case × method, in the order of the spec.
+    pub fits: Vec<FitRecord>,
+    /// Wall time of the task (s): not deterministic, kept out of the compared outputs.
+    pub wall_s: f64,
+}
+
+/// A grid point ready to run: its scenario, source, plans and what the flank models know.
+pub struct PreparedPoint {
+    /// The point.
+    pub point: GridPoint,
+    /// The scenario realised at the point.
+    pub scenario: Scenario,
+    /// The touch source.
+    pub source: Box<dyn TouchSource + Send>,
+    /// What the load model knows: the masses, guide friction and probe of the machine (the
+    /// geometry it combines them with is the nominal one).
+    pub predictor: FlankPhysics,
+    /// True backlash width per screw (m).
+    pub true_backlash: [f64; 3],
+    /// Per case of the spec: its planned points.
+    pub plans: Vec<Vec<PlannedPoint>>,
+    /// Verification points (m).
+    pub verification: Vec<Vector3<f64>>,
+}
+
+/// The planned points of `case` for plan `kind` on `scenario` (nominal geometry for the
+/// reversing approaches).
+#[must_use]
+pub fn plan_points(scenario: &Scenario, case: &Case, kind: PlanKind, spec: &SweepSpec) -> Vec<PlannedPoint> {
+    let mut s = scenario.clone();
+    let cap = match scenario.layout {
+        Layout::Cap { max_polar } => max_polar,
+        _ => 80f64.to_radians(),
+    };
+    s.layout = match kind {
+        PlanKind::Cap | PlanKind::Bidirectional => Layout::Cap { max_polar: cap },
+        PlanKind::Full | PlanKind::BidirectionalFull => Layout::Full,
+        PlanKind::Iso10360 => Layout::Iso10360,
+    };
+    let twice = matches!(kind, PlanKind::Bidirectional | PlanKind::BidirectionalFull);
+    if twice {
+        // Half as many points, each touched twice: the same number of touches.
+        s.points_total = s.points_total.map(|n| n.div_ceil(2));
+        s.points_per_sphere = s.points_per_sphere.map(|n| n.div_ceil(2));
+        if s.points_total.is_none() && s.points_per_sphere.is_none() {
+            s.points_per_sphere = Some(13);
+        }
+    }
+    let points = s.plan_for(case);
+    if twice {
+        reverse_approaches(&points, &scenario.nominal, spec.reverse_max_angle).points
+    } else {
+        points
+    }
+}
+
+fn truth_of(p: &PreparedPoint, u: Unknown) -> f64 {
+    match u {
+        Unknown::Backlash(i) => p.true_backlash[i],
+        _ => p.scenario.true_model().get(u),
+    }
+}
+
+/// One fit of `case` with `method` on the measured touches `m` of plan `planned`.
+fn fit(
+    p: &PreparedPoint,
+    spec: &SweepSpec,
+    case: &Case,
+    method: Method,
+    planned: &[PlannedPoint],
+    m: &Measured,
+) -> Result<FitRecord, SweepError> {
+    let mut unknowns = case.unknowns.clone();
+    let mut base = p.scenario.nominal_model();
+    let mut touches = m.touches.clone();
+    let mut dropped = 0;
+    let mut flank_right_share = None;
+    if let Method::Aware(model) = method {
+        unknowns.extend((0..3).map(Unknown::Backlash));
+        let (mut right, mut judged) = (0usize, 0usize);
+        let mut kept = Vec::with_capacity(touches.len());
+        let mut bearing = Vec::with_capacity(touches.len());
+        for (t, truth) in m.touches.iter().zip(&m.truth) {
+            let pp = &planned[truth.index];
+            let real = true_bearing(&truth.flank, truth.screw_force.as_ref());
+            let pred = predict(
+                model,
+                &p.predictor,
+                &p.scenario.nominal,
+                pp,
+                &real,
+                spec.load_margin,
+            )
+            .map_err(|e| SweepError::Source(format!("flank model at touch {}: {e}", truth.index)))?;
+            for (s, r) in pred.bearing.iter().zip(real) {
+                if let Some(r) = r {
+                    judged += 1;
+                    right += usize::from(*s == r);
+                }
+            }
+            if pred.certain {
+                kept.push(*t);
+                bearing.push(pred.bearing);
+            } else {
+                dropped += 1;
+            }
+        }
+        if judged > 0 {
+            flank_right_share = Some(right as f64 / judged as f64);
+        }
+        touches = kept;
+        base.backlash = Backlash {
+            width: [0.0; 3],
+            bearing,
+        };
+    }
+    let problem = Problem {
+        touches,
+        unknowns,
+        base,
+    };
+    let settings = SolverSettings::default();
+    let id = solve(&problem, &settings, &mut ());
+    let converged = id.converged();
+    let error_um = id
+        .unknowns
+        .iter()
+        .zip(id.estimate.iter())
+        .map(|(u, v)| (v - truth_of(p, *u)) * 1e6)
+        .collect();
+    let crlb_um = (p.scenario.sigma_q > 0.0)
+        .then(|| predicted_covariance(&problem, &id.model, p.scenario.sigma_q, settings.rank_tolerance))
+        .flatten()
+        .map(|c| c.std_cramer_rao.iter().map(|s| s * 1e6).collect());
+    let obs = id.jacobian.as_ref().and_then(observability);
+    let verification = converged.then(|| verify(&p.scenario.truth, &id.model.params, &p.verification));
+    let termination = serde_json::to_value(&id.termination)
+        .ok()
+        .and_then(|v| v.get("reason").and_then(|r| r.as_str()).map(str::to_string))
+        .unwrap_or_default();
+    Ok(FitRecord {
+        case: case.name.clone(),
+        method: method.name().to_string(),
+        touches: m.touches.len(),
+        dropped,
+        flank_right_share,
+        converged,
+        termination,
+        unknowns: id.unknowns.iter().map(ToString::to_string).collect(),
+        error_um,
+        crlb_um,
+        singular_values_mm: obs
+            .as_ref()
+            .map(|o| o.singular_values.iter().map(|s| s * 1e3).collect())
+            .unwrap_or_default(),
+        condition_number: obs.as_ref().and_then(|o| o.condition_number),
+        o1_mm: obs.as_ref().map(|o| o.o1 * 1e3),
+        o3_mm: obs.as_ref().map(|o| o.o3 * 1e3),
+        o4_mm: obs.as_ref().map(|o| o.o4 * 1e3),
+        verification_max_um: verification.as_ref().map(|v| v.max_error * 1e6),
+        verification_rms_um: verification.as_ref().map(|v| v.rms_error * 1e6),
+    })
+}
+
+/// Run repeat `repeat` of the prepared point.
+pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<TaskRecord, SweepError> {
+    let t0 = std::time::Instant::now();
+    let mut measured: Vec<(usize, Measured)> = Vec::new();
+    let mut fits = Vec::new();
+    for (slot, &ci) in spec.cases.iter().enumerate() {
+        let case = &p.scenario.cases[ci];
+        let planned = &p.plans[slot];
+        // Cases on the same spheres have the same plan: one measurement serves them all.
+        let same = measured.iter().find(|(s, _)| p.plans[*s] == *planned);
+        let m = match same {
+            Some((_, m)) => m.clone(),
+            None => {
+                let m = p
+                    .source
+                    .measure(&p.scenario, planned, repeat as u64)
+                    .map_err(|e| SweepError::Source(e.0))?;
+                measured.push((slot, m.clone()));
+                m
+            }
+        };
+        for &method in &spec.methods {
+            fits.push(fit(p, spec, case, method, planned, &m)?);
+        }
+    }
+    Ok(TaskRecord {
+        point: p.point.index,
+        key: p.point.key(),
+        repeat,
+        fits,
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
+}

@@ -1,0 +1,80 @@
+//! Sweeps: a grid of scenario values (`[sweep]` in a scenario file) times Monte-Carlo repeats,
+//! run in parallel, resumable, shardable over a cluster, summarised as tables and plots.
+//!
+//! - [`spec`]: the `[sweep]` table and its grid points (pure);
+//! - [`source`]: the scenario at a grid point and its touch source (the analytic machine with
+//!   backlash now; the physics twin plugs into [`source_for`]);
+//! - [`exec`]: one task (grid point × repeat): measure once per plan, fit every case with every
+//!   flank model on the same touches (pure);
+//! - [`summary`]: statistics over the repeats (pure);
+//! - [`store`], [`output`], [`plot`]: the records file, the final files and plots (I/O edge);
+//! - [`run`]: running a grid (or one shard of it) on a thread pool, and merging shards.
+//!
+//! Determinism: repeat `r` of every grid point draws from the stream `r` of the scenario's
+//! seed (common random numbers: grid points differ by the swept value, not by the draw), and
+//! the verification points from the stream the runner uses; records are pure functions of
+//! (grid point, repeat), and the final files are regenerated from all records in grid order,
+//! so thread count, interruption and sharding do not change them. Wall times are kept in
+//! `timing.json` only.
+
+pub mod exec;
+pub mod output;
+pub mod plot;
+pub mod run;
+pub mod source;
+pub mod spec;
+pub mod store;
+pub mod summary;
+
+pub use exec::{FitRecord, TaskRecord, run_task};
+pub use run::{Progress, Shard, SweepOptions, SweepOutcome, merge, run_sweep};
+pub use source::{AnalyticBacklashSource, point_scenario, source_for};
+pub use spec::{GridPoint, Method, Mode, PlanKind, SweepSpec, parse_sweep};
+pub use store::Manifest;
+
+use thiserror::Error;
+
+/// A sweep that cannot run or cannot be merged.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SweepError {
+    /// The scenario (or its `[sweep]`) is not valid.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+    /// The machine description is not valid.
+    #[error(transparent)]
+    Urdf(#[from] crate::urdf::UrdfError),
+    /// Something the grid asks for cannot be realised yet.
+    #[error("{file}:{line}: {message}")]
+    Unavailable {
+        /// The scenario file.
+        file: String,
+        /// Line of the key.
+        line: usize,
+        /// What and why.
+        message: String,
+    },
+    /// The touch source failed.
+    #[error("touch source: {0}")]
+    Source(String),
+    /// A file could not be read or written.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        message: String,
+    },
+    /// Records or shards that do not belong together.
+    #[error("{0}")]
+    Mismatch(String),
+}
+
+impl SweepError {
+    pub(crate) fn io(path: &std::path::Path, e: impl std::fmt::Display) -> Self {
+        Self::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        }
+    }
+}

@@ -1,0 +1,385 @@
+//! The final files of a sweep, regenerated from all records (I/O edge): `sweep.csv` (one row
+//! per grid point × repeat × case × method), `summary.json`, `summary.md`, the plots, and
+//! `timing.json` (the only file with wall times, which differ between runs).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde_json::{Value, json};
+
+use super::SweepError;
+use super::exec::TaskRecord;
+use super::plot::write_plots;
+use super::spec::GridPoint;
+use super::store::Manifest;
+use super::summary::{PointSummary, Stat, summarize};
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or_else(String::new, |x| format!("{x}"))
+}
+
+fn um(x: f64) -> f64 {
+    // µm with the float noise of the m → µm scaling removed (1e-9 µm).
+    (x * 1e6 * 1e9).round() / 1e9
+}
+
+/// The grid values of a point in file units.
+#[must_use]
+pub fn point_json(p: &GridPoint) -> Value {
+    json!({
+        "index": p.index,
+        "key": p.key(),
+        "mode": p.mode.name(),
+        "plan": p.plan.name(),
+        "friction_n": p.friction,
+        "clearance_um": um(p.clearance),
+        "probe_repeatability_um": um(p.probe_repeatability),
+        "probe_lobing_um": um(p.probe_lobing),
+        "backlash_um": p.backlash.map(um),
+    })
+}
+
+fn stat_json(s: Option<Stat>) -> Value {
+    s.map_or(
+        Value::Null,
+        |s| json!({"mean": s.mean, "std": s.std, "max": s.max}),
+    )
+}
+
+/// Unknown names in order of first appearance.
+fn unknown_names(records: &BTreeMap<(usize, usize), TaskRecord>) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    for r in records.values() {
+        for f in &r.fits {
+            for u in &f.unknowns {
+                if !names.contains(u) {
+                    names.push(u.clone());
+                }
+            }
+        }
+    }
+    names
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<PathBuf, SweepError> {
+    std::fs::write(path, bytes).map_err(|e| SweepError::io(path, e))?;
+    Ok(path.to_path_buf())
+}
+
+fn sweep_csv(
+    manifest: &Manifest,
+    records: &BTreeMap<(usize, usize), TaskRecord>,
+) -> Result<Vec<u8>, SweepError> {
+    let names = unknown_names(records);
+    let mut head: Vec<String> = [
+        "point",
+        "repeat",
+        "mode",
+        "plan",
+        "friction_n",
+        "clearance_um",
+        "probe_repeatability_um",
+        "probe_lobing_um",
+        "backlash0_um",
+        "backlash1_um",
+        "backlash2_um",
+        "case",
+        "method",
+        "touches",
+        "dropped_touches",
+        "flank_right_share",
+        "converged",
+        "termination",
+        "condition_number",
+        "o1_mm",
+        "o3_mm",
+        "o4_mm",
+        "verification_max_um",
+        "verification_rms_um",
+    ]
+    .iter()
+    .map(|s| (*s).to_string())
+    .collect();
+    head.extend(names.iter().map(|n| format!("error_{n}_um")));
+    head.extend(names.iter().map(|n| format!("cramer_rao_{n}_um")));
+    let mut out = format!("# {}\n", manifest.provenance.line()).into_bytes();
+    {
+        let mut w = csv::Writer::from_writer(&mut out);
+        let e = |e: csv::Error| SweepError::Mismatch(format!("sweep.csv: {e}"));
+        w.write_record(&head).map_err(e)?;
+        for r in records.values() {
+            let p = &manifest.points[r.point];
+            for f in &r.fits {
+                let mut row = vec![
+                    p.index.to_string(),
+                    r.repeat.to_string(),
+                    p.mode.name().to_string(),
+                    p.plan.name().to_string(),
+                    opt(p.friction),
+                    format!("{}", um(p.clearance)),
+                    format!("{}", um(p.probe_repeatability)),
+                    format!("{}", um(p.probe_lobing)),
+                    format!("{}", um(p.backlash[0])),
+                    format!("{}", um(p.backlash[1])),
+                    format!("{}", um(p.backlash[2])),
+                    f.case.clone(),
+                    f.method.clone(),
+                    f.touches.to_string(),
+                    f.dropped.to_string(),
+                    opt(f.flank_right_share),
+                    f.converged.to_string(),
+                    f.termination.clone(),
+                    opt(f.condition_number),
+                    opt(f.o1_mm),
+                    opt(f.o3_mm),
+                    opt(f.o4_mm),
+                    opt(f.verification_max_um),
+                    opt(f.verification_rms_um),
+                ];
+                let at = |n: &String| f.unknowns.iter().position(|u| u == n);
+                row.extend(names.iter().map(|n| opt(at(n).map(|i| f.error_um[i]))));
+                row.extend(
+                    names
+                        .iter()
+                        .map(|n| opt(at(n).and_then(|i| f.crlb_um.as_ref().map(|c| c[i])))),
+                );
+                w.write_record(&row).map_err(e)?;
+            }
+        }
+        w.flush()
+            .map_err(|e| SweepError::Mismatch(format!("sweep.csv: {e}")))?;
+    }
+    Ok(out)
+}
+
+fn summary_json(manifest: &Manifest, summaries: &[PointSummary]) -> Value {
+    let points: Vec<Value> = summaries
+        .iter()
+        .map(|s| {
+            let params: serde_json::Map<String, Value> = s
+                .params
+                .iter()
+                .map(|p| {
+                    (
+                        p.name.clone(),
+                        json!({
+                            "mean_error_um": p.mean_error_um,
+                            "std_error_um": p.std_error_um,
+                            "max_abs_error_um": p.max_abs_error_um,
+                            "cramer_rao_um": p.cramer_rao_um,
+                        }),
+                    )
+                })
+                .collect();
+            json!({
+                "point": point_json(&s.point),
+                "case": s.case,
+                "method": s.method,
+                "repeats": s.repeats,
+                "converged_share": s.converged_share,
+                "touches": s.touches,
+                "dropped_touches": s.dropped_touches,
+                "flank_right_share": s.flank_right_share,
+                "params": params,
+                "rod_error_um": stat_json(s.rod_error_um),
+                "verification_max_um": stat_json(s.verification_max_um),
+                "verification_rms_um": stat_json(s.verification_rms_um),
+                "condition_number": s.condition_number,
+                "o1_mm": s.o1_mm,
+                "o3_mm": s.o3_mm,
+                "o4_mm": s.o4_mm,
+                "singular_values_mm": s.singular_values_mm,
+            })
+        })
+        .collect();
+    json!({
+        "provenance": manifest.provenance,
+        "scenario": manifest.scenario,
+        "quick": manifest.quick,
+        "repeats": manifest.repeats,
+        "cases": manifest.cases,
+        "methods": manifest.methods,
+        "wall_times": "timing.json",
+        "points": points,
+    })
+}
+
+/// Which grid values vary (a column each in the table).
+struct Varying {
+    mode: bool,
+    plan: bool,
+    friction: bool,
+    clearance: bool,
+    repeatability: bool,
+    lobing: bool,
+}
+
+impl Varying {
+    fn of(points: &[GridPoint]) -> Self {
+        let differs = |f: &dyn Fn(&GridPoint) -> String| points.iter().any(|p| f(p) != f(&points[0]));
+        Self {
+            mode: differs(&|p| p.mode.name().into()),
+            plan: differs(&|p| p.plan.name().into()),
+            friction: differs(&|p| format!("{:?}", p.friction)),
+            clearance: differs(&|p| format!("{}", p.clearance)),
+            repeatability: differs(&|p| format!("{}", p.probe_repeatability)),
+            lobing: differs(&|p| format!("{}", p.probe_lobing)),
+        }
+    }
+}
+
+fn pm(s: Option<Stat>) -> String {
+    s.map_or_else(|| "—".into(), |s| format!("{:.2} ± {:.2}", s.mean, s.std))
+}
+
+fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "# Sweep `{}`{}\n",
+        manifest.scenario,
+        if manifest.quick { " (--quick)" } else { "" }
+    );
+    let _ = writeln!(
+        t,
+        "{} repeats per grid point; errors are identified − true over the converged repeats, \
+         mean ± standard deviation. Rod error: per repeat the largest |error| of l0 l1 l2. \
+         b error: the largest |mean error| of b0 b1 b2 (aware fits). Verification: largest tip \
+         error over the verification volume. Flanks right: share of the flanks (touch × axis) \
+         the model predicted as the source's truth. Dropped: touches per repeat left out as \
+         uncertain.\n",
+        manifest.repeats
+    );
+    let v = Varying::of(&manifest.points);
+    let mut head = vec!["backlash µm"];
+    let cols: [(bool, &str); 6] = [
+        (v.mode, "mode"),
+        (v.plan, "plan"),
+        (v.friction, "friction N"),
+        (v.clearance, "clearance µm"),
+        (v.repeatability, "probe σ µm"),
+        (v.lobing, "lobing µm"),
+    ];
+    head.extend(cols.iter().filter(|c| c.0).map(|c| c.1));
+    head.extend([
+        "case",
+        "flank model",
+        "rod error µm",
+        "b error µm",
+        "verification max µm",
+        "condition",
+        "O1 mm",
+        "flanks right",
+        "dropped",
+        "converged",
+    ]);
+    let _ = writeln!(t, "| {} |", head.join(" | "));
+    let _ = writeln!(t, "|{}", "---|".repeat(head.len()));
+    for s in summaries {
+        let p = &s.point;
+        let b = p.backlash.map(um);
+        let mut row = vec![if b[0] == b[1] && b[1] == b[2] {
+            format!("{}", b[0])
+        } else {
+            format!("{}/{}/{}", b[0], b[1], b[2])
+        }];
+        if v.mode {
+            row.push(p.mode.name().into());
+        }
+        if v.plan {
+            row.push(p.plan.name().into());
+        }
+        if v.friction {
+            row.push(opt(p.friction));
+        }
+        if v.clearance {
+            row.push(format!("{}", um(p.clearance)));
+        }
+        if v.repeatability {
+            row.push(format!("{}", um(p.probe_repeatability)));
+        }
+        if v.lobing {
+            row.push(format!("{}", um(p.probe_lobing)));
+        }
+        let b_err = s
+            .params
+            .iter()
+            .filter(|q| q.name.starts_with('b'))
+            .map(|q| q.mean_error_um.abs())
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+        row.extend([
+            s.case.clone(),
+            s.method.clone(),
+            pm(s.rod_error_um),
+            b_err.map_or_else(|| "—".into(), |x| format!("{x:.2}")),
+            pm(s.verification_max_um),
+            s.condition_number
+                .map_or_else(|| "—".into(), |c| format!("{c:.0}")),
+            s.o1_mm.map_or_else(|| "—".into(), |o| format!("{o:.3e}")),
+            s.flank_right_share
+                .map_or_else(|| "—".into(), |f| format!("{:.1} %", 100.0 * f)),
+            format!("{:.1}", s.dropped_touches),
+            format!("{:.0} %", 100.0 * s.converged_share),
+        ]);
+        let _ = writeln!(t, "| {} |", row.join(" | "));
+    }
+    let _ = writeln!(
+        t,
+        "\nIdentifiability (O1, O3, O4, singular values) and the Cramér–Rao bound of every \
+         parameter next to its Monte-Carlo spread: `summary.json`. Per repeat: `sweep.csv`. Wall \
+         times: `timing.json`.\n\nProvenance: {}",
+        manifest.provenance.line()
+    );
+    t
+}
+
+fn timing_json(manifest: &Manifest, records: &BTreeMap<(usize, usize), TaskRecord>) -> Value {
+    let mut per_point = vec![0.0f64; manifest.points.len()];
+    for r in records.values() {
+        per_point[r.point] += r.wall_s;
+    }
+    json!({
+        "note": "wall times of the tasks, summed per grid point (s); they differ between runs and are kept out of the other files",
+        "task_wall_s_total": per_point.iter().sum::<f64>(),
+        "points": manifest.points.iter().zip(&per_point).map(|(p, w)| json!({"key": p.key(), "wall_s": w})).collect::<Vec<_>>(),
+    })
+}
+
+/// Write every final file into `dir` from `records` (which must hold the whole grid).
+pub fn write_outputs(
+    dir: &Path,
+    manifest: &Manifest,
+    records: &BTreeMap<(usize, usize), TaskRecord>,
+) -> Result<Vec<PathBuf>, SweepError> {
+    let missing = manifest.points.len() * manifest.repeats - records.len();
+    if missing > 0 {
+        return Err(SweepError::Mismatch(format!(
+            "{}: {missing} tasks are missing: cannot write the final files",
+            dir.display()
+        )));
+    }
+    let summaries = summarize(manifest, records);
+    let pretty = |v: &Value| serde_json::to_string_pretty(v).map(|s| s + "\n");
+    let mut out = vec![
+        write(&dir.join("sweep.csv"), &sweep_csv(manifest, records)?)?,
+        write(
+            &dir.join("summary.json"),
+            pretty(&summary_json(manifest, &summaries))
+                .map_err(|e| SweepError::io(dir, e))?
+                .as_bytes(),
+        )?,
+        write(
+            &dir.join("summary.md"),
+            summary_md(manifest, &summaries).as_bytes(),
+        )?,
+        write(
+            &dir.join("timing.json"),
+            pretty(&timing_json(manifest, records))
+                .map_err(|e| SweepError::io(dir, e))?
+                .as_bytes(),
+        )?,
+    ];
+    out.extend(write_plots(dir, manifest, &summaries)?);
+    Ok(out)
+}

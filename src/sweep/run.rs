@@ -1,0 +1,431 @@
+//! Running a grid, or one shard of it, on a thread pool; and merging shards.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::SweepError;
+use super::exec::{PreparedPoint, TaskRecord, plan_points, run_task};
+use super::output::write_outputs;
+use super::source::{machine_physics, point_scenario, source_for};
+use super::spec::{GridPoint, SweepSpec, parse_sweep};
+use super::store::{
+    Manifest, Provenance, RecordWriter, read_manifest, read_records, records_path, write_manifest,
+};
+use crate::scenario::{Scenario, VERIFICATION_STREAM, parse_scenario};
+use crate::simulate::{rng_for, sample_volume};
+use crate::urdf::{Mechanism, load_urdf};
+
+/// One part of a grid: the points whose index is `index` modulo `count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// This part, from 0.
+    pub index: usize,
+    /// Number of parts (1: the whole grid).
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole grid.
+    pub const WHOLE: Self = Self { index: 0, count: 1 };
+
+    /// The shard to run: `--shard K/N` (`flag`); else Slurm's job-array variables
+    /// (`SLURM_ARRAY_TASK_ID` − `SLURM_ARRAY_TASK_MIN`, of `SLURM_ARRAY_TASK_COUNT`); else a
+    /// Kubernetes Indexed Job's `JOB_COMPLETION_INDEX` with `--shards N` (`shards`); else the
+    /// whole grid. `env` reads an environment variable.
+    pub fn resolve(
+        flag: Option<&str>,
+        shards: Option<usize>,
+        env: impl Fn(&str) -> Option<String>,
+    ) -> Result<Self, String> {
+        let parse = |what: &str, v: &str| {
+            v.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("{what}: expected a whole number, found `{v}`"))
+        };
+        let checked = |index: usize, count: usize, from: &str| {
+            if count == 0 || index >= count {
+                Err(format!("{from}: shard {index} of {count}: expected 0 ≤ K < N"))
+            } else {
+                Ok(Self { index, count })
+            }
+        };
+        if let Some(f) = flag {
+            let (k, n) = f
+                .split_once('/')
+                .ok_or_else(|| format!("--shard {f}: expected K/N, e.g. 0/4"))?;
+            return checked(parse("--shard K", k)?, parse("--shard N", n)?, "--shard");
+        }
+        if let (Some(id), Some(count)) = (env("SLURM_ARRAY_TASK_ID"), env("SLURM_ARRAY_TASK_COUNT")) {
+            let min = env("SLURM_ARRAY_TASK_MIN").map_or(Ok(0), |m| parse("SLURM_ARRAY_TASK_MIN", &m))?;
+            let id = parse("SLURM_ARRAY_TASK_ID", &id)?;
+            let index = id
+                .checked_sub(min)
+                .ok_or_else(|| format!("SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}"))?;
+            return checked(index, parse("SLURM_ARRAY_TASK_COUNT", &count)?, "Slurm job array");
+        }
+        match (env("JOB_COMPLETION_INDEX"), shards) {
+            (Some(i), Some(n)) => checked(parse("JOB_COMPLETION_INDEX", &i)?, n, "JOB_COMPLETION_INDEX"),
+            (None, Some(n)) => Err(format!(
+                "--shards {n} needs JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) or use --shard K/{n}"
+            )),
+            _ => Ok(Self::WHOLE),
+        }
+    }
+
+    /// Whether grid point `point` belongs to this shard.
+    #[must_use]
+    pub fn owns(&self, point: usize) -> bool {
+        point % self.count == self.index
+    }
+}
+
+/// How to run a sweep.
+#[derive(Debug, Clone)]
+pub struct SweepOptions {
+    /// The scenario file.
+    pub scenario: PathBuf,
+    /// Output folder (a shard writes into `<out>/shard-<k>-of-<n>`).
+    pub out: PathBuf,
+    /// Worker threads (default: rayon's, one per core).
+    pub jobs: Option<usize>,
+    /// The reduced grid.
+    pub quick: bool,
+    /// Which part of the grid.
+    pub shard: Shard,
+}
+
+/// Told about the progress of a sweep (from worker threads).
+pub trait Progress: Sync {
+    /// `total` tasks in this run, of which `done` were finished before.
+    fn start(&self, _total: usize, _done: usize) {}
+    /// A task finished.
+    fn task_done(&self, _point: &GridPoint, _repeat: usize) {}
+    /// All tasks finished.
+    fn finish(&self) {}
+}
+
+impl Progress for () {}
+
+/// What a sweep did.
+#[derive(Debug, Clone)]
+pub struct SweepOutcome {
+    /// The folder written.
+    pub dir: PathBuf,
+    /// Tasks run now.
+    pub tasks_run: usize,
+    /// Tasks found finished.
+    pub tasks_skipped: usize,
+    /// Grid points of this run (this shard's).
+    pub points: usize,
+    /// Final files written (none for a shard: `pcmm merge` writes them).
+    pub outputs: Vec<PathBuf>,
+    /// Sum of the tasks' wall times, this run and earlier ones (s).
+    pub task_wall_s: f64,
+}
+
+/// The scenario, its sweep and the machine.
+struct Loaded {
+    scenario: Scenario,
+    spec: SweepSpec,
+    machine: Mechanism,
+    provenance: Provenance,
+}
+
+fn load(path: &Path) -> Result<Loaded, SweepError> {
+    let bytes = std::fs::read(path).map_err(|e| SweepError::io(path, e))?;
+    let file = path.display().to_string();
+    let text = String::from_utf8(bytes.clone()).map_err(|e| SweepError::io(path, e))?;
+    let scenario = parse_scenario(&text, &file)?;
+    let mut spec = parse_sweep(&text, &file, &scenario)?.ok_or_else(|| SweepError::Unavailable {
+        file: file.clone(),
+        line: 0,
+        message: "no [sweep] table: nothing to sweep (see the README's section on sweeps)".into(),
+    })?;
+    let machine = load_urdf(Path::new(&scenario.twin.urdf))?;
+    // The URDF's own friction, written out, when the grid does not set it.
+    let vl = machine.virtual_link()?;
+    let guides: Vec<f64> = vl
+        .guide_joint
+        .iter()
+        .map(|&j| machine.joints[j].friction)
+        .collect();
+    if guides.iter().all(|&f| f == guides[0]) {
+        for axes in [&mut spec.full, &mut spec.quick] {
+            for f in &mut axes.friction {
+                f.get_or_insert(guides[0]);
+            }
+        }
+    }
+    let provenance = Provenance::new(path, &bytes, scenario.seed);
+    Ok(Loaded {
+        scenario,
+        spec,
+        machine,
+        provenance,
+    })
+}
+
+fn prepare(l: &Loaded, point: GridPoint) -> Result<PreparedPoint, SweepError> {
+    let scenario = point_scenario(&l.scenario, &point, &l.machine, &l.spec)?;
+    let source = source_for(point.mode, &scenario, &l.machine, &l.spec)?;
+    let (predictor, true_backlash) = machine_physics(&scenario, &l.machine, l.spec.trigger)?;
+    let plans = l
+        .spec
+        .cases
+        .iter()
+        .map(|&c| plan_points(&scenario, &scenario.cases[c], point.plan, &l.spec))
+        .collect();
+    let mut vrng = rng_for(scenario.seed, VERIFICATION_STREAM);
+    let verification = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);
+    Ok(PreparedPoint {
+        point,
+        scenario,
+        source,
+        predictor,
+        true_backlash,
+        plans,
+        verification,
+    })
+}
+
+fn manifest_of(l: &Loaded, quick: bool, shard: Shard) -> Manifest {
+    let axes = if quick { &l.spec.quick } else { &l.spec.full };
+    Manifest {
+        provenance: l.provenance.clone(),
+        scenario: l.scenario.name.clone(),
+        quick,
+        repeats: axes.repeats,
+        shard,
+        cases: l
+            .spec
+            .cases
+            .iter()
+            .map(|&c| l.scenario.cases[c].name.clone())
+            .collect(),
+        methods: l.spec.methods.iter().map(|m| m.name().to_string()).collect(),
+        points: axes.points(),
+    }
+}
+
+/// The folder a run of `opts` writes into.
+#[must_use]
+pub fn run_dir(opts: &SweepOptions) -> PathBuf {
+    if opts.shard.count > 1 {
+        opts.out
+            .join(format!("shard-{}-of-{}", opts.shard.index, opts.shard.count))
+    } else {
+        opts.out.clone()
+    }
+}
+
+/// Run the sweep of `opts.scenario` (its `[sweep]` grid, or the `--quick` one): every task of
+/// this shard that the folder does not hold yet, in parallel, each record appended as it ends;
+/// then, for the whole grid, the final files from all records.
+pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOutcome, SweepError> {
+    if opts.shard.count == 0 || opts.shard.index >= opts.shard.count {
+        return Err(SweepError::Mismatch(format!(
+            "shard {}/{}: expected K/N with 0 ≤ K < N",
+            opts.shard.index, opts.shard.count
+        )));
+    }
+    let l = load(&opts.scenario)?;
+    let manifest = manifest_of(&l, opts.quick, opts.shard);
+    let dir = run_dir(opts);
+    std::fs::create_dir_all(&dir).map_err(|e| SweepError::io(&dir, e))?;
+    match read_manifest(&dir)? {
+        Some(old) => {
+            manifest.check_same_sweep(&old, &dir.display().to_string())?;
+            if old.shard != manifest.shard {
+                return Err(SweepError::Mismatch(format!(
+                    "{} holds shard {}/{}, not {}/{}",
+                    dir.display(),
+                    old.shard.index,
+                    old.shard.count,
+                    opts.shard.index,
+                    opts.shard.count
+                )));
+            }
+        }
+        None => write_manifest(&dir, &manifest)?,
+    }
+    let done = read_records(&dir, &manifest)?;
+    // Every point of the shard is prepared first, so that what cannot run fails at once.
+    let prepared: Vec<PreparedPoint> = manifest
+        .points
+        .iter()
+        .filter(|p| opts.shard.owns(p.index))
+        .map(|p| prepare(&l, *p))
+        .collect::<Result<_, _>>()?;
+    let tasks: Vec<(usize, usize)> = prepared
+        .iter()
+        .enumerate()
+        .flat_map(|(slot, _)| (0..manifest.repeats).map(move |r| (slot, r)))
+        .filter(|&(slot, r)| !done.contains_key(&(prepared[slot].point.index, r)))
+        .collect();
+    let total = prepared.len() * manifest.repeats;
+    progress.start(total, total - tasks.len());
+    let writer = RecordWriter::open(&dir)?;
+    let work = || {
+        tasks.par_iter().try_for_each(|&(slot, r)| {
+            let p = &prepared[slot];
+            let rec = run_task(p, &l.spec, r)?;
+            writer.append(&rec)?;
+            progress.task_done(&p.point, r);
+            Ok::<(), SweepError>(())
+        })
+    };
+    match opts.jobs {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| SweepError::Mismatch(format!("cannot start {n} worker threads: {e}")))?
+            .install(work)?,
+        None => work()?,
+    }
+    progress.finish();
+    let records = read_records(&dir, &manifest)?;
+    let task_wall_s = records.values().map(|r| r.wall_s).sum();
+    let outputs = if opts.shard.count == 1 {
+        write_outputs(&dir, &manifest, &records)?
+    } else {
+        Vec::new()
+    };
+    Ok(SweepOutcome {
+        dir,
+        tasks_run: tasks.len(),
+        tasks_skipped: total - tasks.len(),
+        points: prepared.len(),
+        outputs,
+        task_wall_s,
+    })
+}
+
+/// Join the shard folders `dirs` (every shard of one sweep, each complete) into `out`: the
+/// records and exactly the final files of an unsharded run.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
+    let mut manifests = Vec::new();
+    for d in dirs {
+        let m = read_manifest(d)?
+            .ok_or_else(|| SweepError::io(&d.join("manifest.json"), "no sweep here (no manifest.json)"))?;
+        manifests.push(m);
+    }
+    let Some(first) = manifests.first().cloned() else {
+        return Err(SweepError::Mismatch(
+            "nothing to merge: give the shard folders".into(),
+        ));
+    };
+    let count = first.shard.count;
+    let mut seen = vec![None; count];
+    for (d, m) in dirs.iter().zip(&manifests) {
+        first.check_same_sweep(m, &d.display().to_string())?;
+        if m.shard.count != count {
+            return Err(SweepError::Mismatch(format!(
+                "{} is shard {}/{}, the others are of {count}",
+                d.display(),
+                m.shard.index,
+                m.shard.count
+            )));
+        }
+        if let Some(other) = seen[m.shard.index].replace(d.clone()) {
+            return Err(SweepError::Mismatch(format!(
+                "shard {}/{count} given twice: {} and {}",
+                m.shard.index,
+                other.display(),
+                d.display()
+            )));
+        }
+    }
+    if let Some(k) = seen.iter().position(Option::is_none) {
+        return Err(SweepError::Mismatch(format!("shard {k}/{count} is missing")));
+    }
+    let mut records: BTreeMap<(usize, usize), TaskRecord> = BTreeMap::new();
+    for (d, m) in dirs.iter().zip(&manifests) {
+        let recs = read_records(d, m)?;
+        let owned = m.points.iter().filter(|p| m.shard.owns(p.index)).count() * m.repeats;
+        let mine = recs.keys().filter(|(p, _)| m.shard.owns(*p)).count();
+        if mine < owned {
+            return Err(SweepError::Mismatch(format!(
+                "{}: {} of its {owned} tasks are missing: run that shard again (it resumes)",
+                d.display(),
+                owned - mine
+            )));
+        }
+        records.extend(recs);
+    }
+    let mut manifest = first;
+    manifest.shard = Shard::WHOLE;
+    if out.exists()
+        && dirs
+            .iter()
+            .any(|d| d.canonicalize().ok() == out.canonicalize().ok())
+    {
+        return Err(SweepError::Mismatch(format!(
+            "{} is one of the shards: merge into another folder",
+            out.display()
+        )));
+    }
+    std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;
+    if let Some(old) = read_manifest(out)? {
+        manifest.check_same_sweep(&old, &out.display().to_string())?;
+    }
+    write_manifest(out, &manifest)?;
+    let path = records_path(out);
+    let mut text = String::new();
+    for r in records.values() {
+        text.push_str(&serde_json::to_string(r).map_err(|e| SweepError::io(&path, e))?);
+        text.push('\n');
+    }
+    std::fs::write(&path, text).map_err(|e| SweepError::io(&path, e))?;
+    let records = read_records(out, &manifest)?;
+    let outputs = write_outputs(out, &manifest, &records)?;
+    Ok(SweepOutcome {
+        dir: out.to_path_buf(),
+        tasks_run: 0,
+        tasks_skipped: records.len(),
+        points: manifest.points.len(),
+        outputs,
+        task_wall_s: records.values().map(|r| r.wall_s).sum(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env<'a>(vars: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
+        move |k| vars.iter().find(|(n, _)| *n == k).map(|(_, v)| (*v).to_string())
+    }
+
+    #[test]
+    fn shard_from_flag_slurm_and_kubernetes() {
+        let s = |index, count| Shard { index, count };
+        assert_eq!(Shard::resolve(None, None, env(&[])), Ok(Shard::WHOLE));
+        assert_eq!(Shard::resolve(Some("2/4"), None, env(&[])), Ok(s(2, 4)));
+        // The flag wins over the environment.
+        let slurm = [
+            ("SLURM_ARRAY_TASK_ID", "5"),
+            ("SLURM_ARRAY_TASK_MIN", "4"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ];
+        assert_eq!(Shard::resolve(Some("0/1"), None, env(&slurm)), Ok(Shard::WHOLE));
+        assert_eq!(Shard::resolve(None, None, env(&slurm)), Ok(s(1, 4)));
+        let k8s = [("JOB_COMPLETION_INDEX", "3")];
+        assert_eq!(Shard::resolve(None, Some(5), env(&k8s)), Ok(s(3, 5)));
+        for bad in [
+            Shard::resolve(Some("4/4"), None, env(&[])),
+            Shard::resolve(Some("1-4"), None, env(&[])),
+            Shard::resolve(Some("a/4"), None, env(&[])),
+            Shard::resolve(None, Some(2), env(&[])),
+            Shard::resolve(None, Some(3), env(&k8s)),
+        ] {
+            assert!(bad.is_err(), "{bad:?}");
+        }
+        // Every point in exactly one of N shards.
+        for p in 0..20 {
+            assert_eq!((0..3).filter(|&k| s(k, 3).owns(p)).count(), 1);
+        }
+    }
+}

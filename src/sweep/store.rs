@@ -1,0 +1,224 @@
+//! The records of a sweep on disk: `manifest.json` (what grid, from which scenario and tool,
+//! which shard) and `records.jsonl` (one finished task per line, appended and flushed as each
+//! task ends). A rerun reads them back, drops a torn last line (a kill during a write) and
+//! runs only the tasks that are missing.
+
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use serde::{Deserialize, Serialize};
+
+use super::SweepError;
+use super::exec::TaskRecord;
+use super::run::Shard;
+use super::spec::GridPoint;
+
+/// Where the results came from.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// Always `pcmm`.
+    pub tool: String,
+    /// The tool's version.
+    pub version: String,
+    /// The git commit the tool was built from, when known.
+    pub git_commit: Option<String>,
+    /// File name of the scenario (without its folder, which differs between machines).
+    pub scenario_file: String,
+    /// SHA-256 of the scenario file's bytes (hex).
+    pub scenario_sha256: String,
+    /// The scenario's seed.
+    pub seed: u64,
+}
+
+impl Provenance {
+    /// The provenance of a sweep of the scenario file `file` with contents `bytes`.
+    #[must_use]
+    pub fn new(file: &Path, bytes: &[u8], seed: u64) -> Self {
+        use sha2::Digest;
+        let hash = sha2::Sha256::digest(bytes);
+        Self {
+            tool: "pcmm".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+            git_commit: option_env!("PCMM_GIT_COMMIT").map(str::to_string),
+            scenario_file: file.file_name().map_or_else(
+                || file.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            ),
+            scenario_sha256: hash.iter().map(|b| format!("{b:02x}")).collect(),
+            seed,
+        }
+    }
+
+    /// One line for text outputs.
+    #[must_use]
+    pub fn line(&self) -> String {
+        format!(
+            "{} {} (commit {}), scenario {} (sha256 {}), seed {}",
+            self.tool,
+            self.version,
+            self.git_commit.as_deref().unwrap_or("unknown"),
+            self.scenario_file,
+            self.scenario_sha256,
+            self.seed
+        )
+    }
+}
+
+/// What a sweep folder holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Tool and scenario.
+    pub provenance: Provenance,
+    /// Scenario name.
+    pub scenario: String,
+    /// The `--quick` grid.
+    pub quick: bool,
+    /// Repeats per grid point.
+    pub repeats: usize,
+    /// Which part of the grid this folder runs.
+    pub shard: Shard,
+    /// Case names, in order.
+    pub cases: Vec<String>,
+    /// Fit method names, in order.
+    pub methods: Vec<String>,
+    /// The whole grid (every shard's manifest lists all of it).
+    pub points: Vec<GridPoint>,
+}
+
+impl Manifest {
+    /// `Ok` when `other` describes the same sweep (shards aside).
+    pub fn check_same_sweep(&self, other: &Self, what: &str) -> Result<(), SweepError> {
+        let mut a = self.clone();
+        a.shard = other.shard;
+        if a == *other {
+            return Ok(());
+        }
+        let why = if self.provenance != other.provenance {
+            format!(
+                "it was made by {}, this is {}",
+                other.provenance.line(),
+                self.provenance.line()
+            )
+        } else if self.quick != other.quick {
+            "one is a --quick sweep, the other not".into()
+        } else {
+            "its grid, cases or methods differ".into()
+        };
+        Err(SweepError::Mismatch(format!(
+            "{what} belongs to another sweep: {why}"
+        )))
+    }
+}
+
+/// Paths of a sweep folder.
+#[must_use]
+pub fn manifest_path(dir: &Path) -> PathBuf {
+    dir.join("manifest.json")
+}
+
+/// Path of the records file.
+#[must_use]
+pub fn records_path(dir: &Path) -> PathBuf {
+    dir.join("records.jsonl")
+}
+
+/// Read the manifest of `dir`, if there is one.
+pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>, SweepError> {
+    let path = manifest_path(dir);
+    match std::fs::read_to_string(&path) {
+        Ok(text) => serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| SweepError::io(&path, format!("not a sweep manifest: {e}"))),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(SweepError::io(&path, e)),
+    }
+}
+
+/// Write the manifest of `dir`.
+pub fn write_manifest(dir: &Path, m: &Manifest) -> Result<(), SweepError> {
+    let path = manifest_path(dir);
+    let text = serde_json::to_string_pretty(m).map_err(|e| SweepError::io(&path, e))?;
+    std::fs::write(&path, text + "\n").map_err(|e| SweepError::io(&path, e))
+}
+
+/// The finished tasks of `dir`, keyed by (point, repeat). A last line without its newline (a
+/// write cut by a kill) is dropped and cut from the file; any other unreadable line is an error
+/// naming it. Records of points not in `manifest`'s grid are an error.
+pub fn read_records(
+    dir: &Path,
+    manifest: &Manifest,
+) -> Result<BTreeMap<(usize, usize), TaskRecord>, SweepError> {
+    let path = records_path(dir);
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(BTreeMap::new()),
+        Err(e) => return Err(SweepError::io(&path, e)),
+    };
+    let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+    if complete < bytes.len() {
+        let f = OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .map_err(|e| SweepError::io(&path, e))?;
+        f.set_len(complete as u64).map_err(|e| SweepError::io(&path, e))?;
+    }
+    let text = std::str::from_utf8(&bytes[..complete]).map_err(|e| SweepError::io(&path, e))?;
+    let mut out = BTreeMap::new();
+    for (n, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let r: TaskRecord = serde_json::from_str(line)
+            .map_err(|e| SweepError::io(&path, format!("line {}: not a task record: {e}", n + 1)))?;
+        let expected = manifest.points.get(r.point).map(GridPoint::key);
+        if expected.as_deref() != Some(r.key.as_str()) || r.repeat >= manifest.repeats {
+            return Err(SweepError::Mismatch(format!(
+                "{}: line {}: task `{}` repeat {} is not in this sweep's grid",
+                path.display(),
+                n + 1,
+                r.key,
+                r.repeat
+            )));
+        }
+        out.entry((r.point, r.repeat)).or_insert(r);
+    }
+    Ok(out)
+}
+
+/// Appends finished tasks to `records.jsonl`, one line each, written whole and flushed.
+pub struct RecordWriter {
+    file: Mutex<File>,
+    path: PathBuf,
+}
+
+impl RecordWriter {
+    /// Open (create) the records file of `dir` for appending.
+    pub fn open(dir: &Path) -> Result<Self, SweepError> {
+        let path = records_path(dir);
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .map_err(|e| SweepError::io(&path, e))?;
+        Ok(Self {
+            file: Mutex::new(file),
+            path,
+        })
+    }
+
+    /// Append one record.
+    pub fn append(&self, r: &TaskRecord) -> Result<(), SweepError> {
+        let mut line = serde_json::to_string(r).map_err(|e| SweepError::io(&self.path, e))?;
+        line.push('\n');
+        let mut f = self
+            .file
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        f.write_all(line.as_bytes())
+            .and_then(|()| f.flush())
+            .map_err(|e| SweepError::io(&self.path, e))
+    }
+}

@@ -1,0 +1,210 @@
+//! Statistics of every grid point × case × method over its Monte-Carlo repeats (pure).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::exec::{FitRecord, TaskRecord};
+use super::spec::GridPoint;
+use super::store::Manifest;
+
+/// Mean, sample standard deviation and largest value of a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stat {
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (0 for one value).
+    pub std: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+impl Stat {
+    /// The statistics of `v`; `None` when empty or not finite.
+    #[must_use]
+    pub fn of(v: &[f64]) -> Option<Self> {
+        if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        let (mean, std) = crate::scenario::runner::mean_std(v);
+        Some(Self {
+            mean,
+            std,
+            max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        })
+    }
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    Stat::of(v).map(|s| s.mean)
+}
+
+/// One unknown's identification error over the converged repeats (µm).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamSummary {
+    /// Unknown name.
+    pub name: String,
+    /// Mean of identified − true (µm): the bias.
+    pub mean_error_um: f64,
+    /// Standard deviation of the estimates (µm): the Monte-Carlo spread.
+    pub std_error_um: f64,
+    /// Largest |identified − true| (µm).
+    pub max_abs_error_um: f64,
+    /// Mean Cramér–Rao bound for the encoder noise (µm), when identifiable.
+    pub cramer_rao_um: Option<f64>,
+}
+
+/// The statistics of one grid point, case and method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointSummary {
+    /// The grid point.
+    pub point: GridPoint,
+    /// Case name.
+    pub case: String,
+    /// Fit method.
+    pub method: String,
+    /// Repeats run.
+    pub repeats: usize,
+    /// Share of the repeats that converged.
+    pub converged_share: f64,
+    /// Touches measured per repeat (mean).
+    pub touches: f64,
+    /// Touches the flank model left out per repeat (mean).
+    pub dropped_touches: f64,
+    /// Share of flanks predicted right (mean over repeats), when judged.
+    pub flank_right_share: Option<f64>,
+    /// Per unknown, over the converged repeats.
+    pub params: Vec<ParamSummary>,
+    /// Per repeat, the largest |rod length error| of l0 l1 l2 (µm).
+    pub rod_error_um: Option<Stat>,
+    /// Per repeat, the verification's largest tip error (µm).
+    pub verification_max_um: Option<Stat>,
+    /// Per repeat, the verification's RMS tip error (µm).
+    pub verification_rms_um: Option<Stat>,
+    /// Median condition number of the Jacobian at the estimate.
+    pub condition_number: Option<f64>,
+    /// Mean observability index O1 (mm).
+    pub o1_mm: Option<f64>,
+    /// Mean observability index O3 = σ_min (mm).
+    pub o3_mm: Option<f64>,
+    /// Mean observability index O4 = σ_min²/σ_max (mm).
+    pub o4_mm: Option<f64>,
+    /// Mean singular values (mm), largest first.
+    pub singular_values_mm: Vec<f64>,
+}
+
+fn summarize_fits(point: GridPoint, fits: &[&FitRecord]) -> PointSummary {
+    let ok: Vec<&&FitRecord> = fits.iter().filter(|f| f.converged).collect();
+    let first = fits[0];
+    let params = first
+        .unknowns
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let e: Vec<f64> = ok.iter().map(|f| f.error_um[i]).collect();
+            let s = Stat::of(&e);
+            let abs: Vec<f64> = e.iter().map(|x| x.abs()).collect();
+            let crlb: Vec<f64> = ok
+                .iter()
+                .filter_map(|f| f.crlb_um.as_ref().map(|c| c[i]))
+                .collect();
+            ParamSummary {
+                name: name.clone(),
+                mean_error_um: s.map_or(0.0, |s| s.mean),
+                std_error_um: s.map_or(0.0, |s| s.std),
+                max_abs_error_um: Stat::of(&abs).map_or(0.0, |s| s.max),
+                cramer_rao_um: mean(&crlb),
+            }
+        })
+        .collect();
+    let rods: Vec<usize> = first
+        .unknowns
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| matches!(n.as_str(), "l0" | "l1" | "l2"))
+        .map(|(i, _)| i)
+        .collect();
+    let rod_err: Vec<f64> = if rods.is_empty() {
+        Vec::new()
+    } else {
+        ok.iter()
+            .map(|f| rods.iter().map(|&i| f.error_um[i].abs()).fold(0.0, f64::max))
+            .collect()
+    };
+    let vmax: Vec<f64> = ok.iter().filter_map(|f| f.verification_max_um).collect();
+    let vrms: Vec<f64> = ok.iter().filter_map(|f| f.verification_rms_um).collect();
+    let mut cond: Vec<f64> = ok.iter().filter_map(|f| f.condition_number).collect();
+    cond.sort_by(f64::total_cmp);
+    let n_sv = first.singular_values_mm.len();
+    let sv: Vec<f64> = (0..n_sv)
+        .filter_map(|k| {
+            mean(
+                &ok.iter()
+                    .filter_map(|f| f.singular_values_mm.get(k).copied())
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .collect();
+    let pick = |g: fn(&FitRecord) -> Option<f64>| mean(&ok.iter().filter_map(|f| g(f)).collect::<Vec<_>>());
+    let n = fits.len() as f64;
+    PointSummary {
+        point,
+        case: first.case.clone(),
+        method: first.method.clone(),
+        repeats: fits.len(),
+        converged_share: ok.len() as f64 / n,
+        touches: fits.iter().map(|f| f.touches as f64).sum::<f64>() / n,
+        dropped_touches: fits.iter().map(|f| f.dropped as f64).sum::<f64>() / n,
+        flank_right_share: mean(
+            &fits
+                .iter()
+                .filter_map(|f| f.flank_right_share)
+                .collect::<Vec<_>>(),
+        ),
+        params,
+        rod_error_um: Stat::of(&rod_err),
+        verification_max_um: Stat::of(&vmax),
+        verification_rms_um: Stat::of(&vrms),
+        condition_number: (!cond.is_empty()).then(|| cond[cond.len() / 2]),
+        o1_mm: pick(|f| f.o1_mm),
+        o3_mm: pick(|f| f.o3_mm),
+        o4_mm: pick(|f| f.o4_mm),
+        singular_values_mm: sv,
+    }
+}
+
+/// Summaries in grid order, then case, then method; only points whose every repeat is in
+/// `records`.
+#[must_use]
+pub fn summarize(manifest: &Manifest, records: &BTreeMap<(usize, usize), TaskRecord>) -> Vec<PointSummary> {
+    let mut out = Vec::new();
+    for p in &manifest.points {
+        let tasks: Vec<&TaskRecord> = (0..manifest.repeats)
+            .filter_map(|r| records.get(&(p.index, r)))
+            .collect();
+        if tasks.len() < manifest.repeats || tasks.is_empty() {
+            continue;
+        }
+        for slot in 0..tasks[0].fits.len() {
+            let fits: Vec<&FitRecord> = tasks.iter().map(|t| &t.fits[slot]).collect();
+            out.push(summarize_fits(*p, &fits));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stat_of_a_known_sample() {
+        let s = Stat::of(&[1.0, 2.0, 4.0]).unwrap();
+        assert!((s.mean - 7.0 / 3.0).abs() < 1e-15);
+        // Sample variance: ((4/3)² + (1/3)² + (5/3)²)/2 = 7/3.
+        assert!((s.std - (7.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert_eq!(s.max, 4.0);
+        assert!(Stat::of(&[]).is_none());
+        assert!(Stat::of(&[1.0, f64::NAN]).is_none());
+    }
+}
