@@ -228,6 +228,18 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 s.cases.len(),
                 s.repeats
             );
+            let text = fs::read_to_string(&scenario)?;
+            if let Some(sw) = pcmm::sweep::parse_sweep(&text, &scenario.display().to_string(), &s)? {
+                sayln!(
+                    "  [sweep]: {} grid points × {} repeats ({} × {} with --quick), {} case(s) × {} fit method(s)",
+                    sw.full.points().len(),
+                    sw.full.repeats,
+                    sw.quick.points().len(),
+                    sw.quick.repeats,
+                    sw.cases.len(),
+                    sw.methods.len()
+                );
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Kin { command } => kin(command),

@@ -26,8 +26,8 @@ pub mod spec;
 pub mod store;
 pub mod summary;
 
-pub use exec::{FitRecord, TaskRecord, run_task};
-pub use run::{Progress, Shard, SweepOptions, SweepOutcome, merge, run_sweep};
+pub use exec::{FitRecord, PreparedPoint, TaskRecord, plan_points, run_task};
+pub use run::{Progress, Shard, SweepOptions, SweepOutcome, merge, prepare_point, run_sweep};
 pub use source::{AnalyticBacklashSource, point_scenario, source_for};
 pub use spec::{GridPoint, Method, Mode, PlanKind, SweepSpec, parse_sweep};
 pub use store::Manifest;

@@ -1,18 +1,18 @@
 //! Running a grid, or one shard of it, on a thread pool; and merging shards.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::SweepError;
-use super::exec::{PreparedPoint, TaskRecord, plan_points, run_task};
+use super::exec::{PreparedPoint, plan_points, run_task};
 use super::output::write_outputs;
 use super::source::{machine_physics, point_scenario, source_for};
 use super::spec::{GridPoint, SweepSpec, parse_sweep};
 use super::store::{
-    Manifest, Provenance, RecordWriter, read_manifest, read_records, records_path, write_manifest,
+    Manifest, Provenance, RecordWriter, read_manifest, read_record_lines, read_records, records_path,
+    write_manifest,
 };
 use crate::scenario::{Scenario, VERIFICATION_STREAM, parse_scenario};
 use crate::simulate::{rng_for, sample_volume};
@@ -169,14 +169,24 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
 }
 
 fn prepare(l: &Loaded, point: GridPoint) -> Result<PreparedPoint, SweepError> {
-    let scenario = point_scenario(&l.scenario, &point, &l.machine, &l.spec)?;
-    let source = source_for(point.mode, &scenario, &l.machine, &l.spec)?;
-    let (predictor, true_backlash) = machine_physics(&scenario, &l.machine, l.spec.trigger)?;
-    let plans = l
-        .spec
+    prepare_point(&l.scenario, &l.spec, &l.machine, point)
+}
+
+/// Grid point `point` of `spec` on `base` and the machine `machine` (the URDF as read), ready
+/// to run: its scenario, source, flank predictor, plans and verification points.
+pub fn prepare_point(
+    base: &Scenario,
+    spec: &SweepSpec,
+    machine: &Mechanism,
+    point: GridPoint,
+) -> Result<PreparedPoint, SweepError> {
+    let scenario = point_scenario(base, &point, machine, spec)?;
+    let source = source_for(point.mode, &scenario, machine, spec)?;
+    let (predictor, true_backlash) = machine_physics(&scenario, machine, spec.trigger)?;
+    let plans = spec
         .cases
         .iter()
-        .map(|&c| plan_points(&scenario, &scenario.cases[c], point.plan, &l.spec))
+        .map(|&c| plan_points(&scenario, &scenario.cases[c], point.plan, spec))
         .collect();
     let mut vrng = rng_for(scenario.seed, VERIFICATION_STREAM);
     let verification = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);
@@ -251,6 +261,9 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
         }
         None => write_manifest(&dir, &manifest)?,
     }
+    // From here on the manifest as stored: a fresh, a resumed and a merged run all see the
+    // grid values after the same JSON round trip.
+    let manifest = read_manifest(&dir)?.unwrap_or(manifest);
     let done = read_records(&dir, &manifest)?;
     // Every point of the shard is prepared first, so that what cannot run fails at once.
     let prepared: Vec<PreparedPoint> = manifest
@@ -341,9 +354,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
     if let Some(k) = seen.iter().position(Option::is_none) {
         return Err(SweepError::Mismatch(format!("shard {k}/{count} is missing")));
     }
-    let mut records: BTreeMap<(usize, usize), TaskRecord> = BTreeMap::new();
+    let mut records = super::store::RecordLines::new();
     for (d, m) in dirs.iter().zip(&manifests) {
-        let recs = read_records(d, m)?;
+        let recs = read_record_lines(d, m)?;
         let owned = m.points.iter().filter(|p| m.shard.owns(p.index)).count() * m.repeats;
         let mine = recs.keys().filter(|(p, _)| m.shard.owns(*p)).count();
         if mine < owned {
@@ -374,8 +387,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
     write_manifest(out, &manifest)?;
     let path = records_path(out);
     let mut text = String::new();
-    for r in records.values() {
-        text.push_str(&serde_json::to_string(r).map_err(|e| SweepError::io(&path, e))?);
+    for (line, _) in records.values() {
+        text.push_str(line);
         text.push('\n');
     }
     std::fs::write(&path, text).map_err(|e| SweepError::io(&path, e))?;

@@ -89,13 +89,10 @@ pub struct Manifest {
 }
 
 impl Manifest {
-    /// `Ok` when `other` describes the same sweep (shards aside).
+    /// `Ok` when `other` describes the same sweep (shards aside). Grid points are compared by
+    /// their keys: their values may have been through a JSON round trip.
     pub fn check_same_sweep(&self, other: &Self, what: &str) -> Result<(), SweepError> {
-        let mut a = self.clone();
-        a.shard = other.shard;
-        if a == *other {
-            return Ok(());
-        }
+        let keys = |m: &Self| m.points.iter().map(GridPoint::key).collect::<Vec<_>>();
         let why = if self.provenance != other.provenance {
             format!(
                 "it was made by {}, this is {}",
@@ -104,8 +101,13 @@ impl Manifest {
             )
         } else if self.quick != other.quick {
             "one is a --quick sweep, the other not".into()
+        } else if (&self.scenario, self.repeats, &self.cases, &self.methods)
+            != (&other.scenario, other.repeats, &other.cases, &other.methods)
+            || keys(self) != keys(other)
+        {
+            "its grid, repeats, cases or methods differ".into()
         } else {
-            "its grid, cases or methods differ".into()
+            return Ok(());
         };
         Err(SweepError::Mismatch(format!(
             "{what} belongs to another sweep: {why}"
@@ -151,6 +153,18 @@ pub fn read_records(
     dir: &Path,
     manifest: &Manifest,
 ) -> Result<BTreeMap<(usize, usize), TaskRecord>, SweepError> {
+    Ok(read_record_lines(dir, manifest)?
+        .into_iter()
+        .map(|(k, (_, r))| (k, r))
+        .collect())
+}
+
+/// Records by (point, repeat), each with its line as written.
+pub type RecordLines = BTreeMap<(usize, usize), (String, TaskRecord)>;
+
+/// [`read_records`] with each record's line as written (a merge copies the lines, so that the
+/// numbers are parsed from the same text as in the shards).
+pub fn read_record_lines(dir: &Path, manifest: &Manifest) -> Result<RecordLines, SweepError> {
     let path = records_path(dir);
     let bytes = match std::fs::read(&path) {
         Ok(b) => b,
@@ -183,7 +197,7 @@ pub fn read_records(
                 r.repeat
             )));
         }
-        out.entry((r.point, r.repeat)).or_insert(r);
+        out.entry((r.point, r.repeat)).or_insert((line.to_string(), r));
     }
     Ok(out)
 }

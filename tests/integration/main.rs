@@ -5,6 +5,7 @@ mod harness;
 mod identification;
 mod kinematics;
 mod scenarios;
+mod sweep;
 mod twin;
 mod urdf;
 mod viz;

@@ -1,0 +1,356 @@
+//! Sweeps: the analytic machine with backlash, the backlash-aware identification, and the
+//! `pcmm sweep` / `pcmm merge` commands (resume after a kill, threads, shards, bad input).
+
+use std::path::Path;
+
+use pcmm::scenario::{AnalyticSource, Scenario, TouchSource, parse_scenario};
+use pcmm::sweep::{
+    AnalyticBacklashSource, GridPoint, PlanKind, SweepSpec, parse_sweep, plan_points, prepare_point, run_task,
+};
+use pcmm::urdf::load_urdf;
+
+use crate::harness::{pcmm, pcmm_env, root, shipped, text};
+
+/// The study scenario with its `[sweep]` replaced by `sweep` and its encoder noise set.
+fn study_with(sweep: &str, q_sigma_um: f64) -> String {
+    let text = std::fs::read_to_string(shipped("backlash_study.toml")).unwrap();
+    let head = &text[..text.find("[sweep]").unwrap()];
+    head.replace("q_sigma_um = 0.5", &format!("q_sigma_um = {q_sigma_um}")) + sweep
+}
+
+fn parsed(text: &str) -> (Scenario, SweepSpec) {
+    let s = parse_scenario(text, "study.toml").unwrap();
+    let spec = parse_sweep(text, "study.toml", &s).unwrap().unwrap();
+    (s, spec)
+}
+
+fn point(spec: &SweepSpec, plan: PlanKind, backlash_um: f64) -> GridPoint {
+    let p = spec.full.points()[0];
+    GridPoint {
+        plan,
+        backlash: [backlash_um * 1e-6; 3],
+        friction: Some(2.0),
+        ..p
+    }
+}
+
+fn machine() -> pcmm::urdf::Mechanism {
+    load_urdf(&root().join("urdf/pcmm.urdf")).unwrap()
+}
+
+#[test]
+fn without_backlash_the_analytic_machine_is_the_papers_simulation() {
+    let (s, spec) = parsed(&study_with("[sweep]\n", 0.5));
+    let m = machine();
+    for b in [0.0, 10.0] {
+        let p = point(&spec, PlanKind::Bidirectional, b);
+        let ps = pcmm::sweep::point_scenario(&s, &p, &m, &spec).unwrap();
+        let src = AnalyticBacklashSource::new(&ps, &m, spec.trigger).unwrap();
+        assert_eq!(src.width, [b * 1e-6; 3]);
+        let planned = plan_points(&ps, &ps.cases[1], p.plan, &spec);
+        let paper = AnalyticSource.measure(&ps, &planned, 3).unwrap();
+        let flanked = src.measure(&ps, &planned, 3).unwrap();
+        assert_eq!(paper.touches.len(), flanked.touches.len());
+        for ((a, f), t) in paper.touches.iter().zip(&flanked.touches).zip(&flanked.truth) {
+            // The reading is the carriage's plus nut − carriage: bit for bit without backlash.
+            for i in 0..3 {
+                assert_eq!(f.q[i], a.q[i] + t.flank[i], "b = {b}");
+                assert_eq!(t.flank[i].abs(), b * 1e-6 / 2.0);
+            }
+            // The flank is the one the carriage's axial force on its nut says (nut − carriage =
+            // −b/2 when it presses outward).
+            let force = t.screw_force.unwrap();
+            if b > 0.0 {
+                for (f, l) in t.flank.iter().zip(force) {
+                    assert_eq!(*f < 0.0, l >= 0.0);
+                }
+            }
+        }
+        // Both flanks occur on every axis in this plan at 2 N of guide friction.
+        if b > 0.0 {
+            for i in 0..3 {
+                assert!(flanked.truth.iter().any(|t| t.flank[i] > 0.0));
+                assert!(flanked.truth.iter().any(|t| t.flank[i] < 0.0));
+            }
+        }
+    }
+}
+
+#[test]
+fn backlash_aware_identification_recovers_the_widths_and_the_rods() {
+    let sweep = "[sweep]\ncases = [\"4 spheres\"]\nflank_models = [\"none\", \"load\", \"direction\"]\n";
+    let (s, spec) = parsed(&study_with(sweep, 0.05));
+    let p = prepare_point(&s, &spec, &machine(), point(&spec, PlanKind::Bidirectional, 10.0)).unwrap();
+    let (mut worst_b, mut worst_rod, mut best_paper) = (0.0f64, 0.0f64, f64::INFINITY);
+    for r in 0..5 {
+        let rec = run_task(&p, &spec, r).unwrap();
+        let fit = |m: &str| rec.fits.iter().find(|f| f.method == m).unwrap();
+        let err = |f: &pcmm::sweep::FitRecord, name: &str| {
+            f.error_um[f.unknowns.iter().position(|u| u == name).unwrap()]
+        };
+        let (paper, aware) = (fit("none"), fit("load"));
+        assert!(paper.converged && aware.converged);
+        assert_eq!(aware.flank_right_share, Some(1.0));
+        for i in 0..3 {
+            worst_b = worst_b.max(err(aware, &format!("b{i}")).abs());
+            worst_rod = worst_rod.max(err(aware, &format!("l{i}")).abs());
+            best_paper = best_paper.min(
+                (0..3)
+                    .map(|k| err(paper, &format!("l{k}")).abs())
+                    .fold(0.0, f64::max),
+            );
+        }
+        // The direction model agrees with the load model at 2 N (friction above the preload),
+        // but leaves out touches with a carriage nearly at rest.
+        assert_eq!(fit("direction").flank_right_share, Some(1.0));
+        assert!(fit("direction").dropped > aware.dropped);
+    }
+    eprintln!(
+        "aware: worst |b error| {worst_b:.3} µm, worst |rod error| {worst_rod:.3} µm; paper: best largest rod error {best_paper:.1} µm"
+    );
+    // The issue asks 0.5 µm; measured 0.04 µm, so the bound is 0.1 µm: a bug of a tenth of a
+    // micrometre shows too.
+    assert!(worst_b < 0.1, "{worst_b}");
+    assert!(worst_rod < 1.0, "{worst_rod}");
+    assert!(best_paper > 20.0, "{best_paper}");
+}
+
+const GRID: &str = "[sweep]
+backlash_um = [0, 2, 5, 10, 20, 30]
+friction_n = [0.5, 2.0]
+plan = [\"cap\", \"full\", \"bidirectional\"]
+flank_models = [\"none\", \"direction\", \"load\", \"truth\"]
+repeats = 20
+";
+
+/// The final files of a sweep folder (not the records, manifest or wall times).
+fn finals(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().into_owned();
+        if !["records.jsonl", "manifest.json", "timing.json"].contains(&name.as_str()) && p.is_file() {
+            out.insert(name, std::fs::read(&p).unwrap());
+        }
+    }
+    out
+}
+
+fn assert_same(a: &Path, b: &Path) {
+    let (fa, fb) = (finals(a), finals(b));
+    assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>());
+    assert!(fa.contains_key("sweep.csv") && fa.contains_key("rod_error_vs_backlash.png"));
+    for (k, v) in &fa {
+        assert!(
+            v == &fb[k],
+            "{k} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+fn lines(path: &Path) -> usize {
+    std::fs::read_to_string(path).map_or(0, |t| t.lines().count())
+}
+
+#[test]
+fn resumed_threaded_and_sharded_sweeps_write_the_same_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = tmp.path().join("study.toml");
+    std::fs::write(&scen, study_with(GRID, 0.5)).unwrap();
+    let sc = scen.to_str().unwrap();
+    let run = |out: &Path, extra: &[&str], env: &[(&str, &str)]| {
+        let mut args = vec!["sweep", sc, "--out", out.to_str().unwrap()];
+        args.extend(extra);
+        let o = pcmm_env(&args, &root(), env);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        text(&o.stdout)
+    };
+    let total = 6 * 2 * 3 * 20;
+    // Reference: two threads, uninterrupted.
+    let a = tmp.path().join("a");
+    run(&a, &["--jobs", "2"], &[]);
+    assert_eq!(lines(&a.join("records.jsonl")), total);
+    // csv: a provenance line, the header, one row per task × case × method.
+    assert_eq!(lines(&a.join("sweep.csv")), 2 + total * 2 * 4);
+    // One thread: the same bytes.
+    let b = tmp.path().join("b");
+    run(&b, &["--jobs", "1"], &[]);
+    assert_same(&a, &b);
+    // Killed (SIGKILL) after some tasks, with a torn last line, then resumed.
+    let c = tmp.path().join("c");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pcmm"))
+        .args(["sweep", sc, "--out", c.to_str().unwrap(), "--jobs", "1"])
+        .current_dir(root())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let records = c.join("records.jsonl");
+    let t0 = std::time::Instant::now();
+    while lines(&records) < 40 && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let before = lines(&records);
+    assert!(
+        before >= 40 && before < total,
+        "killed after {before} of {total} tasks"
+    );
+    assert!(!c.join("summary.json").exists());
+    let mut f = std::fs::OpenOptions::new().append(true).open(&records).unwrap();
+    std::io::Write::write_all(&mut f, b"{\"point\":7,\"key\":\"mode=anal").unwrap();
+    drop(f);
+    let done = lines(&records) - 1;
+    let out = run(&c, &["--jobs", "1"], &[]);
+    assert!(
+        out.contains(&format!("{} tasks run now, {done} found done", total - done)),
+        "{out}"
+    );
+    assert_same(&a, &c);
+    // Three shards (by flag, by Slurm's variables, by a Kubernetes index), merged.
+    let d = tmp.path().join("d");
+    run(&d, &["--shard", "0/3"], &[]);
+    run(
+        &d,
+        &[],
+        &[
+            ("SLURM_ARRAY_TASK_ID", "2"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ],
+    );
+    run(&d, &["--shards", "3"], &[("JOB_COMPLETION_INDEX", "2")]);
+    let shard = |k: usize| d.join(format!("shard-{k}-of-3"));
+    assert!(!shard(0).join("summary.json").exists());
+    let e = tmp.path().join("e");
+    let o = pcmm(
+        &[
+            "merge",
+            shard(0).to_str().unwrap(),
+            shard(1).to_str().unwrap(),
+            shard(2).to_str().unwrap(),
+            "--out",
+            e.to_str().unwrap(),
+        ],
+        &root(),
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_same(&a, &e);
+    // A missing shard is refused, naming it.
+    let o = pcmm(
+        &["merge", shard(0).to_str().unwrap(), shard(2).to_str().unwrap()],
+        &root(),
+    );
+    assert!(
+        !o.status.success() && text(&o.stderr).contains("shard 1/3 is missing"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+/// The 1-based line of the first line of `text` starting with `prefix`.
+fn line_starting(text: &str, prefix: &str) -> usize {
+    text.lines().position(|l| l.starts_with(prefix)).unwrap() + 1
+}
+
+#[test]
+fn a_malformed_sweep_names_the_key_and_its_line() {
+    for (sweep, key_line, key, what) in [
+        (
+            "backlash_mm = [1, 2]",
+            "backlash_mm",
+            "sweep.backlash_mm",
+            "unknown key `backlash_mm`",
+        ),
+        (
+            "backlash_um = []",
+            "backlash_um",
+            "sweep.backlash_um",
+            "empty axis",
+        ),
+        (
+            "friction_n = [\"2 N\"]",
+            "friction_n",
+            "sweep.friction_n[0]",
+            "the unit is in the key",
+        ),
+        (
+            "backlash_um = [0, -3]",
+            "backlash_um",
+            "sweep.backlash_um[1]",
+            "≥ 0",
+        ),
+        (
+            "plan = [\"spiral\"]",
+            "plan",
+            "sweep.plan[0]",
+            "unknown plan \"spiral\"",
+        ),
+        (
+            "cases = [\"2 spheres\"]",
+            "cases",
+            "sweep.cases[0]",
+            "no [[case]] named \"2 spheres\"",
+        ),
+        (
+            "clearance_um = [0, 5]",
+            "clearance_um",
+            "sweep.clearance_um[1]",
+            "not available in analytic mode yet",
+        ),
+        (
+            "probe_lobing_um = [1]",
+            "probe_lobing_um",
+            "sweep.probe_lobing_um[0]",
+            "not available in analytic mode yet",
+        ),
+    ] {
+        let t = study_with(&format!("[sweep]\nbacklash_um = [0, 10]\n{sweep}\n"), 0.5);
+        // A key given twice is a TOML error; the later line wins in these cases.
+        let t = if sweep.starts_with("backlash_um") {
+            t.replace("backlash_um = [0, 10]\n", "")
+        } else {
+            t
+        };
+        let s = parse_scenario(&t, "study.toml").unwrap();
+        let e = parse_sweep(&t, "study.toml", &s).unwrap_err().to_string();
+        let line = line_starting(&t, key_line);
+        assert!(
+            e.starts_with(&format!("study.toml:{line}: key `{key}`")) && e.contains(what),
+            "{sweep}: {e}"
+        );
+    }
+    // Backlash unknowns belong to the sweep's flank models, not to a case.
+    let t = study_with("", 0.5).replace("unknowns = [\"l0\", \"l1\"", "unknowns = [\"b0\", \"l1\"");
+    let e = parse_scenario(&t, "study.toml").unwrap_err().to_string();
+    assert!(
+        e.contains("case[0].unknowns[0]") && e.contains("flank_models"),
+        "{e}"
+    );
+    // Physics mode is accepted by the file and refused by the run, naming the key's line.
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = tmp.path().join("physics.toml");
+    let t = study_with("[sweep]\nmode = [\"physics\"]\n", 0.5);
+    std::fs::write(&scen, &t).unwrap();
+    let o = pcmm(
+        &[
+            "sweep",
+            scen.to_str().unwrap(),
+            "--out",
+            tmp.path().join("o").to_str().unwrap(),
+        ],
+        &root(),
+    );
+    let err = text(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains(&format!(
+            "physics.toml:{}: mode \"physics\"",
+            line_starting(&t, "mode =")
+        )) && err.contains("not available yet"),
+        "{err}"
+    );
+}
