@@ -1,10 +1,9 @@
 //! Plots of a sweep (I/O edge): identified rod-length error and verification error against
-//! every swept quantity with two or more values (backlash, clearance, guide friction), one
-//! panel per case, one curve per plan × fit method, error bars ± one standard deviation over
-//! the repeats. Each as SVG (text left to the viewer's fonts) and PNG (text drawn from the
+//! every swept quantity with two or more values (backlash, clearance, guide friction): one
+//! figure per value of the other swept quantities, one panel per case × plan, one curve per fit
+//! method, error bars ± one standard deviation over the repeats. Each as SVG (text left to the viewer's fonts) and PNG (text drawn from the
 //! embedded DejaVu Sans, so no system font is needed).
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
@@ -16,11 +15,10 @@ use super::spec::GridPoint;
 use super::store::Manifest;
 use super::summary::{PointSummary, Stat};
 
-const SIZE: (u32, u32) = (1200, 560);
-
 /// A quantity swept along the x axis.
 struct XAxis {
     name: &'static str,
+    unit: &'static str,
     label: &'static str,
     value: fn(&GridPoint) -> f64,
 }
@@ -28,16 +26,19 @@ struct XAxis {
 const X_AXES: [XAxis; 3] = [
     XAxis {
         name: "backlash",
+        unit: "µm",
         label: "backlash b of each screw (µm)",
-        value: |p| p.backlash[0] * 1e6,
+        value: |p| (p.backlash[0] * 1e12).round() / 1e6,
     },
     XAxis {
         name: "clearance",
+        unit: "µm",
         label: "bearing clearance (µm)",
-        value: |p| p.clearance * 1e6,
+        value: |p| (p.clearance * 1e12).round() / 1e6,
     },
     XAxis {
         name: "friction",
+        unit: "N",
         label: "guide friction (N)",
         value: |p| p.friction.unwrap_or(0.0),
     },
@@ -46,6 +47,7 @@ const X_AXES: [XAxis; 3] = [
 /// A plotted quantity.
 struct Quantity {
     name: &'static str,
+    title: &'static str,
     label: &'static str,
     stat: fn(&PointSummary) -> Option<Stat>,
 }
@@ -53,27 +55,39 @@ struct Quantity {
 const QUANTITIES: [Quantity; 2] = [
     Quantity {
         name: "rod_error",
+        title: "identified rod-length error",
         label: "largest |rod length error| (µm)",
         stat: |s| s.rod_error_um,
     },
     Quantity {
         name: "verification",
+        title: "verification error",
         label: "verification: largest tip error (µm)",
         stat: |s| s.verification_max_um,
     },
 ];
 
+/// One curve: a fit method's mean ± std against x.
 struct Curve {
-    label: String,
     method: String,
-    plan: usize,
     /// (x, mean, std)
     points: Vec<(f64, f64, f64)>,
 }
 
+/// One panel: a case on a plan.
 struct Panel {
     title: String,
     curves: Vec<Curve>,
+}
+
+/// One figure: every case × plan for one value of the other swept quantities.
+struct Figure {
+    /// The other quantities' values ("" when nothing else varies), for the title and file name.
+    others: String,
+    rows: usize,
+    cols: usize,
+    panels: Vec<Panel>,
+    methods: Vec<String>,
 }
 
 fn method_color(m: &str) -> RGBColor {
@@ -88,89 +102,87 @@ fn method_color(m: &str) -> RGBColor {
 
 fn method_label(m: &str) -> &str {
     match m {
-        "none" => "paper (no backlash)",
-        "direction" => "aware, direction flanks",
-        "load" => "aware, load flanks",
-        "truth" => "aware, true flanks",
+        "none" => "paper's unknowns (no backlash)",
+        "direction" => "aware, flanks from the motion",
+        "load" => "aware, flanks from the nut load",
+        "truth" => "aware, true flanks (oracle)",
         other => other,
     }
 }
 
-/// The values of a point other than `x` that vary over the grid, as a label.
+/// The values of a point, other than `x` and the plan, that vary over the grid.
 fn others(p: &GridPoint, x: &XAxis, points: &[GridPoint]) -> String {
-    let mut parts = Vec::new();
     let varies = |f: &dyn Fn(&GridPoint) -> String| points.iter().any(|q| f(q) != f(&points[0]));
+    let mut parts = Vec::new();
     if varies(&|q| q.mode.name().into()) {
-        parts.push(q_mode(p));
+        parts.push(format!("{} mode", p.mode.name()));
     }
     for ax in &X_AXES {
         if ax.name != x.name && varies(&|q| format!("{}", (ax.value)(q))) {
-            parts.push(format!("{} {}", ax.name, (ax.value)(p)));
+            parts.push(format!("{} {} {}", ax.name, (ax.value)(p), ax.unit));
         }
     }
     parts.join(", ")
 }
 
-fn q_mode(p: &GridPoint) -> String {
-    p.mode.name().to_string()
-}
-
-fn panels(manifest: &Manifest, summaries: &[PointSummary], x: &XAxis, q: &Quantity) -> Vec<Panel> {
-    let plans: Vec<&str> = {
-        let mut v: Vec<&str> = Vec::new();
-        for p in &manifest.points {
-            if !v.contains(&p.plan.name()) {
-                v.push(p.plan.name());
-            }
+fn figures(manifest: &Manifest, summaries: &[PointSummary], x: &XAxis, q: &Quantity) -> Vec<Figure> {
+    let mut plans: Vec<&str> = Vec::new();
+    for p in &manifest.points {
+        if !plans.contains(&p.plan.name()) {
+            plans.push(p.plan.name());
         }
-        v
-    };
-    manifest
-        .cases
-        .iter()
-        .map(|case| {
-            let mut groups: BTreeMap<(usize, usize, String), Curve> = BTreeMap::new();
-            for s in summaries.iter().filter(|s| &s.case == case) {
-                let Some(st) = (q.stat)(s) else { continue };
-                let plan = plans.iter().position(|p| *p == s.point.plan.name()).unwrap_or(0);
-                let method = manifest.methods.iter().position(|m| *m == s.method).unwrap_or(0);
-                let rest = others(&s.point, x, &manifest.points);
-                let label = format!(
-                    "{} · {}{}",
-                    s.point.plan.name(),
-                    method_label(&s.method),
-                    if rest.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" · {rest}")
-                    }
-                );
-                groups
-                    .entry((method, plan, rest))
-                    .or_insert_with(|| Curve {
-                        label,
-                        method: s.method.clone(),
-                        plan,
-                        points: Vec::new(),
-                    })
-                    .points
-                    .push(((x.value)(&s.point), st.mean, st.std));
+    }
+    let mut figs: Vec<Figure> = Vec::new();
+    for s in summaries {
+        let Some(st) = (q.stat)(s) else { continue };
+        let rest = others(&s.point, x, &manifest.points);
+        let fig = match figs.iter().position(|f| f.others == rest) {
+            Some(i) => &mut figs[i],
+            None => {
+                figs.push(Figure {
+                    others: rest,
+                    rows: manifest.cases.len(),
+                    cols: plans.len(),
+                    panels: manifest
+                        .cases
+                        .iter()
+                        .flat_map(|c| {
+                            plans.iter().map(move |p| Panel {
+                                title: format!("{c}, {p} plan"),
+                                curves: Vec::new(),
+                            })
+                        })
+                        .collect(),
+                    methods: manifest.methods.clone(),
+                });
+                figs.last_mut().expect("just pushed")
             }
-            let mut curves: Vec<Curve> = groups.into_values().collect();
-            for c in &mut curves {
+        };
+        let row = manifest.cases.iter().position(|c| *c == s.case).unwrap_or(0);
+        let col = plans.iter().position(|p| *p == s.point.plan.name()).unwrap_or(0);
+        let panel = &mut fig.panels[row * fig.cols + col];
+        let pt = ((x.value)(&s.point), st.mean, st.std);
+        match panel.curves.iter_mut().find(|c| c.method == s.method) {
+            Some(c) => c.points.push(pt),
+            None => panel.curves.push(Curve {
+                method: s.method.clone(),
+                points: vec![pt],
+            }),
+        }
+    }
+    for f in &mut figs {
+        for p in &mut f.panels {
+            for c in &mut p.curves {
                 c.points.sort_by(|a, b| a.0.total_cmp(&b.0));
             }
-            Panel {
-                title: format!("case \"{case}\""),
-                curves,
-            }
-        })
-        .collect()
+        }
+    }
+    figs
 }
 
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    panels: &[Panel],
+    fig: &Figure,
     title: &str,
     x: &XAxis,
     q: &Quantity,
@@ -181,8 +193,28 @@ fn draw<DB: DrawingBackend>(
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
     let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
-    let areas = root.split_evenly((1, panels.len().max(1)));
-    let all: Vec<(f64, f64, f64)> = panels
+    // A legend strip under the title: one sample line per fit method.
+    let (legend, body) = root.split_vertically(30);
+    let mut lx = 20;
+    for m in &fig.methods {
+        let c = method_color(m);
+        legend
+            .draw(&PathElement::new(
+                vec![(lx, 15), (lx + 30, 15)],
+                c.stroke_width(3),
+            ))
+            .map_err(e)?;
+        legend
+            .draw(&Circle::new((lx + 15, 15), 4, c.filled()))
+            .map_err(e)?;
+        let label = method_label(m);
+        legend
+            .draw(&Text::new(label, (lx + 38, 7), ("sans-serif", 15)))
+            .map_err(e)?;
+        lx += 60 + 8 * label.chars().count() as i32;
+    }
+    let all: Vec<(f64, f64, f64)> = fig
+        .panels
         .iter()
         .flat_map(|p| p.curves.iter().flat_map(|c| c.points.iter().copied()))
         .collect();
@@ -194,72 +226,56 @@ fn draw<DB: DrawingBackend>(
         x1 = 1.0;
     }
     let pad = 0.04 * (x1 - x0);
-    let positive = all.iter().map(|p| p.1).filter(|v| *v > 0.0);
-    let floor = positive.clone().fold(f64::INFINITY, f64::min).min(1.0) / 2.0;
+    let floor = all
+        .iter()
+        .map(|p| p.1)
+        .filter(|v| *v > 0.0)
+        .fold(f64::INFINITY, f64::min)
+        .min(1.0)
+        / 2.0;
     let floor = if floor.is_finite() { floor } else { 1e-3 };
     let top = all.iter().map(|p| p.1 + p.2).fold(floor * 10.0, f64::max) * 2.0;
-    for (area, panel) in areas.iter().zip(panels) {
+    let areas = body.split_evenly((fig.rows.max(1), fig.cols.max(1)));
+    for (area, panel) in areas.iter().zip(&fig.panels) {
         let mut chart = ChartBuilder::on(area)
-            .caption(&panel.title, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(70)
+            .caption(&panel.title, ("sans-serif", 17))
+            .margin(10)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
             .build_cartesian_2d((x0 - pad)..(x1 + pad), (floor..top).log_scale())
             .map_err(e)?;
         chart
             .configure_mesh()
             .x_desc(x.label)
             .y_desc(q.label)
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 15))
+            .label_style(("sans-serif", 13))
+            .axis_desc_style(("sans-serif", 14))
             .y_label_formatter(&|v| format!("{v}"))
             .draw()
             .map_err(e)?;
         for c in &panel.curves {
             let color = method_color(&c.method);
-            let style = color.stroke_width(2);
             let pts: Vec<(f64, f64)> = c.points.iter().map(|p| (p.0, p.1.max(floor))).collect();
-            let series = match c.plan % 3 {
-                0 => chart
-                    .draw_series(LineSeries::new(pts.clone(), style))
-                    .map_err(e)?,
-                1 => chart
-                    .draw_series(DashedLineSeries::new(pts.clone(), 10, 5, style))
-                    .map_err(e)?,
-                _ => chart
-                    .draw_series(DashedLineSeries::new(pts.clone(), 3, 4, style))
-                    .map_err(e)?,
-            };
-            let plan = c.plan;
-            series.label(&c.label).legend(move |(lx, ly)| {
-                let s = color.stroke_width(2);
-                match plan % 3 {
-                    0 => PathElement::new(vec![(lx, ly), (lx + 24, ly)], s),
-                    1 => PathElement::new(vec![(lx, ly), (lx + 10, ly)], s),
-                    _ => PathElement::new(vec![(lx, ly), (lx + 4, ly)], s),
-                }
-            });
+            chart
+                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                .map_err(e)?;
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
                 .map_err(e)?;
-            // Error bars: ± one standard deviation over the repeats.
+            // Error bars: ± one standard deviation over the repeats, with caps.
             chart
                 .draw_series(c.points.iter().map(|&(px, m, s)| {
-                    PathElement::new(
-                        vec![(px, (m - s).max(floor)), (px, (m + s).max(floor))],
+                    ErrorBar::new_vertical(
+                        px,
+                        (m - s).max(floor),
+                        m.max(floor),
+                        (m + s).max(floor),
                         color.stroke_width(1),
+                        8,
                     )
                 }))
                 .map_err(e)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .label_font(("sans-serif", 12))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(e)?;
     }
     root.present().map_err(e)
 }
@@ -273,11 +289,26 @@ fn register_font() {
     });
 }
 
-fn svg(panels: &[Panel], title: &str, x: &XAxis, q: &Quantity, provenance: &str) -> Result<String, String> {
+/// Pixel size of a figure: 460 × 330 per panel plus the title and legend.
+fn size(fig: &Figure) -> (u32, u32) {
+    (
+        460 * fig.cols.max(1) as u32 + 20,
+        330 * fig.rows.max(1) as u32 + 70,
+    )
+}
+
+fn svg(
+    fig: &Figure,
+    title: &str,
+    x: &XAxis,
+    q: &Quantity,
+    provenance: &str,
+    size: (u32, u32),
+) -> Result<String, String> {
     let mut s = String::new();
     {
-        let root = SVGBackend::with_string(&mut s, SIZE).into_drawing_area();
-        draw(&root, panels, title, x, q)?;
+        let root = SVGBackend::with_string(&mut s, size).into_drawing_area();
+        draw(&root, fig, title, x, q)?;
     }
     // Provenance as a comment right after the root element's start tag.
     let at = s.find('>').map_or(0, |i| i + 1);
@@ -285,12 +316,19 @@ fn svg(panels: &[Panel], title: &str, x: &XAxis, q: &Quantity, provenance: &str)
     Ok(s)
 }
 
-fn png(panels: &[Panel], title: &str, x: &XAxis, q: &Quantity, provenance: &str) -> Result<Vec<u8>, String> {
-    let (w, h) = SIZE;
+fn png(
+    fig: &Figure,
+    title: &str,
+    x: &XAxis,
+    q: &Quantity,
+    provenance: &str,
+    size: (u32, u32),
+) -> Result<Vec<u8>, String> {
+    let (w, h) = size;
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
-        draw(&root, panels, title, x, q)?;
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
+        draw(&root, fig, title, x, q)?;
     }
     let mut out = Vec::new();
     let mut enc = png::Encoder::new(&mut out, w, h);
@@ -320,24 +358,47 @@ pub fn write_plots(
             continue;
         }
         for q in &QUANTITIES {
-            let panels = panels(manifest, summaries, x, q);
-            let title = format!(
-                "{}: {} against {} ({} repeats, ± 1 std)",
-                manifest.scenario,
-                q.name.replace('_', " "),
-                x.name,
-                manifest.repeats
-            );
-            let stem = dir.join(format!("{}_vs_{}", q.name, x.name));
-            let fail = |e: String| SweepError::io(&stem, format!("cannot draw: {e}"));
-            let s = svg(&panels, &title, x, q, &provenance).map_err(fail)?;
-            let path = stem.with_extension("svg");
-            std::fs::write(&path, s).map_err(|e| SweepError::io(&path, e))?;
-            out.push(path);
-            let p = png(&panels, &title, x, q, &provenance).map_err(fail)?;
-            let path = stem.with_extension("png");
-            std::fs::write(&path, p).map_err(|e| SweepError::io(&path, e))?;
-            out.push(path);
+            for fig in figures(manifest, summaries, x, q) {
+                let (w, h) = size(&fig);
+                let title = format!(
+                    "{}: {} against {}{} — mean ± 1 std over {} repeats",
+                    manifest.scenario,
+                    q.title,
+                    x.name,
+                    if fig.others.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({})", fig.others)
+                    },
+                    manifest.repeats
+                );
+                let suffix: String = fig
+                    .others
+                    .replace("µm", "um")
+                    .chars()
+                    .map(|c| {
+                        if c.is_ascii_alphanumeric() || c == '.' {
+                            c
+                        } else {
+                            '_'
+                        }
+                    })
+                    .collect();
+                let name = if suffix.is_empty() {
+                    format!("{}_vs_{}", q.name, x.name)
+                } else {
+                    format!("{}_vs_{}_{suffix}", q.name, x.name)
+                };
+                let fail = |e: String| SweepError::io(&dir.join(&name), format!("cannot draw: {e}"));
+                let s = svg(&fig, &title, x, q, &provenance, (w, h)).map_err(fail)?;
+                let path = dir.join(format!("{name}.svg"));
+                std::fs::write(&path, s).map_err(|e| SweepError::io(&path, e))?;
+                out.push(path);
+                let p = png(&fig, &title, x, q, &provenance, (w, h)).map_err(fail)?;
+                let path = dir.join(format!("{name}.png"));
+                std::fs::write(&path, p).map_err(|e| SweepError::io(&path, e))?;
+                out.push(path);
+            }
         }
     }
     Ok(out)

@@ -139,7 +139,7 @@ fn finals(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
 fn assert_same(a: &Path, b: &Path) {
     let (fa, fb) = (finals(a), finals(b));
     assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>());
-    assert!(fa.contains_key("sweep.csv") && fa.contains_key("rod_error_vs_backlash.png"));
+    assert!(fa.contains_key("sweep.csv") && fa.contains_key("rod_error_vs_backlash_friction_2_N.png"));
     for (k, v) in &fa {
         assert!(
             v == &fb[k],
