@@ -246,7 +246,10 @@ fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
         "{} repeats per grid point; errors are identified − true over the converged repeats, \
          mean ± standard deviation. Rod error: per repeat the largest |error| of l0 l1 l2. \
          b error: the largest |mean error| of b0 b1 b2 (aware fits). Verification: largest tip \
-         error over the verification volume. Flanks right: share of the flanks (touch × axis) \
+         error over the verification volume of the identified geometry (l, Δq, l_p) against the \
+         true one, from backlash-free readings. Condition: median over the repeats; \
+         rank-deficient: some combination of the unknowns (e.g. b_i with Δq_i when carriage i \
+         never changes flank) is not determined. Flanks right: share of the flanks (touch × axis) \
          the model predicted as the source's truth. Dropped: touches per repeat left out as \
          uncertain.\n",
         manifest.repeats
@@ -315,7 +318,7 @@ fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
             b_err.map_or_else(|| "—".into(), |x| format!("{x:.2}")),
             pm(s.verification_max_um),
             s.condition_number
-                .map_or_else(|| "—".into(), |c| format!("{c:.0}")),
+                .map_or_else(|| "rank-deficient".into(), |c| format!("{c:.0}")),
             s.o1_mm.map_or_else(|| "—".into(), |o| format!("{o:.3e}")),
             s.flank_right_share
                 .map_or_else(|| "—".into(), |f| format!("{:.1} %", 100.0 * f)),

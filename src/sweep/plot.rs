@@ -297,39 +297,36 @@ fn size(fig: &Figure) -> (u32, u32) {
     )
 }
 
-fn svg(
-    fig: &Figure,
-    title: &str,
-    x: &XAxis,
-    q: &Quantity,
-    provenance: &str,
-    size: (u32, u32),
-) -> Result<String, String> {
+/// One figure to render, with its title, axes and provenance.
+struct Job<'a> {
+    fig: &'a Figure,
+    title: &'a str,
+    x: &'a XAxis,
+    q: &'a Quantity,
+    provenance: &'a str,
+}
+
+fn svg(job: &Job<'_>) -> Result<String, String> {
     let mut s = String::new();
     {
-        let root = SVGBackend::with_string(&mut s, size).into_drawing_area();
-        draw(&root, fig, title, x, q)?;
+        let root = SVGBackend::with_string(&mut s, size(job.fig)).into_drawing_area();
+        draw(&root, job.fig, job.title, job.x, job.q)?;
     }
+    let provenance = job.provenance;
     // Provenance as a comment right after the root element's start tag.
     let at = s.find('>').map_or(0, |i| i + 1);
     s.insert_str(at, &format!("\n<!-- {} -->", provenance.replace("--", "- -")));
     Ok(s)
 }
 
-fn png(
-    fig: &Figure,
-    title: &str,
-    x: &XAxis,
-    q: &Quantity,
-    provenance: &str,
-    size: (u32, u32),
-) -> Result<Vec<u8>, String> {
-    let (w, h) = size;
+fn png(job: &Job<'_>) -> Result<Vec<u8>, String> {
+    let (w, h) = size(job.fig);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
-        draw(&root, fig, title, x, q)?;
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        draw(&root, job.fig, job.title, job.x, job.q)?;
     }
+    let provenance = job.provenance;
     let mut out = Vec::new();
     let mut enc = png::Encoder::new(&mut out, w, h);
     enc.set_color(png::ColorType::Rgb);
@@ -359,7 +356,6 @@ pub fn write_plots(
         }
         for q in &QUANTITIES {
             for fig in figures(manifest, summaries, x, q) {
-                let (w, h) = size(&fig);
                 let title = format!(
                     "{}: {} against {}{} — mean ± 1 std over {} repeats",
                     manifest.scenario,
@@ -390,11 +386,18 @@ pub fn write_plots(
                     format!("{}_vs_{}_{suffix}", q.name, x.name)
                 };
                 let fail = |e: String| SweepError::io(&dir.join(&name), format!("cannot draw: {e}"));
-                let s = svg(&fig, &title, x, q, &provenance, (w, h)).map_err(fail)?;
+                let job = Job {
+                    fig: &fig,
+                    title: &title,
+                    x,
+                    q,
+                    provenance: &provenance,
+                };
+                let s = svg(&job).map_err(fail)?;
                 let path = dir.join(format!("{name}.svg"));
                 std::fs::write(&path, s).map_err(|e| SweepError::io(&path, e))?;
                 out.push(path);
-                let p = png(&fig, &title, x, q, &provenance, (w, h)).map_err(fail)?;
+                let p = png(&job).map_err(fail)?;
                 let path = dir.join(format!("{name}.png"));
                 std::fs::write(&path, p).map_err(|e| SweepError::io(&path, e))?;
                 out.push(path);
