@@ -265,7 +265,7 @@ impl SweepProgress {
             let b = indicatif::ProgressBar::new(0);
             b.set_style(
                 indicatif::ProgressStyle::with_template(
-                    "{bar:30} {pos}/{len} tasks, {elapsed} elapsed, ETA {eta} — {msg}",
+                    "{bar:20} {pos}/{len} tasks, {elapsed} elapsed, ETA {eta} — {wide_msg}",
                 )
                 .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
@@ -295,7 +295,17 @@ impl pcmm::sweep::Progress for SweepProgress {
 
     fn task_done(&self, point: &pcmm::sweep::GridPoint, repeat: usize) {
         if let Some(b) = &self.bar {
-            b.set_message(format!("{} #{repeat}", point.key()));
+            // The values that tell grid points apart first: the line is cut at the terminal.
+            let bl = point.backlash.map(|x| (x * 1e9).round() / 1e3);
+            b.set_message(format!(
+                "backlash {}/{}/{} µm, {} plan, friction {} N, {} mode, repeat {repeat}",
+                bl[0],
+                bl[1],
+                bl[2],
+                point.plan.name(),
+                point.friction.map_or_else(|| "URDF".into(), |f| f.to_string()),
+                point.mode.name()
+            ));
             b.inc(1);
             return;
         }

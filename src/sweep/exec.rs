@@ -80,7 +80,7 @@ pub struct PreparedPoint {
     /// The scenario realised at the point.
     pub scenario: Scenario,
     /// The touch source.
-    pub source: Box<dyn TouchSource + Send>,
+    pub source: Box<dyn TouchSource>,
     /// What the load model knows: the masses, guide friction and probe of the machine (the
     /// geometry it combines them with is the nominal one).
     pub predictor: FlankPhysics,

@@ -157,7 +157,7 @@ pub fn source_for(
     scenario: &Scenario,
     machine: &Mechanism,
     spec: &SweepSpec,
-) -> Result<Box<dyn TouchSource + Send>, SweepError> {
+) -> Result<Box<dyn TouchSource>, SweepError> {
     match mode {
         Mode::Analytic => Ok(Box::new(AnalyticBacklashSource::new(scenario, machine, spec.trigger)?)),
         Mode::Physics => Err(SweepError::Unavailable {
