@@ -142,8 +142,20 @@ struct RunArgs {
     /// Override the scenario's seed.
     #[arg(long)]
     seed: Option<u64>,
+    /// Override the scenario's mode: the paper's analytic simulation or the physics twin.
+    #[arg(long, value_enum)]
+    mode: Option<ModeArg>,
     #[command(flatten)]
     viz: VizArgs,
+}
+
+/// Where the touches come from.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum ModeArg {
+    /// The paper's simulation: inverse kinematics of the true machine plus encoder noise.
+    Analytic,
+    /// The physics twin's probing cycle.
+    Physics,
 }
 
 /// Where to send a rerun recording (none of these: nothing is logged).
@@ -448,43 +460,64 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
+    use pcmm::scenario::{AnalyticSource, ModeName, PhysicsSource, TouchSource};
     let mut s: Scenario = scenario::load_scenario(&a.scenario)?;
     if let Some(seed) = a.seed {
         s.seed = seed;
     }
+    if let Some(m) = a.mode {
+        s.mode = match m {
+            ModeArg::Analytic => ModeName::Analytic,
+            ModeArg::Physics => ModeName::Physics,
+        };
+    }
     let dir = out_dir(a.out.as_deref(), s.name.clone())?;
+    let physics = match s.mode {
+        ModeName::Physics => Some(PhysicsSource::new(&s)?),
+        ModeName::Analytic => None,
+    };
+    let source: &dyn TouchSource = match &physics {
+        Some(p) => p,
+        None => &AnalyticSource,
+    };
+    let t0 = std::time::Instant::now();
     let result = match a.viz.target() {
-        None => scenario::run(&s, &mut ()),
+        None => scenario::run_with(&s, source, &mut ())?,
         Some(target) => {
             let mut rec = pcmm::viz::Recorder::open(&target, &s.name)?;
-            match pcmm::urdf::load_urdf(Path::new(&s.twin.urdf)) {
+            let machine = match &physics {
+                Some(p) => Ok(p.machine().clone()),
+                None => pcmm::urdf::load_urdf(Path::new(&s.twin.urdf)),
+            };
+            match machine {
                 Ok(m) => rec.log_machine(&m)?,
                 Err(e) => eprintln!("warning: the machine is not drawn: {e}"),
             }
             rec.log_artifacts(&s)?;
-            let r = scenario::run(&s, &mut rec);
+            if let Some(p) = &physics {
+                p.set_observer(Box::new(rec.twin_recorder()));
+            }
+            let r = scenario::run_with(&s, source, &mut rec);
+            if let Some(twin_rec) = physics.as_ref().and_then(PhysicsSource::take_observer) {
+                drop(twin_rec);
+            }
             rec.finish()?;
             if let Some(p) = &a.viz.rrd {
                 sayln!("wrote {}", p.display());
             }
-            r
+            r?
         }
     };
+    let wall = t0.elapsed().as_secs_f64();
     say!("{}", report::run_table(&result));
+    if physics.is_some() {
+        say!("{}", report::physics_touch_lines(&result, wall));
+    }
     let json = serde_json::to_string_pretty(&report::results_json(&result))?;
     write_file(&dir.join("results.json"), json.as_bytes())?;
-    let rows: Vec<report::TouchRow<'_>> = result
-        .cases
-        .iter()
-        .flat_map(|c| {
-            c.touches.iter().map(|t| report::TouchRow {
-                case: &c.case.name,
-                touch: t,
-            })
-        })
-        .collect();
+    let rows = report::touch_rows(&result);
     let mut csv = Vec::new();
-    report::write_touches(&mut csv, &rows)?;
+    report::write_touches(&mut csv, &rows, physics.is_some())?;
     write_file(&dir.join("touches.csv"), &csv)?;
     sayln!(
         "\nwrote {} and {}",

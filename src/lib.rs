@@ -18,6 +18,7 @@ pub mod flank;
 pub mod identify;
 pub mod kinematics;
 pub mod plan;
+pub mod probe;
 pub mod report;
 pub mod scenario;
 pub mod simulate;

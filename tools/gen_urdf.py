@@ -160,17 +160,25 @@ def main():
     # The effector hangs on the six rods only (loop closures); in the URDF tree it is a child
     # of the base through a floating joint, at the home pose (virtual vertex P).
     parts.append(joint("base_to_effector", "floating", "base", "effector", xyz=(0, 0, W_HOME)))
-    parts.append(link("probe_body", 0.05, inertia_cyl(0.05, 0.0125, 0.008),
-                      [("cylinder", (0.0125, 0.008), (0, 0, -0.004), (0, 0, 0))], "probe"))
+    # Probe body: a TP20-class module (13.2 mm diameter), 8 mm under the effector's 6 mm half
+    # thickness; the stylus shank (1 mm) from it down to the ball centre.
+    stylus_len = PROBE - 0.014
+    parts.append(link("probe_body", 0.05, inertia_cyl(0.05, 0.0066, 0.008),
+                      [("cylinder", (0.0066, 0.008), (0, 0, -0.004), (0, 0, 0))], "probe"))
     parts.append(joint("effector_to_probe", "fixed", "effector", "probe_body", xyz=(0, 0, -0.006)))
-    parts.append(link("stylus", 0.002, inertia_cyl(0.002, 0.001, 0.013),
-                      [("cylinder", (0.001, 0.013), (0, 0, -0.0065), (0, 0, 0))], "probe", collide=False))
+    parts.append(link("stylus", 0.002, inertia_cyl(0.002, 0.0005, stylus_len),
+                      [("cylinder", (0.0005, stylus_len), (0, 0, -stylus_len / 2), (0, 0, 0))], "probe"))
     parts.append(joint("probe_to_stylus", "fixed", "probe_body", "stylus", xyz=(0, 0, -0.008)))
     parts.append(link("ball", 0.0003, (1e-10, 1e-10, 1e-10), [("sphere", (0.001,), (0, 0, 0), (0, 0, 0))], "ruby"))
-    parts.append(joint("stylus_to_ball", "fixed", "stylus", "ball", xyz=(0, 0, -(PROBE - 0.014))))
+    parts.append(joint("stylus_to_ball", "fixed", "stylus", "ball", xyz=(0, 0, -stylus_len)))
     parts.append('  <link name="tip"/>')
     parts.append(joint("ball_to_tip", "fixed", "ball", "tip"))
     parts.extend(closures)
+    # The touch-trigger probe (TP20 class, standard force): docs/probe.md.
+    parts.append('  <pcmm:probe ball="ball" trigger_force_lateral_n="0.055" trigger_force_axial_n="0.65"'
+                 ' stiffness_lateral_n_per_mm="30" stiffness_axial_n_per_mm="300" lobing_um="0.5"'
+                 ' lobing_phase_deg="0" repeatability_sigma_um="0.175" latency_us="20" overtravel_mm="2"'
+                 ' overtravel_stiffness_n_per_mm="0.1"/>')
     parts.append("</robot>")
     print("\n".join(parts))
 

@@ -275,9 +275,9 @@
     <child link="effector"/>
   </joint>
   <link name="probe_body">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="2.21979166666667e-06" ixy="0" ixz="0" iyy="2.21979166666667e-06" iyz="0" izz="3.90625e-06"/></inertial>
-    <visual><origin xyz="0 0 -0.004" rpy="0 0 0"/><geometry><cylinder radius="0.0125" length="0.008"/></geometry><material name="probe"/></visual>
-    <collision><origin xyz="0 0 -0.004" rpy="0 0 0"/><geometry><cylinder radius="0.0125" length="0.008"/></geometry></collision>
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="8.11166666666667e-07" ixy="0" ixz="0" iyy="8.11166666666667e-07" iyz="0" izz="1.089e-06"/></inertial>
+    <visual><origin xyz="0 0 -0.004" rpy="0 0 0"/><geometry><cylinder radius="0.0066" length="0.008"/></geometry><material name="probe"/></visual>
+    <collision><origin xyz="0 0 -0.004" rpy="0 0 0"/><geometry><cylinder radius="0.0066" length="0.008"/></geometry></collision>
   </link>
   <joint name="effector_to_probe" type="fixed">
     <origin xyz="0 0 -0.006" rpy="0 0 0"/>
@@ -285,8 +285,9 @@
     <child link="probe_body"/>
   </joint>
   <link name="stylus">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.002"/><inertia ixx="2.86666666666667e-08" ixy="0" ixz="0" iyy="2.86666666666667e-08" iyz="0" izz="1e-09"/></inertial>
-    <visual><origin xyz="0 0 -0.0065" rpy="0 0 0"/><geometry><cylinder radius="0.001" length="0.013"/></geometry><material name="probe"/></visual>
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.002"/><inertia ixx="6.125e-09" ixy="0" ixz="0" iyy="6.125e-09" iyz="0" izz="2.5e-10"/></inertial>
+    <visual><origin xyz="0 0 -0.003" rpy="0 0 0"/><geometry><cylinder radius="0.0005" length="0.006"/></geometry><material name="probe"/></visual>
+    <collision><origin xyz="0 0 -0.003" rpy="0 0 0"/><geometry><cylinder radius="0.0005" length="0.006"/></geometry></collision>
   </link>
   <joint name="probe_to_stylus" type="fixed">
     <origin xyz="0 0 -0.008" rpy="0 0 0"/>
@@ -327,4 +328,5 @@
   <pcmm:loop_closure name="rod_2_b_effector" type="spherical" parent="rod_2_b" child="effector" parent_xyz="0.29 0 0" child_xyz="0.0333012701892219 -0.0423205080756888 0">
     <pcmm:clearance radial_um="0" axial_um="0"/>
   </pcmm:loop_closure>
+  <pcmm:probe ball="ball" trigger_force_lateral_n="0.055" trigger_force_axial_n="0.65" stiffness_lateral_n_per_mm="30" stiffness_axial_n_per_mm="300" lobing_um="0.5" lobing_phase_deg="0" repeatability_sigma_um="0.175" latency_us="20" overtravel_mm="2" overtravel_stiffness_n_per_mm="0.1"/>
 </robot>

@@ -3,12 +3,19 @@
 //! Columns: `sphere,q0_mm,q1_mm,q2_mm` (sphere numbered from 1; q the encoder-derived carriage
 //! positions), optionally `dir_x,dir_y,dir_z` (unit approach direction, into the surface) and
 //! `case` (the case a row belongs to, as written by `pcmm run`).
+//!
+//! A physics run adds what the twin knows that a machine would not ([`TRUTH_COLUMNS`]): the
+//! plan index and point, the latched counts, the true ball centre and contact point at the
+//! trigger, the deflection, each nut's flank and load, the time, and for a planned point
+//! without a touch its reason in `miss` with empty q. The reader skips those columns and rows.
 
 use std::io::Write;
 
 use thiserror::Error;
 
 use crate::identify::Touch;
+use crate::plan::PlannedPoint;
+use crate::scenario::TouchTruth;
 
 /// A touches file that cannot be used.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -22,28 +29,137 @@ pub struct TouchCsvError {
     pub message: String,
 }
 
-/// One row to write.
+/// The columns a physics run adds (units in the names).
+pub const TRUTH_COLUMNS: [&str; 25] = [
+    "index",
+    "planned_x_mm",
+    "planned_y_mm",
+    "planned_z_mm",
+    "plan_dir_x",
+    "plan_dir_y",
+    "plan_dir_z",
+    "counts0",
+    "counts1",
+    "counts2",
+    "true_tip_x_mm",
+    "true_tip_y_mm",
+    "true_tip_z_mm",
+    "contact_x_mm",
+    "contact_y_mm",
+    "contact_z_mm",
+    "deflection_um",
+    "flank0_um",
+    "flank1_um",
+    "flank2_um",
+    "screw_force0_n",
+    "screw_force1_n",
+    "screw_force2_n",
+    "time_s",
+    "miss",
+];
+
+const CORE_COLUMNS: [&str; 8] = [
+    "case", "sphere", "q0_mm", "q1_mm", "q2_mm", "dir_x", "dir_y", "dir_z",
+];
+
+/// One row to write: a touch, or a planned point without one.
 #[derive(Debug, Clone, Copy)]
 pub struct TouchRow<'a> {
     /// Case name.
     pub case: &'a str,
-    /// The touch.
-    pub touch: &'a Touch,
+    /// The touch; `None` for a miss.
+    pub touch: Option<&'a Touch>,
+    /// Sphere (0-based; that of the touch when there is one).
+    pub sphere: usize,
+    /// The truth behind it (physics runs).
+    pub truth: Option<&'a TouchTruth>,
+    /// The planned point.
+    pub planned: Option<(usize, &'a PlannedPoint)>,
+    /// Why there is no touch.
+    pub miss: Option<&'a str>,
 }
 
-/// Write touches as CSV (q in mm at full precision; round-trips through [`read_touches`]).
-pub fn write_touches(out: impl Write, rows: &[TouchRow<'_>]) -> csv::Result<()> {
+impl<'a> TouchRow<'a> {
+    /// A row of the core format.
+    #[must_use]
+    pub fn touch(case: &'a str, touch: &'a Touch) -> Self {
+        Self {
+            case,
+            touch: Some(touch),
+            sphere: touch.sphere,
+            truth: None,
+            planned: None,
+            miss: None,
+        }
+    }
+}
+
+fn mm3(v: &[f64; 3]) -> [String; 3] {
+    v.map(|x| format!("{}", x * 1e3))
+}
+
+/// Write touches as CSV (q in mm at full precision; round-trips through [`read_touches`]);
+/// `with_truth` adds [`TRUTH_COLUMNS`].
+pub fn write_touches(out: impl Write, rows: &[TouchRow<'_>], with_truth: bool) -> csv::Result<()> {
     let mut w = csv::Writer::from_writer(out);
-    w.write_record([
-        "case", "sphere", "q0_mm", "q1_mm", "q2_mm", "dir_x", "dir_y", "dir_z",
-    ])?;
+    let mut header: Vec<&str> = CORE_COLUMNS.to_vec();
+    if with_truth {
+        header.extend(TRUTH_COLUMNS);
+    }
+    w.write_record(&header)?;
     for r in rows {
-        let t = r.touch;
-        let mut rec = vec![r.case.to_string(), (t.sphere + 1).to_string()];
-        rec.extend(t.q.iter().map(|q| format!("{}", q * 1e3)));
-        match t.approach {
-            Some(d) => rec.extend(d.iter().map(|v| format!("{v}"))),
-            None => rec.extend(["", "", ""].map(String::from)),
+        let mut rec = vec![r.case.to_string(), (r.sphere + 1).to_string()];
+        match r.touch {
+            Some(t) => {
+                rec.extend(t.q.iter().map(|q| format!("{}", q * 1e3)));
+                match t.approach {
+                    Some(d) => rec.extend(d.iter().map(|v| format!("{v}"))),
+                    None => rec.extend(["", "", ""].map(String::from)),
+                }
+            }
+            None => rec.extend(std::iter::repeat_n(String::new(), 6)),
+        }
+        if with_truth {
+            let blank3 = || ["", "", ""].map(String::from);
+            let tr = r.truth;
+            rec.push(
+                r.planned
+                    .map(|(i, _)| i.to_string())
+                    .or(tr.map(|t| t.index.to_string()))
+                    .unwrap_or_default(),
+            );
+            match r.planned {
+                Some((_, p)) => {
+                    rec.extend(mm3(&p.tip.into()));
+                    rec.extend(p.direction.iter().map(|v| format!("{v}")));
+                }
+                None => {
+                    rec.extend(blank3());
+                    rec.extend(blank3());
+                }
+            }
+            rec.extend(
+                tr.and_then(|t| t.counts)
+                    .map_or_else(blank3, |c| c.map(|x| x.to_string())),
+            );
+            rec.extend(tr.map_or_else(blank3, |t| mm3(&t.tip)));
+            rec.extend(tr.and_then(|t| t.contact).map_or_else(blank3, |c| mm3(&c)));
+            rec.push(
+                tr.and_then(|t| t.deflection)
+                    .map(|d| format!("{}", d * 1e6))
+                    .unwrap_or_default(),
+            );
+            rec.extend(tr.map_or_else(blank3, |t| t.flank.map(|f| format!("{}", f * 1e6))));
+            rec.extend(
+                tr.and_then(|t| t.screw_force)
+                    .map_or_else(blank3, |f| f.map(|x| format!("{x}"))),
+            );
+            rec.push(
+                tr.and_then(|t| t.time)
+                    .map(|x| format!("{x}"))
+                    .unwrap_or_default(),
+            );
+            rec.push(r.miss.unwrap_or("").to_string());
         }
         w.write_record(&rec)?;
     }
@@ -90,11 +206,7 @@ pub fn read_touches(
         _ => return Err(err(1, "give all three of dir_x,dir_y,dir_z or none".into())),
     };
     for h in headers.iter() {
-        if ![
-            "case", "sphere", "q0_mm", "q1_mm", "q2_mm", "dir_x", "dir_y", "dir_z",
-        ]
-        .contains(&h)
-        {
+        if !(CORE_COLUMNS.contains(&h) || TRUTH_COLUMNS.contains(&h)) {
             return Err(err(1, format!("unknown column `{h}`")));
         }
     }
@@ -122,6 +234,13 @@ pub fn read_touches(
                 )
             })
         };
+        // A planned point without a touch (physics runs): no q.
+        if [c0, c1, c2]
+            .iter()
+            .all(|&c| rec.get(c).is_some_and(str::is_empty))
+        {
+            continue;
+        }
         let s_raw = rec.get(cs).unwrap_or("");
         let sphere: usize = s_raw
             .parse()
@@ -197,9 +316,9 @@ mod tests {
                 approach: None,
             },
         ];
-        let rows: Vec<_> = t.iter().map(|touch| TouchRow { case: "a", touch }).collect();
+        let rows: Vec<_> = t.iter().map(|touch| TouchRow::touch("a", touch)).collect();
         let mut buf = Vec::new();
-        write_touches(&mut buf, &rows).unwrap();
+        write_touches(&mut buf, &rows, false).unwrap();
         let back = read_touches(std::str::from_utf8(&buf).unwrap(), "t.csv", Some("a"), 2).unwrap();
         for (a, b) in t.iter().zip(&back) {
             assert_eq!(a.sphere, b.sphere);

@@ -229,7 +229,10 @@ pub fn results_json(result: &crate::scenario::RunResult) -> ResultsJson {
     ResultsJson {
         scenario: s.name.clone(),
         description: s.description.clone(),
-        source: "analytic".into(),
+        source: match s.mode {
+            crate::scenario::ModeName::Analytic => "analytic".into(),
+            crate::scenario::ModeName::Physics => "physics".into(),
+        },
         seed: s.seed,
         repeats: s.repeats,
         q_sigma_um: s.sigma_q * 1e6,

@@ -3,10 +3,12 @@
 
 mod csv_touches;
 mod json;
+mod physics;
 mod table;
 mod twin;
 
-pub use csv_touches::{TouchRow, read_touches, write_touches};
+pub use csv_touches::{TRUTH_COLUMNS, TouchRow, read_touches, write_touches};
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
+pub use physics::{physics_touch_lines, touch_rows};
 pub use table::{identify_table, run_table};
 pub use twin::twin_check_text;

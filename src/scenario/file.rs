@@ -37,6 +37,12 @@ pub struct ScenarioFile {
     /// The physics twin: its URDF and per-joint overrides of the imperfections.
     #[serde(default)]
     pub twin: Option<TwinFile>,
+    /// Where the touches come from (default "analytic").
+    #[serde(default)]
+    pub mode: ModeName,
+    /// The probing cycle of physics mode.
+    #[serde(default)]
+    pub cycle: CycleFile,
     /// A grid of scenario values for `pcmm sweep`; validated by [`crate::sweep::parse_sweep`]
     /// (which names each key and its line), so kept as a raw table here.
     #[serde(default)]
@@ -110,12 +116,81 @@ pub struct ParamsFile {
     pub probe_length_mm: f64,
 }
 
-/// The probe section.
+/// The probe section. Besides the ball, every key overrides the URDF's `<pcmm:probe>` (used in
+/// physics mode).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProbeFile {
     /// Probe-ball diameter in mm.
     pub ball_diameter_mm: f64,
+    /// Force that triggers for a contact across the stylus (N).
+    #[serde(default)]
+    pub trigger_force_lateral_n: Option<f64>,
+    /// The same along the stylus (N).
+    #[serde(default)]
+    pub trigger_force_axial_n: Option<f64>,
+    /// Stylus stiffness across its axis (N/mm).
+    #[serde(default)]
+    pub stiffness_lateral_n_per_mm: Option<f64>,
+    /// Stylus stiffness along its axis (N/mm).
+    #[serde(default)]
+    pub stiffness_axial_n_per_mm: Option<f64>,
+    /// Amplitude of the three-lobed pre-travel variation (µm).
+    #[serde(default)]
+    pub lobing_um: Option<f64>,
+    /// Azimuth of the first lobe (degrees).
+    #[serde(default)]
+    pub lobing_phase_deg: Option<f64>,
+    /// Standard deviation of the trigger point (µm).
+    #[serde(default)]
+    pub repeatability_sigma_um: Option<f64>,
+    /// Trigger-to-latch latency (µs).
+    #[serde(default)]
+    pub latency_us: Option<f64>,
+    /// Largest stylus deflection after the trigger (mm).
+    #[serde(default)]
+    pub overtravel_mm: Option<f64>,
+}
+
+/// Simulation mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeName {
+    /// The paper's analytic simulation (IK + noise).
+    #[default]
+    Analytic,
+    /// The physics twin's probing cycle.
+    Physics,
+}
+
+/// The probing cycle (physics mode).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct CycleFile {
+    /// Approach speed (mm/s, default 5).
+    #[serde(default)]
+    pub probing_speed_mm_s: Option<f64>,
+    /// Acceleration to and from the approach speed (mm/s², default 500).
+    #[serde(default)]
+    pub probing_accel_mm_s2: Option<f64>,
+    /// Pre-hit distance (mm, default 0.5).
+    #[serde(default)]
+    pub prehit_mm: Option<f64>,
+    /// Search past the nominal contact before a miss (mm, default 1).
+    #[serde(default)]
+    pub search_mm: Option<f64>,
+    /// Clearance every move keeps from every stand (mm, default 0.5).
+    #[serde(default)]
+    pub margin_mm: Option<f64>,
+    /// Clearance of the stylus and probe body from the probed sphere (mm, default 0.1).
+    #[serde(default)]
+    pub approach_margin_mm: Option<f64>,
+    /// Tip height of re-routed moves (mm; default 10 mm over the highest sphere).
+    #[serde(default)]
+    pub safe_height_mm: Option<f64>,
+    /// Distance from an artifact where the fine stepping begins (µm, default 25).
+    #[serde(default)]
+    pub fine_distance_um: Option<f64>,
 }
 
 /// One sphere artifact.
@@ -130,6 +205,18 @@ pub struct ArtifactFile {
     pub nominal_center_mm: Option<[f64; 3]>,
     /// Sphere diameter in mm.
     pub diameter_mm: f64,
+    /// Stem diameter in mm (default 8).
+    #[serde(default)]
+    pub stem_diameter_mm: Option<f64>,
+    /// Stem length from the sphere's surface to the base, in mm (default 80).
+    #[serde(default)]
+    pub stem_length_mm: Option<f64>,
+    /// Direction of the stem from the sphere's centre (default straight down, [0, 0, -1]).
+    #[serde(default)]
+    pub stem_direction: Option<[f64; 3]>,
+    /// Base box: across, across, along the stem, in mm (default [50, 60, 55]).
+    #[serde(default)]
+    pub base_size_mm: Option<[f64; 3]>,
 }
 
 /// Layout name in the plan.

@@ -6,14 +6,17 @@
 
 mod error;
 mod file;
+mod physics;
 mod resolve;
 pub(crate) mod runner;
 pub(crate) mod spans;
 
 pub use error::ScenarioError;
-pub use file::ScenarioFile;
+pub use file::{ModeName, ScenarioFile};
+pub use physics::{PhysicsSource, true_machine, visiting_order};
 pub use resolve::{
-    Artifact, Case, Scenario, TwinOverride, TwinSettings, load_scenario, parse_params_file, parse_scenario,
+    Artifact, Case, ProbeOverrides, Scenario, TwinOverride, TwinSettings, load_scenario, parse_params_file,
+    parse_scenario,
 };
 pub use runner::{
     AnalyticSource, CaseOutcome, CaseSummary, Measured, ParamSummary, RunObserver, RunResult, SourceError,

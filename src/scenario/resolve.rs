@@ -6,11 +6,12 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use super::ScenarioError;
-use super::file::{LayoutName, ParamsFile, ScenarioFile};
+use super::file::{LayoutName, ModeName, ParamsFile, ScenarioFile};
 use super::spans::{Seg, line_of, line_of_offset};
 use crate::identify::{Model, Unknown};
 use crate::kinematics::{Params, SingularityLimits, Stroke, inverse, singularity_measures};
 use crate::plan::{Layout, PlannedPoint, plan, split_evenly};
+use crate::probe::{ArtifactStand, CycleSettings, ProbeModel};
 use crate::simulate::VerificationVolume;
 use crate::urdf::{Clearance, Mechanism, Override};
 
@@ -25,6 +26,50 @@ pub struct Artifact {
     pub nominal_center: Vector3<f64>,
     /// Sphere radius (m), without the probe ball.
     pub radius: f64,
+    /// The sphere on its stem and base, where it really is.
+    pub stand: ArtifactStand,
+}
+
+/// Overrides of the URDF's probe from the scenario's `[probe]` (SI; `None`: the URDF's).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ProbeOverrides {
+    /// Lateral trigger force (N).
+    pub trigger_force_lateral: Option<f64>,
+    /// Axial trigger force (N).
+    pub trigger_force_axial: Option<f64>,
+    /// Lateral stiffness (N/m).
+    pub stiffness_lateral: Option<f64>,
+    /// Axial stiffness (N/m).
+    pub stiffness_axial: Option<f64>,
+    /// Lobing amplitude (m).
+    pub lobing: Option<f64>,
+    /// Lobing phase (rad).
+    pub lobing_phase: Option<f64>,
+    /// Repeatability σ (m).
+    pub repeatability: Option<f64>,
+    /// Latency (s).
+    pub latency: Option<f64>,
+    /// Overtravel allowance (m).
+    pub overtravel: Option<f64>,
+}
+
+impl ProbeOverrides {
+    /// `base` with the overrides applied.
+    #[must_use]
+    pub fn apply(&self, base: ProbeModel) -> ProbeModel {
+        ProbeModel {
+            trigger_force_lateral: self.trigger_force_lateral.unwrap_or(base.trigger_force_lateral),
+            trigger_force_axial: self.trigger_force_axial.unwrap_or(base.trigger_force_axial),
+            stiffness_lateral: self.stiffness_lateral.unwrap_or(base.stiffness_lateral),
+            stiffness_axial: self.stiffness_axial.unwrap_or(base.stiffness_axial),
+            lobing: self.lobing.unwrap_or(base.lobing),
+            lobing_phase: self.lobing_phase.unwrap_or(base.lobing_phase),
+            repeatability: self.repeatability.unwrap_or(base.repeatability),
+            latency: self.latency.unwrap_or(base.latency),
+            overtravel: self.overtravel.unwrap_or(base.overtravel),
+            ..base
+        }
+    }
 }
 
 /// One identification case.
@@ -77,6 +122,12 @@ pub struct Scenario {
     pub cases: Vec<Case>,
     /// The physics twin's description and overrides.
     pub twin: TwinSettings,
+    /// Where the touches come from.
+    pub mode: ModeName,
+    /// The scenario's changes to the URDF's probe.
+    pub probe: ProbeOverrides,
+    /// The probing cycle (physics mode).
+    pub cycle: CycleSettings,
 }
 
 /// One override of the twin's machine description, with where it was written.
@@ -322,12 +373,88 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
             nominal_center[c] =
                 v.finite(&[&at("nominal_center_mm")[..], &[Seg::Index(c)]].concat(), nc)? * MM;
         }
+        let mut stand = ArtifactStand::new(center, radius);
+        if let Some(d) = a.stem_diameter_mm {
+            stand.stem_diameter = v.positive(&at("stem_diameter_mm"), d)? * MM;
+        }
+        if let Some(l) = a.stem_length_mm {
+            stand.stem_length = v.positive(&at("stem_length_mm"), l)? * MM;
+        }
+        if let Some(d) = a.stem_direction {
+            let dir = Vector3::from(d);
+            if !(dir.iter().all(|x| x.is_finite()) && dir.norm() > 1e-9) {
+                return Err(v.err(
+                    &at("stem_direction"),
+                    format!("expected a non-zero direction, found {d:?}"),
+                ));
+            }
+            stand.stem_direction = dir.normalize();
+        }
+        if let Some(b) = a.base_size_mm {
+            for (c, x) in b.iter().enumerate() {
+                v.positive(&[&at("base_size_mm")[..], &[Seg::Index(c)]].concat(), *x)?;
+            }
+            stand.base_size = b.map(|x| x * MM);
+        }
         artifacts.push(Artifact {
             center,
             nominal_center,
             radius,
+            stand,
         });
     }
+    let pf = &raw.probe;
+    let probe_key = |key: &'static str| [k("probe"), k(key)];
+    let opt_pos = |key: &'static str, x: Option<f64>, scale: f64| -> Result<Option<f64>, ScenarioError> {
+        x.map(|x| v.positive(&probe_key(key), x).map(|x| x * scale))
+            .transpose()
+    };
+    let opt_nonneg = |key: &'static str, x: Option<f64>, scale: f64| -> Result<Option<f64>, ScenarioError> {
+        x.map(|x| {
+            if x.is_finite() && x >= 0.0 {
+                Ok(x * scale)
+            } else {
+                Err(v.err(
+                    &probe_key(key),
+                    format!("expected a non-negative number, found {x}"),
+                ))
+            }
+        })
+        .transpose()
+    };
+    let probe = ProbeOverrides {
+        trigger_force_lateral: opt_pos("trigger_force_lateral_n", pf.trigger_force_lateral_n, 1.0)?,
+        trigger_force_axial: opt_pos("trigger_force_axial_n", pf.trigger_force_axial_n, 1.0)?,
+        stiffness_lateral: opt_pos("stiffness_lateral_n_per_mm", pf.stiffness_lateral_n_per_mm, 1e3)?,
+        stiffness_axial: opt_pos("stiffness_axial_n_per_mm", pf.stiffness_axial_n_per_mm, 1e3)?,
+        lobing: opt_nonneg("lobing_um", pf.lobing_um, 1e-6)?,
+        lobing_phase: pf
+            .lobing_phase_deg
+            .map(|x| v.finite(&probe_key("lobing_phase_deg"), x).map(f64::to_radians))
+            .transpose()?,
+        repeatability: opt_nonneg("repeatability_sigma_um", pf.repeatability_sigma_um, 1e-6)?,
+        latency: opt_nonneg("latency_us", pf.latency_us, 1e-6)?,
+        overtravel: opt_pos("overtravel_mm", pf.overtravel_mm, MM)?,
+    };
+    let cf = &raw.cycle;
+    let cycle_key = |key: &'static str| [k("cycle"), k(key)];
+    let get = |key: &'static str, x: Option<f64>, scale: f64, default: f64| -> Result<f64, ScenarioError> {
+        x.map_or(Ok(default), |x| v.positive(&cycle_key(key), x).map(|x| x * scale))
+    };
+    let d = CycleSettings::default();
+    let cycle = CycleSettings {
+        probing_speed: get("probing_speed_mm_s", cf.probing_speed_mm_s, MM, d.probing_speed)?,
+        probing_accel: get("probing_accel_mm_s2", cf.probing_accel_mm_s2, MM, d.probing_accel)?,
+        prehit: get("prehit_mm", cf.prehit_mm, MM, d.prehit)?,
+        search: get("search_mm", cf.search_mm, MM, d.search)?,
+        margin: get("margin_mm", cf.margin_mm, MM, d.margin)?,
+        approach_margin: get("approach_margin_mm", cf.approach_margin_mm, MM, d.approach_margin)?,
+        safe_height: cf
+            .safe_height_mm
+            .map(|x| v.finite(&cycle_key("safe_height_mm"), x).map(|x| x * MM))
+            .transpose()?,
+        fine_distance: get("fine_distance_um", cf.fine_distance_um, 1e-6, d.fine_distance)?,
+    };
     let layout = match raw.plan.layout {
         LayoutName::Full => Layout::Full,
         LayoutName::Iso10360 => Layout::Iso10360,
@@ -526,6 +653,9 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
         verification_points: vf.points,
         cases,
         twin,
+        mode: raw.mode,
+        probe,
+        cycle,
     };
     for case in &scenario.cases {
         if scenario.point_counts(case).contains(&0) && scenario.layout != Layout::Iso10360 {

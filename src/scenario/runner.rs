@@ -74,6 +74,12 @@ pub struct SourceError(pub String);
 /// Implementations must be deterministic: the same scenario, plan and repeat give the same
 /// touches on every run and thread count.
 pub trait TouchSource: Sync {
+    /// Get ready to measure each of `plans` (a source that runs a machine may run them all now,
+    /// in parallel); the default does nothing.
+    fn prepare(&self, _scenario: &Scenario, _plans: &[Vec<PlannedPoint>]) -> Result<(), SourceError> {
+        Ok(())
+    }
+
     /// Measure the planned points of one case in Monte-Carlo repeat `repeat` (each repeat an
     /// independent random stream).
     fn measure(
@@ -395,6 +401,14 @@ pub fn run_with(
     source: &dyn TouchSource,
     observer: &mut dyn RunObserver,
 ) -> Result<RunResult, SourceError> {
+    let mut plans: Vec<Vec<PlannedPoint>> = Vec::new();
+    for c in &scenario.cases {
+        let p = scenario.plan_for(c);
+        if !plans.contains(&p) {
+            plans.push(p);
+        }
+    }
+    source.prepare(scenario, &plans)?;
     let mut vrng = rng_for(scenario.seed, VERIFICATION_STREAM);
     let points = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);
     let cases = run_repeat(scenario, source, 0, &points, true, observer)?;

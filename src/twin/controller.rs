@@ -242,6 +242,48 @@ impl Motion {
     }
 }
 
+/// The servos' commanded motion at one moment, kept to evaluate the motor positions at any
+/// time of it later (a latch after the fact, for another trigger instant).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CommandedPath {
+    motion: Option<(Motion, f64)>,
+    held: [f64; 3],
+    control: Params,
+    q_home: [f64; 3],
+    count_len: [f64; 3],
+}
+
+impl CommandedPath {
+    /// Continuous motor positions (counts from home) at time `t` (s) on this motion.
+    pub fn counts_at(&self, t: f64) -> Result<[f64; 3], TwinError> {
+        let Some((m, t0)) = self.motion else {
+            return Ok(self.held);
+        };
+        let tau = t - t0;
+        match m {
+            Motion::Axes(p) => Ok(std::array::from_fn(|i| p[i].position(tau))),
+            _ => {
+                let tip = m.tip(tau).expect("Cartesian motion");
+                let qm = inverse(&self.control, &tip)?;
+                Ok(std::array::from_fn(|i| {
+                    (qm[i] - self.q_home[i]) / self.count_len[i]
+                }))
+            }
+        }
+    }
+
+    /// The encoder counts a latch at time `t` (s) reads.
+    pub fn latch(&self, t: f64) -> Result<[i64; 3], TwinError> {
+        Ok(self.counts_at(t)?.map(|c| c.floor() as i64))
+    }
+
+    /// Encoder-derived carriage positions `q^m` (m) of whole counts.
+    #[must_use]
+    pub fn q_of_counts(&self, counts: &[i64; 3]) -> [f64; 3] {
+        std::array::from_fn(|i| self.q_home[i] + counts[i] as f64 * self.count_len[i])
+    }
+}
+
 /// A physics twin of the PCMM.
 pub struct Twin {
     world: PhysicsWorld,
@@ -437,21 +479,23 @@ impl Twin {
         self.settle(observer)
     }
 
+    /// The current commanded motion, to evaluate later ([`CommandedPath`]).
+    #[must_use]
+    pub fn commanded_path(&self) -> CommandedPath {
+        CommandedPath {
+            motion: self.motion,
+            held: std::array::from_fn(|i| self.axes[i].counts),
+            control: self.control,
+            q_home: self.vl.q_home,
+            count_len: std::array::from_fn(|i| self.axes[i].count_len),
+        }
+    }
+
     /// Motor positions (counts from home, continuous) that the servos command at time `t` (s):
     /// the active motion evaluated there (also a little past its current step, to latch after
     /// a latency), or the held positions.
     pub fn counts_at(&self, t: f64) -> Result<[f64; 3], TwinError> {
-        let Some((m, t0)) = self.motion else {
-            return Ok(std::array::from_fn(|i| self.axes[i].counts));
-        };
-        let tau = t - t0;
-        match m {
-            Motion::Axes(p) => Ok(std::array::from_fn(|i| p[i].position(tau))),
-            _ => {
-                let tip = m.tip(tau).expect("Cartesian motion");
-                self.counts_of_tip(&tip)
-            }
-        }
+        self.commanded_path().counts_at(t)
     }
 
     /// Continuous motor positions (counts from home) that put the tip at `tip` (m) by the

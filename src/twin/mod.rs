@@ -13,7 +13,7 @@ mod controller;
 mod drive;
 mod fidelity;
 
-pub use controller::{Phase, Reading, Twin, TwinConfig, TwinError, TwinObserver};
+pub use controller::{CommandedPath, Phase, Reading, Twin, TwinConfig, TwinError, TwinObserver};
 pub use drive::Trapezoid;
 pub use fidelity::{
     BACKLASH_RATIO_TOLERANCE, BACKLASH_TIP_TOLERANCE, BacklashCheck, BacklashPose, CLEARANCE_ABSOLUTE_BAND,

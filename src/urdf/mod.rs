@@ -20,7 +20,7 @@ mod parse;
 
 pub use error::UrdfError;
 pub use mechanism::{
-    Clearance, ClosureDesc, Drive, JointDesc, JointKind, LinkDesc, Mechanism, Override, ShapeDesc, ShapeKind,
-    VirtualLink,
+    Clearance, ClosureDesc, Drive, JointDesc, JointKind, LinkDesc, Mechanism, Override, ProbeElement,
+    ShapeDesc, ShapeKind, VirtualLink,
 };
 pub use parse::{PCMM_NS, load_urdf, parse_urdf};

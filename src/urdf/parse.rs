@@ -7,7 +7,8 @@ use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 use super::UrdfError;
 use super::mechanism::{
-    Clearance, ClosureDesc, Drive, JointDesc, JointKind, LinkDesc, Mechanism, ShapeDesc, ShapeKind,
+    Clearance, ClosureDesc, Drive, JointDesc, JointKind, LinkDesc, Mechanism, ProbeElement, ShapeDesc,
+    ShapeKind,
 };
 
 /// Namespace URI of the extension elements (bound to the prefix `pcmm` in our files).
@@ -130,6 +131,84 @@ impl Ctx<'_> {
         Ok(Clearance {
             radial: self.non_negative(node, "radial_um", Some(0.0))? * 1e-6,
             axial: self.non_negative(node, "axial_um", Some(0.0))? * 1e-6,
+        })
+    }
+}
+
+impl Ctx<'_> {
+    /// `<pcmm:probe ball=… trigger_force_lateral_n=… …/>`: the touch-trigger probe; every value
+    /// positive (or ≥ 0 where zero means none), defaults those of a TP20-class probe.
+    fn probe(
+        &self,
+        e: roxmltree::Node<'_, '_>,
+        links: &[LinkDesc],
+        find_link: &dyn Fn(&str) -> Option<usize>,
+    ) -> Result<ProbeElement, UrdfError> {
+        const ATTRS: [&str; 11] = [
+            "ball",
+            "trigger_force_lateral_n",
+            "trigger_force_axial_n",
+            "stiffness_lateral_n_per_mm",
+            "stiffness_axial_n_per_mm",
+            "lobing_um",
+            "lobing_phase_deg",
+            "repeatability_sigma_um",
+            "latency_us",
+            "overtravel_mm",
+            "overtravel_stiffness_n_per_mm",
+        ];
+        self.only_attrs(e, &ATTRS)?;
+        let err = |m: String| self.elem_err(e, "pcmm:probe".into(), m);
+        let name = e
+            .attribute("ball")
+            .ok_or_else(|| err("missing attribute `ball` (the link of the stylus ball)".into()))?;
+        let ball = find_link(name).ok_or_else(|| err(format!("ball link `{name}` does not exist")))?;
+        let radius = links[ball]
+            .collisions
+            .iter()
+            .find_map(|c| match c.kind {
+                ShapeKind::Sphere { radius } => Some(radius),
+                _ => None,
+            })
+            .ok_or_else(|| {
+                err(format!(
+                    "ball link `{name}` has no sphere collision shape (the stylus ball)"
+                ))
+            })?;
+        let d = crate::probe::ProbeModel::tp20(radius);
+        let pos = |attr: &str, default: f64, scale: f64| -> Result<f64, UrdfError> {
+            let v = self.num(e, attr, Some(default / scale))?;
+            if v > 0.0 {
+                Ok(v * scale)
+            } else {
+                Err(err(format!("attribute `{attr}` = {v}: expected a value > 0")))
+            }
+        };
+        let model = crate::probe::ProbeModel {
+            ball_radius: radius,
+            trigger_force_lateral: pos("trigger_force_lateral_n", d.trigger_force_lateral, 1.0)?,
+            trigger_force_axial: pos("trigger_force_axial_n", d.trigger_force_axial, 1.0)?,
+            stiffness_lateral: pos("stiffness_lateral_n_per_mm", d.stiffness_lateral, 1e3)?,
+            stiffness_axial: pos("stiffness_axial_n_per_mm", d.stiffness_axial, 1e3)?,
+            lobing: self.non_negative(e, "lobing_um", Some(d.lobing * 1e6))? * 1e-6,
+            lobing_phase: self.num(e, "lobing_phase_deg", Some(0.0))?.to_radians(),
+            repeatability: self.non_negative(e, "repeatability_sigma_um", Some(d.repeatability * 1e6))?
+                * 1e-6,
+            latency: self.non_negative(e, "latency_us", Some(d.latency * 1e6))? * 1e-6,
+            overtravel: pos("overtravel_mm", d.overtravel, 1e-3)?,
+            overtravel_stiffness: self.non_negative(
+                e,
+                "overtravel_stiffness_n_per_mm",
+                Some(d.overtravel_stiffness * 1e-3),
+            )? * 1e3,
+        };
+        if !model.is_valid() {
+            return Err(err("the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction".into()));
+        }
+        Ok(ProbeElement {
+            ball,
+            model,
+            line: self.line(e),
         })
     }
 }
@@ -426,15 +505,30 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
     }
     let find_link = |name: &str| links.iter().position(|l| l.name == name);
 
-    // Robot-level extensions: loop closures.
+    // Robot-level extensions: loop closures and the probe.
     let mut closures = Vec::new();
+    let mut probe = None;
     for e in ext_children(root_el) {
-        if e.tag_name().name() != "loop_closure" {
-            return Err(ctx.elem_err(
-                e,
-                Ctx::ext_name(e),
-                "unknown extension element in <robot> (expected pcmm:loop_closure)".into(),
-            ));
+        match e.tag_name().name() {
+            "loop_closure" => {}
+            "probe" => {
+                if probe.is_some() {
+                    return Err(ctx.elem_err(
+                        e,
+                        "pcmm:probe".into(),
+                        "a second probe element (one is allowed)".into(),
+                    ));
+                }
+                probe = Some(ctx.probe(e, &links, &find_link)?);
+                continue;
+            }
+            _ => {
+                return Err(ctx.elem_err(
+                    e,
+                    Ctx::ext_name(e),
+                    "unknown extension element in <robot> (expected pcmm:loop_closure or pcmm:probe)".into(),
+                ));
+            }
         }
         ctx.only_attrs(e, &["name", "type", "parent", "child", "parent_xyz", "child_xyz"])?;
         let name = e.attribute("name").unwrap_or("").to_string();
@@ -490,6 +584,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
         links,
         joints: ordered,
         closures,
+        probe,
         source: file.to_string(),
     };
     m.check_closures()?;

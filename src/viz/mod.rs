@@ -523,6 +523,94 @@ impl RunObserver for Recorder {
     }
 }
 
+impl Recorder {
+    /// A recorder on the same stream for the twin's run (the physics source owns it while it
+    /// runs): the machine's poses on `sim_time`, the probe's contacts and triggers.
+    #[must_use]
+    pub fn twin_recorder(&self) -> Self {
+        Self {
+            rec: self.rec.clone(),
+            mech: self.mech.clone(),
+            touch: 0,
+            case_slug: String::new(),
+            truth: None,
+            twin_rows: Vec::new(),
+            twin_every: self.twin_every,
+        }
+    }
+}
+
+impl crate::probe::CycleObserver for Recorder {
+    fn point_started(&mut self, index: usize, point: &PlannedPoint, twin: &Twin) {
+        self.rec.set_duration_secs("sim_time", twin.time());
+        self.event(
+            "DEBUG",
+            format!(
+                "to point #{index} on sphere {} (aim {:.3}, {:.3}, {:.3} mm)",
+                point.sphere + 1,
+                point.tip.x * 1e3,
+                point.tip.y * 1e3,
+                point.tip.z * 1e3
+            ),
+        );
+    }
+
+    fn triggered(&mut self, trace: &crate::probe::TouchTrace, twin: &Twin) {
+        let Some(last) = trace.samples.last() else { return };
+        self.rec.set_duration_secs("sim_time", last.time);
+        let tip = Vector3::from(last.tip);
+        let contact = Vector3::from(last.contact);
+        let _ = self.rec.log(
+            "probe/contact",
+            &rerun::Points3D::new([v3(&contact)])
+                .with_radii([0.0004f32])
+                .with_colors([rerun::Color::from_rgb(255, 200, 0)])
+                .with_labels([format!("#{} contact", trace.index)]),
+        );
+        let _ = self.rec.log(
+            "probe/trigger",
+            &rerun::Points3D::new([v3(&tip)])
+                .with_radii([0.0006f32])
+                .with_labels([format!("#{} trigger", trace.index)]),
+        );
+        for s in &trace.samples {
+            self.rec.set_duration_secs("sim_time", s.time);
+            let _ = self
+                .rec
+                .log("probe/deflection_um", &rerun::Scalars::single(s.overlap * 1e6));
+        }
+        self.event(
+            "INFO",
+            format!(
+                "trigger #{} on sphere {} at t = {:.4} s: pre-travel {:.3} µm, overtravel {:.1} µm",
+                trace.index,
+                trace.sphere + 1,
+                last.time,
+                trace.pretravel * 1e6,
+                trace.max_overtravel * 1e6
+            ),
+        );
+        let _ = twin;
+    }
+
+    fn missed(&mut self, miss: &crate::probe::CycleMiss, twin: &Twin) {
+        self.rec.set_duration_secs("sim_time", twin.time());
+        self.event(
+            "WARN",
+            format!(
+                "point #{} on sphere {}: {}",
+                miss.index,
+                miss.sphere + 1,
+                miss.reason
+            ),
+        );
+    }
+
+    fn done(&mut self) {
+        let _ = self.flush_twin();
+    }
+}
+
 impl TwinObserver for Recorder {
     fn observe_step(&mut self, twin: &Twin) {
         if self.mech.is_none() || !twin.steps().is_multiple_of(self.twin_every) {

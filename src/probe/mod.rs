@@ -1,0 +1,15 @@
+//! The touch-trigger probe and the probing cycle on the physics twin.
+//!
+//! - [`model`]: the probe (TP20 class): stylus stiffness, direction-dependent trigger force
+//!   and pre-travel with three lobes, repeatability, latency, overtravel (pure);
+//! - [`artifact`]: sphere artifacts on stems and bases, and the probe's own shapes, as parry
+//!   shapes; exact contact and move checks;
+//! - [`cycle`]: the cycle over a plan: routed moves, approach, trigger, latch, stop, retract.
+
+pub mod artifact;
+pub mod cycle;
+pub mod model;
+
+pub use artifact::{ArtifactStand, Obstacle, Part, ProbePart, obstacles, probe_parts};
+pub use cycle::{Cycle, CycleMiss, CycleObserver, CycleRun, CycleSettings, Latched, Sample, TouchTrace};
+pub use model::ProbeModel;

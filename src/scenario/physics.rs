@@ -1,0 +1,346 @@
+//! Physics mode: touches from the twin's probing cycle ([`PhysicsSource`]).
+//!
+//! One scenario describes one machine in both modes. Here the twin is the URDF rebuilt to the
+//! scenario's `[machine.true]` (rod lengths, probe length, and its Δq as the drives' homing
+//! errors) and `[probe]` ball, with the `[twin]` imperfections; its controller believes
+//! `[machine.nominal]`; the probing program is planned on the spheres' nominal centres, the
+//! spheres stand where they really are.
+//!
+//! A plan runs once on the twin (the machine's motion is deterministic); each Monte-Carlo
+//! repeat draws the probe's trigger scatter from its own stream and latches the recorded
+//! approaches at the drawn deflections ([`crate::probe::TouchTrace::latch`]).
+
+use std::sync::{Arc, Mutex};
+
+use rand_distr::{Distribution, StandardNormal};
+
+use super::runner::{Measured, SourceError, TouchSource, TouchTruth};
+use super::{Scenario, ScenarioError};
+use crate::identify::Touch;
+use crate::plan::PlannedPoint;
+use crate::probe::{
+    ArtifactStand, Cycle, CycleObserver, CycleRun, Obstacle, ProbeModel, ProbePart, obstacles, probe_parts,
+};
+use crate::simulate::{Miss, rng_for};
+use crate::twin::{Twin, TwinConfig};
+use crate::urdf::{Mechanism, Override, load_urdf};
+
+/// A plan's run, kept for the repeats.
+type Cached = (Vec<u64>, Arc<Result<CycleRun, SourceError>>);
+
+/// Touches from the physics twin's probing cycle.
+pub struct PhysicsSource {
+    mech: Mechanism,
+    cfg: TwinConfig,
+    probe: ProbeModel,
+    parts: Vec<ProbePart>,
+    obstacles: Vec<Obstacle>,
+    planned_obstacles: Vec<Obstacle>,
+    runs: Mutex<Vec<Cached>>,
+    observer: Mutex<Option<Box<dyn CycleObserver + Send>>>,
+}
+
+impl std::fmt::Debug for PhysicsSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PhysicsSource")
+            .field("probe", &self.probe)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The machine of physics mode: `urdf` rebuilt to `scenario`'s true dimensions and ball, its
+/// true Δq as homing errors, then the `[twin]` overrides (which come last and win).
+pub fn true_machine(scenario: &Scenario, urdf: &Mechanism) -> Result<Mechanism, ScenarioError> {
+    let invalid = |message: String| ScenarioError::Invalid {
+        file: scenario.twin.file.clone(),
+        line: 0,
+        key: "machine.true".into(),
+        message,
+    };
+    let t = scenario.truth;
+    let mut m = urdf
+        .with_geometry(t.rod, t.probe, Some(scenario.ball_radius).filter(|r| *r > 0.0))
+        .map_err(|e| invalid(e.to_string()))?;
+    let vl = m.virtual_link().map_err(|e| invalid(e.to_string()))?;
+    for axis in 0..3 {
+        let name = m.joints[vl.drive_joint[axis]].name.clone();
+        m.apply(&name, Override::ZeroOffsetError(t.dq[axis]))
+            .map_err(invalid)?;
+    }
+    scenario.twin.apply(&mut m)?;
+    Ok(m)
+}
+
+/// A key of a plan: its points' bits.
+fn key(planned: &[PlannedPoint]) -> Vec<u64> {
+    planned
+        .iter()
+        .flat_map(|p| {
+            [p.sphere as u64]
+                .into_iter()
+                .chain(p.tip.iter().chain(p.direction.iter()).map(|v| v.to_bits()))
+        })
+        .collect()
+}
+
+/// The order to visit `points` in: nearest first from the first point (deterministic).
+#[must_use]
+pub fn visiting_order(points: &[PlannedPoint]) -> Vec<usize> {
+    let mut left: Vec<usize> = (0..points.len()).collect();
+    let mut order = Vec::with_capacity(points.len());
+    let mut at = match left.first() {
+        Some(_) => points[0].tip,
+        None => return order,
+    };
+    while !left.is_empty() {
+        let (k, _) = left
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| (k, (points[i].tip - at).norm()))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("points left");
+        let i = left.remove(k);
+        at = points[i].tip;
+        order.push(i);
+    }
+    order
+}
+
+impl PhysicsSource {
+    /// The source of `scenario` (its URDF read from `scenario.twin.urdf`).
+    pub fn new(scenario: &Scenario) -> Result<Self, ScenarioError> {
+        let urdf =
+            load_urdf(std::path::Path::new(&scenario.twin.urdf)).map_err(|e| ScenarioError::Invalid {
+                file: scenario.twin.file.clone(),
+                line: 0,
+                key: "twin.urdf".into(),
+                message: e.to_string(),
+            })?;
+        Self::with_machine(scenario, &urdf, TwinConfig::default())
+    }
+
+    /// The source of `scenario` on the machine description `urdf`, with twin settings `cfg`.
+    pub fn with_machine(
+        scenario: &Scenario,
+        urdf: &Mechanism,
+        cfg: TwinConfig,
+    ) -> Result<Self, ScenarioError> {
+        let mech = true_machine(scenario, urdf)?;
+        let invalid = |key: &str, message: String| ScenarioError::Invalid {
+            file: scenario.twin.file.clone(),
+            line: 0,
+            key: key.into(),
+            message,
+        };
+        let vl = mech
+            .virtual_link()
+            .map_err(|e| invalid("twin.urdf", e.to_string()))?;
+        let element = mech.probe.as_ref().ok_or_else(|| {
+            invalid(
+                "twin.urdf",
+                format!(
+                    "{}: physics mode needs a <pcmm:probe> element (the touch-trigger probe)",
+                    mech.source
+                ),
+            )
+        })?;
+        let probe = scenario.probe.apply(element.model);
+        if !probe.is_valid() {
+            return Err(invalid(
+                "probe",
+                "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction".into(),
+            ));
+        }
+        let parts = probe_parts(&mech, vl.tip, Some(element.ball));
+        let stands: Vec<_> = scenario.artifacts.iter().map(|a| a.stand).collect();
+        let believed: Vec<_> = scenario
+            .artifacts
+            .iter()
+            .map(|a| ArtifactStand {
+                center: a.nominal_center,
+                ..a.stand
+            })
+            .collect();
+        Ok(Self {
+            obstacles: obstacles(&stands),
+            planned_obstacles: obstacles(&believed),
+            parts,
+            probe,
+            cfg,
+            mech,
+            runs: Mutex::new(Vec::new()),
+            observer: Mutex::new(None),
+        })
+    }
+
+    /// Watch the next runs (rerun logging); plans then run one after another.
+    pub fn set_observer(&self, observer: Box<dyn CycleObserver + Send>) {
+        *self.observer.lock().expect("observer lock") = Some(observer);
+    }
+
+    /// Take the observer back.
+    pub fn take_observer(&self) -> Option<Box<dyn CycleObserver + Send>> {
+        self.observer.lock().expect("observer lock").take()
+    }
+
+    /// The probe as built (URDF and scenario).
+    #[must_use]
+    pub fn probe(&self) -> &ProbeModel {
+        &self.probe
+    }
+
+    /// The machine as built.
+    #[must_use]
+    pub fn machine(&self) -> &Mechanism {
+        &self.mech
+    }
+
+    /// The plan as the user's program has it: the points on the spheres' nominal centres.
+    fn nominal_plan(scenario: &Scenario, planned: &[PlannedPoint]) -> Vec<PlannedPoint> {
+        planned
+            .iter()
+            .map(|p| {
+                let a = &scenario.artifacts[p.sphere];
+                PlannedPoint {
+                    tip: p.tip - a.center + a.nominal_center,
+                    ..*p
+                }
+            })
+            .collect()
+    }
+
+    /// Run `planned` on a fresh twin (homed) with `observer`.
+    fn run_plan(
+        &self,
+        scenario: &Scenario,
+        planned: &[PlannedPoint],
+        observer: &mut dyn CycleObserver,
+    ) -> Result<CycleRun, SourceError> {
+        let err = |e: crate::twin::TwinError| SourceError(format!("physics twin: {e}"));
+        let mut twin = Twin::with_controller(self.mech.clone(), self.cfg, scenario.nominal).map_err(err)?;
+        let points = Self::nominal_plan(scenario, planned);
+        let order = visiting_order(&points);
+        let mut cycle = Cycle {
+            twin: &mut twin,
+            probe: self.probe,
+            parts: &self.parts,
+            obstacles: &self.obstacles,
+            planned_obstacles: &self.planned_obstacles,
+            settings: scenario.cycle,
+        };
+        cycle.run_plan(&points, &order, observer).map_err(err)
+    }
+
+    /// The run of `planned`, from the cache or made now.
+    fn run(&self, scenario: &Scenario, planned: &[PlannedPoint]) -> Arc<Result<CycleRun, SourceError>> {
+        let k = key(planned);
+        if let Some((_, r)) = self
+            .runs
+            .lock()
+            .expect("cache lock")
+            .iter()
+            .find(|(kk, _)| *kk == k)
+        {
+            return r.clone();
+        }
+        let mut obs = self.take_observer();
+        let run = match obs.as_mut() {
+            Some(o) => self.run_plan(scenario, planned, o.as_mut()),
+            None => self.run_plan(scenario, planned, &mut ()),
+        };
+        if let Some(o) = obs {
+            self.set_observer(o);
+        }
+        let run = Arc::new(run);
+        self.runs.lock().expect("cache lock").push((k, run.clone()));
+        run
+    }
+}
+
+impl TouchSource for PhysicsSource {
+    fn prepare(&self, scenario: &Scenario, plans: &[Vec<PlannedPoint>]) -> Result<(), SourceError> {
+        // Without an observer the plans run in parallel (each on its own twin).
+        if self.observer.lock().expect("observer lock").is_some() {
+            return Ok(());
+        }
+        use rayon::prelude::*;
+        let done: Vec<Cached> = plans
+            .par_iter()
+            .filter(|p| {
+                let k = key(p);
+                !self
+                    .runs
+                    .lock()
+                    .expect("cache lock")
+                    .iter()
+                    .any(|(kk, _)| *kk == k)
+            })
+            .map(|p| (key(p), Arc::new(self.run_plan(scenario, p, &mut ()))))
+            .collect();
+        let mut cache = self.runs.lock().expect("cache lock");
+        for (k, r) in done {
+            if !cache.iter().any(|(kk, _)| *kk == k) {
+                cache.push((k, r));
+            }
+        }
+        Ok(())
+    }
+
+    fn measure(
+        &self,
+        scenario: &Scenario,
+        planned: &[PlannedPoint],
+        repeat: u64,
+    ) -> Result<Measured, SourceError> {
+        let run = self.run(scenario, planned);
+        let run = match run.as_ref() {
+            Ok(r) => r,
+            Err(e) => return Err(e.clone()),
+        };
+        // One standard normal per planned point, in plan order, whether touched or not.
+        let mut rng = rng_for(scenario.seed, repeat);
+        let z: Vec<f64> = (0..planned.len())
+            .map(|_| StandardNormal.sample(&mut rng))
+            .collect();
+        let mut traces: Vec<_> = run.traces.iter().collect();
+        traces.sort_by_key(|t| t.index);
+        let mut touches = Vec::with_capacity(traces.len());
+        let mut truth = Vec::with_capacity(traces.len());
+        for t in traces {
+            let threshold = t.pretravel + self.probe.repeatability * z[t.index];
+            let l = t
+                .latch(threshold, self.probe.latency)
+                .map_err(|e| SourceError(format!("latch of touch {}: {e}", t.index)))?;
+            touches.push(Touch {
+                q: l.q,
+                sphere: t.sphere,
+                approach: Some(t.direction.into()),
+            });
+            truth.push(TouchTruth {
+                index: t.index,
+                tip: l.tip,
+                flank: l.flank,
+                contact: Some(l.contact),
+                deflection: Some(l.deflection),
+                screw_force: Some(l.screw_force),
+                time: Some(l.time),
+                counts: Some(l.counts),
+            });
+        }
+        let mut misses: Vec<Miss> = run
+            .misses
+            .iter()
+            .map(|m| Miss {
+                index: m.index,
+                sphere: m.sphere,
+                reason: m.reason.clone(),
+            })
+            .collect();
+        misses.sort_by_key(|m| m.index);
+        Ok(Measured {
+            touches,
+            misses,
+            truth,
+        })
+    }
+}
