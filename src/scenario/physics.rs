@@ -10,7 +10,7 @@
 //! repeat draws the probe's trigger scatter from its own stream and latches the recorded
 //! approaches at the drawn deflections ([`crate::probe::TouchTrace::latch`]).
 
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use rand_distr::{Distribution, StandardNormal};
 
@@ -25,8 +25,8 @@ use crate::simulate::{Miss, rng_for};
 use crate::twin::{Twin, TwinConfig};
 use crate::urdf::{Mechanism, Override, load_urdf};
 
-/// A plan's run, kept for the repeats.
-type Cached = (Vec<u64>, Arc<Result<CycleRun, SourceError>>);
+/// A plan's run, made once (concurrent callers wait for it) and kept for the repeats.
+type Cached = (Vec<u64>, Arc<OnceLock<Result<CycleRun, SourceError>>>);
 
 /// Touches from the physics twin's probing cycle.
 pub struct PhysicsSource {
@@ -231,29 +231,33 @@ impl PhysicsSource {
         cycle.run_plan(&points, &order, observer).map_err(err)
     }
 
-    /// The run of `planned`, from the cache or made now.
-    fn run(&self, scenario: &Scenario, planned: &[PlannedPoint]) -> Arc<Result<CycleRun, SourceError>> {
+    /// The slot of `planned` in the cache (made empty when new).
+    fn slot(&self, planned: &[PlannedPoint]) -> Arc<OnceLock<Result<CycleRun, SourceError>>> {
         let k = key(planned);
-        if let Some((_, r)) = self
-            .runs
-            .lock()
-            .expect("cache lock")
-            .iter()
-            .find(|(kk, _)| *kk == k)
-        {
+        let mut cache = self.runs.lock().expect("cache lock");
+        if let Some((_, r)) = cache.iter().find(|(kk, _)| *kk == k) {
             return r.clone();
         }
-        let mut obs = self.take_observer();
-        let run = match obs.as_mut() {
-            Some(o) => self.run_plan(scenario, planned, o.as_mut()),
-            None => self.run_plan(scenario, planned, &mut ()),
-        };
-        if let Some(o) = obs {
-            self.set_observer(o);
-        }
-        let run = Arc::new(run);
-        self.runs.lock().expect("cache lock").push((k, run.clone()));
-        run
+        let slot = Arc::new(OnceLock::new());
+        cache.push((k, slot.clone()));
+        slot
+    }
+
+    /// The run of `planned`, from the cache or made now (once, whoever asks at the same time).
+    fn run(&self, scenario: &Scenario, planned: &[PlannedPoint]) -> Arc<OnceLock<Result<CycleRun, SourceError>>> {
+        let slot = self.slot(planned);
+        slot.get_or_init(|| {
+            let mut obs = self.take_observer();
+            let run = match obs.as_mut() {
+                Some(o) => self.run_plan(scenario, planned, o.as_mut()),
+                None => self.run_plan(scenario, planned, &mut ()),
+            };
+            if let Some(o) = obs {
+                self.set_observer(o);
+            }
+            run
+        });
+        slot
     }
 }
 
@@ -264,25 +268,9 @@ impl TouchSource for PhysicsSource {
             return Ok(());
         }
         use rayon::prelude::*;
-        let done: Vec<Cached> = plans
-            .par_iter()
-            .filter(|p| {
-                let k = key(p);
-                !self
-                    .runs
-                    .lock()
-                    .expect("cache lock")
-                    .iter()
-                    .any(|(kk, _)| *kk == k)
-            })
-            .map(|p| (key(p), Arc::new(self.run_plan(scenario, p, &mut ()))))
-            .collect();
-        let mut cache = self.runs.lock().expect("cache lock");
-        for (k, r) in done {
-            if !cache.iter().any(|(kk, _)| *kk == k) {
-                cache.push((k, r));
-            }
-        }
+        plans.par_iter().for_each(|p| {
+            self.run(scenario, p);
+        });
         Ok(())
     }
 
@@ -292,8 +280,8 @@ impl TouchSource for PhysicsSource {
         planned: &[PlannedPoint],
         repeat: u64,
     ) -> Result<Measured, SourceError> {
-        let run = self.run(scenario, planned);
-        let run = match run.as_ref() {
+        let slot = self.run(scenario, planned);
+        let run = match slot.get().expect("made by run") {
             Ok(r) => r,
             Err(e) => return Err(e.clone()),
         };

@@ -160,11 +160,10 @@ pub fn source_for(
 ) -> Result<Box<dyn TouchSource>, SweepError> {
     match mode {
         Mode::Analytic => Ok(Box::new(AnalyticBacklashSource::new(scenario, machine, spec.trigger)?)),
-        Mode::Physics => Err(SweepError::Unavailable {
-            file: scenario.twin.file.clone(),
-            line: spec.line("sweep.mode"),
-            message: "mode \"physics\": the physics twin's probing cycle is not available yet; use mode = [\"analytic\"]"
-                .into(),
-        }),
+        Mode::Physics => Ok(Box::new(crate::scenario::PhysicsSource::with_machine(
+            scenario,
+            machine,
+            crate::twin::TwinConfig::default(),
+        )?)),
     }
 }
