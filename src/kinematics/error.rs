@@ -1,11 +1,32 @@
 use thiserror::Error;
 
+/// The radicand of an unreachable pose, or what overflowed instead of it.
+fn radicand_text(radicand: f64) -> String {
+    if radicand.is_finite() {
+        format!("radicand {radicand:.3e} m²")
+    } else {
+        "so far that the rod equations overflow".to_string()
+    }
+}
+
+/// A point in metres, to the µm; huge coordinates in exponent form.
+fn point_text(x: f64, y: f64, z: f64) -> String {
+    let c = |v: f64| {
+        if v.abs() < 1e6 {
+            format!("{v:.6}")
+        } else {
+            format!("{v:.3e}")
+        }
+    };
+    format!("({}, {}, {})", c(x), c(y), c(z))
+}
+
 /// Why a kinematic evaluation has no answer. Every value is in metres.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum KinematicsError {
     /// The tip position cannot be reached by rod `axis`: `l² − (z+l_p)² − ρ²` is negative.
-    #[error("tip ({x:.6}, {y:.6}, {z:.6}) m is out of reach of rod {axis} (radicand {radicand:.3e} m²)")]
+    #[error("tip {} m is out of reach of rod {axis} ({})", point_text(*.x, *.y, *.z), radicand_text(*.radicand))]
     Unreachable {
         /// Index of the rod that is too short.
         axis: usize,
@@ -59,6 +80,29 @@ pub enum KinematicsError {
         min: f64,
         /// Upper stroke limit in metres.
         max: f64,
+    },
+    /// The tip would put the effector's vertex at or below the carriages' plane (`z + l_p ≤ 0`):
+    /// the rod equations there have the carriage positions of the mirror pose above the plane,
+    /// so the answer would be wrong, not merely unusual.
+    #[error(
+        "tip {} m puts the effector {height:.6} m from the carriages' plane: expected z + l_p > 0 (below it the model returns the mirror pose)",
+        point_text(*.x, *.y, *.z)
+    )]
+    BelowBase {
+        /// Requested tip x in metres.
+        x: f64,
+        /// Requested tip y in metres.
+        y: f64,
+        /// Requested tip z in metres.
+        z: f64,
+        /// `z + l_p` in metres (≤ 0).
+        height: f64,
+    },
+    /// A decomposition of the pose's matrices did not converge.
+    #[error("{message}")]
+    NotConverged {
+        /// What did not converge.
+        message: String,
     },
     /// An input was not finite.
     #[error("non-finite input to the kinematics")]

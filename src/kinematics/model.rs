@@ -8,18 +8,34 @@ use super::{KinematicsError, Params};
 ///
 /// With `a_i = P_xy·u_i` and `ρ_i² = |P_xy|² − a_i²`,
 /// `q_i = a_i + sqrt(l_i² − (z + l_p)² − ρ_i²)`: the outer root, carriage beyond the effector.
+///
+/// The rod equations only see `(z + l_p)²`: a tip with the effector vertex at or below the
+/// carriages' plane (`z + l_p ≤ 0`) has the same carriage positions as its mirror image above
+/// it, which is where [`forward`] puts it. Such a tip is refused ([`KinematicsError::BelowBase`]),
+/// as is any input or result that is not finite.
 pub fn inverse_virtual(params: &Params, tip: &Vector3<f64>) -> Result<[f64; 3], KinematicsError> {
-    if !tip.iter().all(|v| v.is_finite()) {
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    if !(finite(tip.as_slice()) && finite(&params.rod) && finite(&params.dq) && params.probe.is_finite()) {
         return Err(KinematicsError::NonFinite);
     }
+    // Finite: the inputs are (an overflow to ∞ is out of reach below).
     let w = tip.z + params.probe;
+    if w <= 0.0 {
+        return Err(KinematicsError::BelowBase {
+            x: tip.x,
+            y: tip.y,
+            z: tip.z,
+            height: w,
+        });
+    }
     let r2 = tip.x * tip.x + tip.y * tip.y;
     let mut q = [0.0; 3];
     for (i, qi) in q.iter_mut().enumerate() {
         let a = tip.x * AXES[i][0] + tip.y * AXES[i][1];
         let rho2 = r2 - a * a;
         let radicand = params.rod[i] * params.rod[i] - w * w - rho2;
-        if radicand < 0.0 {
+        // Huge coordinates overflow to ∞ − ∞ = NaN: out of reach as well.
+        if !(radicand >= 0.0 && radicand.is_finite()) {
             return Err(KinematicsError::Unreachable {
                 axis: i,
                 x: tip.x,
@@ -29,6 +45,9 @@ pub fn inverse_virtual(params: &Params, tip: &Vector3<f64>) -> Result<[f64; 3], 
             });
         }
         *qi = a + radicand.sqrt();
+        if !qi.is_finite() {
+            return Err(KinematicsError::NonFinite);
+        }
     }
     Ok(q)
 }
@@ -239,6 +258,9 @@ mod tests {
         let p = Params::nominal();
         let e = inverse(&p, &Vector3::new(0.0, 0.0, 0.5)).unwrap_err();
         assert!(matches!(e, KinematicsError::Unreachable { axis: 0, .. }));
+        // Regression (issue 10): huge coordinates overflowed to a NaN carriage position.
+        let e = inverse(&p, &Vector3::new(0.0, 1e197, 0.15)).unwrap_err();
+        assert!(matches!(e, KinematicsError::Unreachable { .. }), "{e:?}");
         let e = forward(&p, &[0.0, 0.0, 0.0]).unwrap_err();
         assert!(matches!(e, KinematicsError::IllPosed { .. }));
         let e = forward(&p, &[0.9, 0.9, 0.9]).unwrap_err();
@@ -248,6 +270,22 @@ mod tests {
             KinematicsError::NonFinite
         );
     }
+    /// Regression (issue 10): a tip with the effector vertex below the carriages' plane gave
+    /// the carriage positions of its mirror image (z = 150 mm for z = −190 mm).
+    #[test]
+    fn mirror_root_below_the_base_is_refused() {
+        let p = Params::nominal();
+        for z in [-0.190, -0.020, -0.5] {
+            let e = inverse(&p, &Vector3::new(0.0, 0.0, z)).unwrap_err();
+            assert!(
+                matches!(e, KinematicsError::BelowBase { height, .. } if height <= 0.0),
+                "z = {z}: {e:?}"
+            );
+        }
+        // Just above the plane is a pose (far from the workspace, but a root of the model).
+        assert!(inverse(&p, &Vector3::new(0.0, 0.0, -0.0199)).is_ok());
+    }
+
     #[test]
     fn forward_many_is_forward_bit_for_bit() {
         // Poses over and beyond the workspace, with failures of every kind mixed in, in more

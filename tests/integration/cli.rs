@@ -183,3 +183,23 @@ fn check_reports_what_is_wrong() {
     );
     assert!(!o.status.success() && text(&o.stderr).contains("missing.toml"));
 }
+
+/// Regression (issue 10): `kin ik 0 1e200 150` printed NaN with exit 0, and `kin ik 0 0 -190`
+/// returned the mirror root (the q of z = 150 mm). Both are errors.
+#[test]
+fn kin_ik_refuses_overflow_and_the_mirror_root() {
+    let o = pcmm(&["kin", "ik", "0", "1e200", "150"], &root());
+    let (out, err) = (text(&o.stdout), text(&o.stderr));
+    assert_eq!(o.status.code(), Some(2), "{out}{err}");
+    assert!(!out.contains("NaN") && !err.contains("NaN"), "{out}{err}");
+    assert!(err.contains("out of reach") && err.contains("overflow"), "{err}");
+    let o = pcmm(&["kin", "ik", "0", "0", "-190"], &root());
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stdout));
+    assert!(err.contains("z + l_p > 0") && err.contains("mirror"), "{err}");
+    for bad in ["nan", "inf"] {
+        let o = pcmm(&["kin", "ik", "0", bad, "150"], &root());
+        assert_eq!(o.status.code(), Some(2));
+        assert!(text(&o.stderr).contains("non-finite"), "{}", text(&o.stderr));
+    }
+}
