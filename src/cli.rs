@@ -204,10 +204,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
 fn load_params(path: Option<&Path>) -> Result<Params> {
     match path {
         None => Ok(Params::nominal()),
-        Some(p) => {
-            let text = fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
-            Ok(scenario::parse_params_file(&text, &p.display().to_string())?)
-        }
+        Some(p) => Ok(scenario::load_params_file(p)?),
     }
 }
 
@@ -314,8 +311,7 @@ fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
         },
     };
     let file = a.touches.display().to_string();
-    let text = fs::read_to_string(&a.touches).with_context(|| format!("cannot read {file}"))?;
-    let touches: Vec<Touch> = report::read_touches(&text, &file, Some(&case.name), s.artifacts.len())?;
+    let touches: Vec<Touch> = report::load_touches(&a.touches, Some(&case.name), s.artifacts.len())?;
     for (j, t) in touches.iter().enumerate() {
         if !case.spheres.contains(&t.sphere) {
             bail!(

@@ -12,7 +12,9 @@
 
 #![warn(missing_docs)]
 
+mod linalg;
 mod simd;
+mod text;
 
 pub mod identify;
 pub mod kinematics;

@@ -11,6 +11,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::linalg::{self, NotConverged};
+
 /// `Σ a_i·b_i` over the common length, in four partial sums (vectorises to packed SIMD).
 #[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -106,13 +108,14 @@ impl Factor {
     /// The least-squares solution of `A·x ≈ b` (the pseudo-inverse step `x = A# b`):
     /// `R⁻¹Qᵀb` by back-substitution when R is well conditioned, otherwise the SVD of R with
     /// singular values below `rtol·σ_max` treated as zero (the minimum-norm solution).
-    #[must_use]
-    pub fn solve(&self, rtol: f64) -> DVector<f64> {
+    /// The SVD is capped ([`crate::linalg`]): non-finite entries or a decomposition that does
+    /// not converge are an error, never a hang.
+    pub fn solve(&self, rtol: f64) -> Result<DVector<f64>, NotConverged> {
         if self.well_conditioned(rtol) {
             let mut x = self.qtb.clone();
             back_substitute(&self.r, x.as_mut_slice());
             if x.iter().all(|v| v.is_finite()) {
-                return x;
+                return Ok(x);
             }
         }
         pinv_solve_svd(&self.r, &self.qtb, rtol)
@@ -132,8 +135,7 @@ impl Factor {
 
     /// The damped least-squares step: `[A; diag(sqrt(d))]·x ≈ [b; 0]`, solved as the
     /// equivalent `[R; diag(sqrt(d))]·x ≈ [Qᵀb; 0]` (2n rows instead of m + n).
-    #[must_use]
-    pub fn solve_damped(&self, d: &[f64], rtol: f64) -> DVector<f64> {
+    pub fn solve_damped(&self, d: &[f64], rtol: f64) -> Result<DVector<f64>, NotConverged> {
         let n = self.r.ncols();
         let a = DMatrix::from_fn(2 * n, n, |i, j| {
             if i < n {
@@ -200,12 +202,11 @@ fn householder_body(w: &mut [f64], rhs: &mut [f64], rows: usize, diag: &mut [f64
 
 /// Truncated pseudo-inverse solution of `a·x ≈ b` by SVD (singular values below `rtol·σ_max`
 /// treated as zero): the minimum-norm least-squares solution.
-fn pinv_solve_svd(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVector<f64> {
-    let svd = a.clone().svd(true, true);
-    let (u, vt) = (
-        svd.u.as_ref().expect("u requested"),
-        svd.v_t.as_ref().expect("v requested"),
-    );
+fn pinv_solve_svd(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> Result<DVector<f64>, NotConverged> {
+    let svd = linalg::svd(a.clone(), true, true, "the triangular factor R")?;
+    let (Some(u), Some(vt)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
+        unreachable!("u and v were requested")
+    };
     let smax = svd.singular_values.max();
     let utb = u.tr_mul(b);
     let y = DVector::from_fn(svd.singular_values.len(), |i, _| {
@@ -216,7 +217,7 @@ fn pinv_solve_svd(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVector<f64>
             0.0
         }
     });
-    vt.tr_mul(&y)
+    Ok(vt.tr_mul(&y))
 }
 
 #[cfg(test)]
@@ -224,7 +225,7 @@ mod tests {
     use super::*;
 
     fn pinv_solve(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVector<f64> {
-        Factor::new(a, b).solve(rtol)
+        Factor::new(a, b).solve(rtol).unwrap()
     }
 
     #[test]
@@ -263,7 +264,7 @@ mod tests {
             .cholesky()
             .unwrap()
             .solve(&(a.transpose() * &b));
-        assert!((fac.solve(1e-12) - &x_ref).amax() < 1e-10);
+        assert!((fac.solve(1e-12).unwrap() - &x_ref).amax() < 1e-10);
         // Aᵀb, ‖Ax‖² and the residual norm from the factor.
         assert!((fac.at_b() - a.transpose() * &b).amax() < 1e-12);
         assert!((fac.image_norm2(&x_ref) - (&a * &x_ref).norm_squared()).abs() < 1e-10);
@@ -280,7 +281,7 @@ mod tests {
             .cholesky()
             .unwrap()
             .solve(&(stacked.transpose() * &sb));
-        assert!((fac.solve_damped(&d, 1e-12) - damped_ref).amax() < 1e-10);
+        assert!((fac.solve_damped(&d, 1e-12).unwrap() - damped_ref).amax() < 1e-10);
     }
 
     #[test]

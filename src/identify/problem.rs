@@ -38,11 +38,12 @@ impl Model {
             Unknown::SphereX(k) => self.centers[k].x,
             Unknown::SphereY(k) => self.centers[k].y,
             Unknown::SphereZ(k) => self.centers[k].z,
-            Unknown::Radius => self.radii[0],
+            Unknown::Radius(k) => self.radii[k],
         }
     }
 
-    /// Set `u` to `v` (m). Setting [`Unknown::Radius`] sets every sphere's radius.
+    /// Set `u` to `v` (m). [`Unknown::Radius`] sets that sphere's radius only
+    /// ([`Problem::update_model`] sets every touched sphere's).
     pub fn set(&mut self, u: Unknown, v: f64) {
         match u {
             Unknown::Rod(i) => self.params.rod[i] = v,
@@ -51,7 +52,7 @@ impl Model {
             Unknown::SphereX(k) => self.centers[k].x = v,
             Unknown::SphereY(k) => self.centers[k].y = v,
             Unknown::SphereZ(k) => self.centers[k].z = v,
-            Unknown::Radius => self.radii.iter_mut().for_each(|r| *r = v),
+            Unknown::Radius(k) => self.radii[k] = v,
         }
     }
 }
@@ -79,6 +80,10 @@ pub struct Problem {
 
 impl Problem {
     /// The starting parameter vector (m).
+    ///
+    /// # Panics
+    /// If an unknown names a sphere the base model does not have ([`Problem::check_start`]
+    /// says so without panicking).
     #[must_use]
     pub fn initial(&self) -> DVector<f64> {
         DVector::from_iterator(
@@ -97,10 +102,64 @@ impl Problem {
 
     /// Set the unknowns of `model` to `theta` (m), leaving the other parameters as they are:
     /// on a model from [`Problem::model`], the same as a new one, without allocating.
+    /// A shared radius [`Unknown::Radius`] is set on every sphere the problem touches.
     pub fn update_model(&self, model: &mut Model, theta: &DVector<f64>) {
         for (u, v) in self.unknowns.iter().zip(theta.iter()) {
+            if let Unknown::Radius(_) = u {
+                for t in &self.touches {
+                    model.radii[t.sphere] = *v;
+                }
+            }
             model.set(*u, *v);
         }
+    }
+
+    /// Whether the problem is well formed for `model`: every touch and every unknown names a
+    /// sphere of the model, and an unknown shared radius `R` belongs to a touched sphere whose
+    /// radius every touched sphere has (one R for spheres of different sizes would fit the
+    /// wrong model). The error says which.
+    pub fn check_start(&self, model: &Model) -> Result<(), String> {
+        let n = model.centers.len().min(model.radii.len());
+        if let Some(t) = self.touches.iter().find(|t| t.sphere >= n) {
+            return Err(format!(
+                "a touch is on sphere {}, but the model has {n} sphere(s)",
+                t.sphere + 1
+            ));
+        }
+        for u in &self.unknowns {
+            let k = match *u {
+                Unknown::SphereX(k) | Unknown::SphereY(k) | Unknown::SphereZ(k) | Unknown::Radius(k) => k,
+                _ => continue,
+            };
+            if k >= n {
+                return Err(format!(
+                    "unknown `{u}` refers to sphere {}, but the model has {n} sphere(s)",
+                    k + 1
+                ));
+            }
+            if let Unknown::Radius(k) = *u {
+                if !self.touches.iter().any(|t| t.sphere == k) {
+                    return Err(format!(
+                        "unknown `R` is the radius of sphere {}, which no touch is on",
+                        k + 1
+                    ));
+                }
+                if let Some(t) = self
+                    .touches
+                    .iter()
+                    .find(|t| model.radii[t.sphere] != model.radii[k])
+                {
+                    return Err(format!(
+                        "unknown `R` is shared by the touched spheres, but sphere {} has R = {} mm and sphere {} R = {} mm",
+                        k + 1,
+                        model.radii[k] * 1e3,
+                        t.sphere + 1,
+                        model.radii[t.sphere] * 1e3
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Evaluating equations (eq. 6) `f_j = ‖x_j − c_k‖² − R_k²` (m²) for every touch.
@@ -207,7 +266,7 @@ impl Problem {
                 Unknown::SphereX(s) => (6, Some(s)),
                 Unknown::SphereY(s) => (7, Some(s)),
                 Unknown::SphereZ(s) => (8, Some(s)),
-                Unknown::Radius => (9, None),
+                Unknown::Radius(_) => (9, None),
             };
             let out = &mut jac.as_mut_slice()[col * m..(col + 1) * m];
             match sphere {

@@ -74,8 +74,15 @@ pub enum TerminationReason {
     NoDescent,
     /// The iteration limit was reached.
     MaxIterations,
-    /// The kinematic model could not be evaluated at the starting values.
+    /// The kinematic model could not be evaluated at the starting values (or gave non-finite
+    /// residuals there).
     ModelFailure {
+        /// What failed.
+        message: String,
+    },
+    /// A decomposition (the SVD of the step or of the statistics) did not converge: the
+    /// estimate is kept, but neither it nor its uncertainty can be trusted.
+    NumericalFailure {
         /// What failed.
         message: String,
     },
@@ -152,6 +159,10 @@ impl Identification {
     }
 }
 
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
 fn rms(f: &DVector<f64>) -> f64 {
     if f.is_empty() {
         0.0
@@ -183,9 +194,27 @@ pub fn solve(
     observer: &mut dyn IdentifyObserver,
 ) -> Identification {
     let unknowns = problem.unknowns.clone();
+    let (m, n) = (problem.touches.len(), unknowns.len());
+    if let Err(message) = problem.check_start(&problem.base) {
+        // Not even the starting values can be read: nothing to keep but the reason.
+        let result = Identification {
+            unknowns: unknowns.clone(),
+            initial: DVector::zeros(n),
+            estimate: DVector::zeros(n),
+            model: problem.base.clone(),
+            iterations: 0,
+            termination: TerminationReason::ModelFailure { message },
+            residual_rms: None,
+            history: Vec::new(),
+            statistics: None,
+            residuals: None,
+            jacobian: None,
+        };
+        observer.observe_final(&result);
+        return result;
+    }
     let initial = problem.initial();
     let mut theta = initial.clone();
-    let (m, n) = (problem.touches.len(), unknowns.len());
     let finish = |theta: DVector<f64>,
                   iterations,
                   termination,
@@ -193,12 +222,22 @@ pub fn solve(
                   lin: Option<(DVector<f64>, DMatrix<f64>, Option<Factor>)>,
                   observer: &mut dyn IdentifyObserver| {
         let model = problem.model(&theta);
+        let mut termination = termination;
         let (residuals, jacobian, statistics) = match lin {
             Some((f, j, factor)) => {
                 let factor = factor.unwrap_or_else(|| Factor::new(&j, &f));
                 let ssr = f.norm_squared();
-                let stats = Statistics::from_factor(&factor.r, m, ssr, &unknowns, settings.rank_tolerance);
-                (Some(f), Some(j), Some(stats))
+                let stats =
+                    match Statistics::from_factor(&factor.r, m, ssr, &unknowns, settings.rank_tolerance) {
+                        Ok(s) => Some(s),
+                        Err(e) => {
+                            termination = TerminationReason::NumericalFailure {
+                                message: format!("statistics at the estimate: {e}"),
+                            };
+                            None
+                        }
+                    };
+                (Some(f), Some(j), stats)
             }
             None => (None, None, None),
         };
@@ -232,6 +271,12 @@ pub fn solve(
         };
         return finish(theta, 0, reason, Vec::new(), None, observer);
     }
+    if !(all_finite(f.as_slice()) && all_finite(jac.as_slice())) {
+        let reason = TerminationReason::ModelFailure {
+            message: "the evaluating equations are not finite at the starting values (a starting value far outside the machine?)".into(),
+        };
+        return finish(theta, 0, reason, Vec::new(), None, observer);
+    }
     let mut trial = model.clone();
     let mut trial_f = DVector::zeros(m);
     let mut trial_jac = DMatrix::zeros(m, n);
@@ -258,7 +303,14 @@ pub fn solve(
             break TerminationReason::GradientTolerance;
         }
         let cost = f.norm_squared();
-        let gn = -fac.solve(settings.rank_tolerance);
+        let gn = match fac.solve(settings.rank_tolerance) {
+            Ok(step) => -step,
+            Err(e) => {
+                break TerminationReason::NumericalFailure {
+                    message: format!("Gauss-Newton step: {e}"),
+                };
+            }
+        };
         if iterations > 0 && small_step(&gn, &theta) {
             // The next step would be below the tolerance: the estimate is already at the
             // Gauss-Newton fixed point to within it (and J is current for the statistics).
@@ -271,6 +323,7 @@ pub fn solve(
         if problem
             .linearize_with(&trial, &mut trial_f, &mut trial_jac, &mut scratch)
             .is_ok()
+            && all_finite(trial_jac.as_slice())
         {
             let c = trial_f.norm_squared();
             if c.is_finite() && c < cost {
@@ -291,9 +344,16 @@ pub fn solve(
                 .map(|c| fac.r.column(c).norm_squared().max(f64::MIN_POSITIVE))
                 .collect();
             let mut lambda = 1e-3;
+            let mut failure = None;
             for _ in 0..settings.max_damping_raises {
                 let damping: Vec<f64> = d.iter().map(|dc| lambda * dc).collect();
-                let delta = -fac.solve_damped(&damping, settings.rank_tolerance);
+                let delta = match fac.solve_damped(&damping, settings.rank_tolerance) {
+                    Ok(step) => -step,
+                    Err(e) => {
+                        failure = Some(e);
+                        break;
+                    }
+                };
                 let t = &theta + &delta;
                 problem.update_model(&mut trial, &t);
                 if problem.residuals_with(&trial, &mut trial_f, &mut scratch).is_ok() {
@@ -305,10 +365,16 @@ pub fn solve(
                 }
                 lambda *= 10.0;
             }
+            if let Some(e) = failure {
+                break TerminationReason::NumericalFailure {
+                    message: format!("damped step: {e}"),
+                };
+            }
             if accepted.is_some()
-                && problem
+                && (problem
                     .linearize_with(&trial, &mut trial_f, &mut trial_jac, &mut scratch)
                     .is_err()
+                    || !all_finite(trial_jac.as_slice()))
             {
                 break TerminationReason::NoDescent;
             }

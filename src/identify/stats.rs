@@ -3,6 +3,7 @@ use serde::{Deserialize, Serialize};
 
 use super::lsq::{Factor, back_substitute};
 use super::{Model, Problem, Unknown};
+use crate::linalg::{self, NotConverged};
 
 /// What the data can tell about the unknowns, at the estimate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -64,29 +65,33 @@ fn correlation(cov: &DMatrix<f64>) -> Vec<Vec<f64>> {
 
 impl Statistics {
     /// Statistics of the linearised problem with Jacobian `jac` (m) and residuals `f` (m²).
-    #[must_use]
-    pub fn new(jac: &DMatrix<f64>, f: &DVector<f64>, unknowns: &[Unknown], rank_tolerance: f64) -> Self {
+    ///
+    /// An error when the SVD cannot be taken or does not converge (non-finite entries).
+    pub fn new(
+        jac: &DMatrix<f64>,
+        f: &DVector<f64>,
+        unknowns: &[Unknown],
+        rank_tolerance: f64,
+    ) -> Result<Self, String> {
         let factor = Factor::new(jac, &DVector::zeros(jac.nrows()));
         Self::from_factor(&factor.r, jac.nrows(), f.norm_squared(), unknowns, rank_tolerance)
+            .map_err(|e| e.to_string())
     }
 
     /// The same from the n×n triangular factor R of `J = QR` (J m×n, padded with zero rows
     /// when m < n): R has J's singular values and right singular vectors, and `RᵀR = JᵀJ`.
     /// `ssr` is the sum of squared residuals (m⁴).
-    #[must_use]
     pub(crate) fn from_factor(
         r: &DMatrix<f64>,
         m: usize,
         ssr: f64,
         unknowns: &[Unknown],
         rank_tolerance: f64,
-    ) -> Self {
+    ) -> Result<Self, NotConverged> {
         let n = r.ncols();
-        // Sorted, largest first (nalgebra's `svd` guarantees the order). The right singular
+        // Sorted, largest first (the capped SVD keeps nalgebra's order). The right singular
         // vectors are only needed to name null directions.
-        let s: Vec<f64> = r
-            .clone()
-            .svd(false, false)
+        let s: Vec<f64> = linalg::svd(r.clone(), false, false, "the triangular factor R")?
             .singular_values
             .iter()
             .copied()
@@ -98,8 +103,10 @@ impl Statistics {
         // Null directions: the right singular vectors of the tiny singular values.
         let mut null_space = Vec::new();
         if !identifiable {
-            let svd = r.clone().svd(false, true);
-            let vt = svd.v_t.expect("v requested");
+            let svd = linalg::svd(r.clone(), false, true, "the triangular factor R")?;
+            let Some(vt) = svd.v_t else {
+                unreachable!("v was requested")
+            };
             for (c, &sv) in svd.singular_values.iter().enumerate() {
                 if !small(sv) {
                     continue;
@@ -126,7 +133,7 @@ impl Statistics {
         } else {
             (None, None)
         };
-        Self {
+        Ok(Self {
             condition_number: identifiable.then(|| smax / s[n - 1]),
             singular_values: s,
             rank,
@@ -136,7 +143,7 @@ impl Statistics {
             sigma_hat,
             std_uncertainty,
             correlation,
-        }
+        })
     }
 
     /// Human-readable null combinations, e.g. `lp − sphere1.z`.
@@ -179,7 +186,8 @@ pub struct NoiseModelCovariance {
 }
 
 /// Predicted uncertainty of the unknowns for i.i.d. Gaussian encoder noise σ_q (m) on every
-/// carriage reading; `None` when J is rank-deficient or the model cannot be evaluated.
+/// carriage reading; `None` when J is rank-deficient, the model cannot be evaluated or a
+/// decomposition does not converge.
 #[must_use]
 pub fn predicted_covariance(
     problem: &Problem,
@@ -187,6 +195,7 @@ pub fn predicted_covariance(
     sigma_q: f64,
     rank_tolerance: f64,
 ) -> Option<NoiseModelCovariance> {
+    problem.check_start(model).ok()?;
     let (_, jac) = problem.linearize(model).ok()?;
     let grads = problem.noise_gradients(model).ok()?;
     let var: Vec<f64> = grads
@@ -194,7 +203,7 @@ pub fn predicted_covariance(
         .map(|g| sigma_q * sigma_q * g.norm_squared())
         .collect();
     let n = jac.ncols();
-    let svd = jac.clone().svd(true, true);
+    let svd = linalg::svd(jac.clone(), true, true, "the Jacobian").ok()?;
     let smax = svd.singular_values.max();
     if svd.singular_values.len() < n || svd.singular_values.iter().any(|&s| s <= rank_tolerance * smax) {
         return None;
@@ -218,7 +227,7 @@ pub fn predicted_covariance(
     for (r, &v) in var.iter().enumerate() {
         jw.row_mut(r).scale_mut(1.0 / v.sqrt().max(f64::MIN_POSITIVE));
     }
-    let svdw = jw.svd(false, true);
+    let svdw = linalg::svd(jw, false, true, "the weighted Jacobian").ok()?;
     let crlb = inv_normal(svdw.v_t.as_ref()?, &svdw.singular_values);
     Some(NoiseModelCovariance {
         std_least_squares: (0..n).map(|i| cov_ls[(i, i)].sqrt()).collect(),
@@ -235,7 +244,7 @@ mod tests {
         let a = DMatrix::from_row_slice(3, 3, &[1.0, 2.0, -2.0, 0.0, 1.0, -1.0, 3.0, 0.5, -0.5]);
         let f = DVector::from_vec(vec![0.1, -0.2, 0.05]);
         let u = [Unknown::Rod(0), Unknown::Probe, Unknown::SphereZ(0)];
-        let s = Statistics::new(&a, &f, &u, 1e-9);
+        let s = Statistics::new(&a, &f, &u, 1e-9).unwrap();
         assert!(!s.identifiable);
         assert_eq!(s.rank, 2);
         assert_eq!(s.null_space_text(), vec!["lp + sphere1.z".to_string()]);

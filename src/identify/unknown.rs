@@ -19,8 +19,11 @@ pub enum Unknown {
     SphereY(usize),
     /// z of sphere `k`'s centre (m).
     SphereZ(usize),
-    /// Effective radius `R` = sphere radius + probe-ball radius (m), shared by all spheres.
-    Radius,
+    /// Effective radius `R` = sphere radius + probe-ball radius (m) of sphere `k`, shared by
+    /// every sphere the problem touches (they must all have the same radius: [`crate::identify::solve`]
+    /// checks it). Named `R`; parsed as `Radius(0)`, which a scenario resolves to its case's
+    /// first sphere.
+    Radius(usize),
 }
 
 /// A name that is not an unknown.
@@ -42,7 +45,7 @@ impl FromStr for Unknown {
             "dq1" => Self::Dq(1),
             "dq2" => Self::Dq(2),
             "lp" => Self::Probe,
-            "R" => Self::Radius,
+            "R" => Self::Radius(0),
             _ => {
                 let rest = s.strip_prefix("sphere").ok_or_else(err)?;
                 let (k, axis) = rest.split_once('.').ok_or_else(err)?;
@@ -70,7 +73,7 @@ impl fmt::Display for Unknown {
             Self::SphereX(k) => write!(f, "sphere{}.x", k + 1),
             Self::SphereY(k) => write!(f, "sphere{}.y", k + 1),
             Self::SphereZ(k) => write!(f, "sphere{}.z", k + 1),
-            Self::Radius => write!(f, "R"),
+            Self::Radius(_) => write!(f, "R"),
         }
     }
 }
@@ -99,7 +102,7 @@ mod tests {
             Unknown::SphereX(0),
             Unknown::SphereY(3),
             Unknown::SphereZ(11),
-            Unknown::Radius,
+            Unknown::Radius(0),
         ] {
             assert_eq!(u.to_string().parse::<Unknown>().unwrap(), u);
         }

@@ -90,7 +90,13 @@ pub fn singularity_measures(params: &Params, qm: &[f64; 3]) -> Result<Singularit
         min_elevation = min_elevation.min(ni.z);
         min_rail = min_rail.min((ni.x * AXES[i][0] + ni.y * AXES[i][1]).abs());
     }
-    let mut s = n.singular_values();
+    // The capped SVD (a 3×3 with finite unit rows converges in a few sweeps).
+    let dynamic = nalgebra::DMatrix::from_iterator(3, 3, n.iter().copied());
+    let mut s = crate::linalg::svd(dynamic, false, false, "the rod-direction matrix")
+        .map_err(|e| KinematicsError::NotConverged {
+            message: e.to_string(),
+        })?
+        .singular_values;
     s.as_mut_slice().sort_by(|a, b| b.total_cmp(a));
     Ok(SingularityMeasures {
         sigma: [s[0], s[1], s[2]],

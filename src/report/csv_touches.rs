@@ -51,6 +51,22 @@ pub fn write_touches(out: impl Write, rows: &[TouchRow<'_>]) -> csv::Result<()> 
     Ok(())
 }
 
+/// Read touches from a CSV file ([`read_touches`]); a file that cannot be read or is not
+/// UTF-8 is an error naming it (and the line of the first invalid byte).
+pub fn load_touches(
+    path: &std::path::Path,
+    case: Option<&str>,
+    spheres: usize,
+) -> Result<Vec<Touch>, TouchCsvError> {
+    let file = path.display().to_string();
+    let text = crate::text::read_utf8(path).map_err(|e| TouchCsvError {
+        file: file.clone(),
+        line: e.line(),
+        message: e.message(),
+    })?;
+    read_touches(&text, &file, case, spheres)
+}
+
 /// Read touches from CSV text. With a `case` column, only rows of `case` are kept (all rows
 /// when `case` is `None` and the file holds one case). `spheres` is the number of artifacts.
 pub fn read_touches(

@@ -30,16 +30,21 @@ pub struct ResultsJson {
 /// Verification figures.
 #[derive(Debug, Clone, Serialize)]
 pub struct VerificationJson {
+    /// Points requested.
+    pub requested: usize,
     /// Points evaluated.
     pub points: usize,
     /// Points the true machine cannot reach.
     pub unreachable: usize,
     /// Points where the identified model has no forward solution.
     pub model_failures: usize,
-    /// Largest tip error (µm).
-    pub max_error_um: f64,
-    /// RMS tip error (µm).
-    pub rms_error_um: f64,
+    /// Every reachable point evaluated (no model failure, at least one point): only then are
+    /// the errors below given.
+    pub complete: bool,
+    /// Largest tip error (µm); null unless complete.
+    pub max_error_um: Option<f64>,
+    /// RMS tip error (µm); null unless complete.
+    pub rms_error_um: Option<f64>,
 }
 
 /// One case.
@@ -187,11 +192,13 @@ pub fn case_json(input: &CaseInput<'_>) -> CaseJson {
             .unwrap_or_default(),
         correlation: stats.and_then(|s| s.correlation.clone()).unwrap_or_default(),
         verification: verification.map(|v| VerificationJson {
+            requested: v.requested,
             points: v.points,
             unreachable: v.unreachable,
             model_failures: v.model_failures,
-            max_error_um: v.max_error * 1e6,
-            rms_error_um: v.rms_error * 1e6,
+            complete: v.complete(),
+            max_error_um: v.max_error.filter(|_| v.complete()).map(|x| x * 1e6),
+            rms_error_um: v.rms_error.filter(|_| v.complete()).map(|x| x * 1e6),
         }),
         statistics: summary.map(|s| {
             let params: Map<String, Value> = s
@@ -202,9 +209,9 @@ pub fn case_json(input: &CaseInput<'_>) -> CaseJson {
                         p.name.clone(),
                         serde_json::json!({
                             "true_mm": p.truth * 1e3,
-                            "mean_mm": p.mean * 1e3,
-                            "std_mm": p.std * 1e3,
-                            "mean_reported_std_mm": p.mean_reported_std * 1e3,
+                            "mean_mm": p.mean.map(|v| v * 1e3),
+                            "std_mm": p.std.map(|v| v * 1e3),
+                            "mean_reported_std_mm": p.mean_reported_std.map(|v| v * 1e3),
                         }),
                     )
                 })
@@ -212,10 +219,11 @@ pub fn case_json(input: &CaseInput<'_>) -> CaseJson {
             serde_json::json!({
                 "repeats": s.repeats,
                 "converged": s.converged,
+                "verified": s.verified,
                 "params": params,
-                "verification_max_error_um_median": s.verification_max_median * 1e6,
-                "verification_max_error_um_max": s.verification_max_max * 1e6,
-                "verification_rms_error_um_mean": s.verification_rms_mean * 1e6,
+                "verification_max_error_um_median": s.verification_max_median.map(|v| v * 1e6),
+                "verification_max_error_um_max": s.verification_max_max.map(|v| v * 1e6),
+                "verification_rms_error_um_mean": s.verification_rms_mean.map(|v| v * 1e6),
             })
         }),
     }

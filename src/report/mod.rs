@@ -5,6 +5,6 @@ mod csv_touches;
 mod json;
 mod table;
 
-pub use csv_touches::{TouchRow, read_touches, write_touches};
+pub use csv_touches::{TouchRow, load_touches, read_touches, write_touches};
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
 pub use table::{identify_table, run_table};

@@ -5,13 +5,14 @@ use std::fmt::Write as _;
 
 use crate::identify::{Identification, Model, Unknown};
 use crate::scenario::{CaseOutcome, RunResult, Scenario};
+use crate::simulate::Verification;
 
 fn order_key(u: &Unknown) -> (u8, usize, u8) {
     match *u {
         Unknown::Rod(i) => (0, i, 0),
         Unknown::Dq(i) => (1, i, 0),
         Unknown::Probe => (2, 0, 0),
-        Unknown::Radius => (3, 0, 0),
+        Unknown::Radius(k) => (3, k, 0),
         Unknown::SphereX(k) => (4, k, 0),
         Unknown::SphereY(k) => (4, k, 1),
         Unknown::SphereZ(k) => (4, k, 2),
@@ -87,7 +88,7 @@ fn body(
     ids: &[&Identification],
     reference: (&str, &Model),
     truth_known: bool,
-    verification: &[Option<(f64, f64)>],
+    verification: &[Option<&Verification>],
 ) {
     let unknowns = all_unknowns(ids.iter().copied());
     let mut t = Table { rows: Vec::new() };
@@ -150,26 +151,48 @@ fn body(
         opt(id.residual_rms, |r| format!("{:.3e}", r * 1e6))
     }));
     if truth_known {
-        let mut r = vec!["verification max error [µm]".to_string(), String::new()];
+        // A figure only over a complete verification: with model failures the maximum over the
+        // other points would understate the error (the notes give the counts).
+        fn complete<'v>(v: &Option<&'v Verification>) -> Option<&'v Verification> {
+            v.filter(|v| v.complete())
+        }
+        let mut r = vec!["verification points evaluated".to_string(), String::new()];
         r.extend(
             verification
                 .iter()
-                .map(|v| opt(v.map(|x| x.0), |x| format!("{:.3}", x * 1e6))),
+                .map(|v| v.map_or(DASH.into(), |v| format!("{}/{}", v.points, v.requested))),
         );
         t.rows.push(r);
+        let mut r = vec!["verification max error [µm]".to_string(), String::new()];
+        r.extend(verification.iter().map(|v| {
+            opt(complete(v).and_then(|v| v.max_error), |x| {
+                format!("{:.3}", x * 1e6)
+            })
+        }));
+        t.rows.push(r);
         let mut r = vec!["verification RMS error [µm]".to_string(), String::new()];
-        r.extend(
-            verification
-                .iter()
-                .map(|v| opt(v.map(|x| x.1), |x| format!("{:.3}", x * 1e6))),
-        );
+        r.extend(verification.iter().map(|v| {
+            opt(complete(v).and_then(|v| v.rms_error), |x| {
+                format!("{:.3}", x * 1e6)
+            })
+        }));
         t.rows.push(r);
     }
     t.render(out);
-    for (name, id) in names.iter().zip(ids) {
+    for (i, (name, id)) in names.iter().zip(ids).enumerate() {
         let mut notes = Vec::new();
         if !id.converged() {
-            notes.push(format!("NOT CONVERGED: {:?}", id.termination));
+            notes.push(format!(
+                "NOT CONVERGED: {:?}; the values in its column are where the solver stopped",
+                id.termination
+            ));
+        }
+        if let Some(v) = verification.get(i).copied().flatten() {
+            notes.extend(verification_notes(v));
+        } else if truth_known && id.converged() {
+            notes.push("not verified".into());
+        } else if truth_known {
+            notes.push("not verified: the fit did not converge".into());
         }
         if let Some(s) = &id.statistics {
             for combo in s.null_space_text() {
@@ -198,6 +221,34 @@ fn body(
     }
 }
 
+/// What a verification could not do, in words (nothing when it was complete).
+fn verification_notes(v: &Verification) -> Vec<String> {
+    let mut notes = Vec::new();
+    if v.unreachable > 0 {
+        notes.push(format!(
+            "verification: {} of {} points are out of the true machine's reach and were not evaluated",
+            v.unreachable, v.requested
+        ));
+    }
+    if v.model_failures > 0 {
+        let over = v.max_error.map_or(String::new(), |m| {
+            format!(
+                " (the maximum over the {} others is {:.3} µm: a lower bound)",
+                v.points,
+                m * 1e6
+            )
+        });
+        notes.push(format!(
+            "VERIFICATION INCOMPLETE: at {} of {} reachable points the identified model has no forward solution, so no maximum or RMS error is given{over}",
+            v.model_failures,
+            v.model_failures + v.points
+        ));
+    } else if v.points == 0 {
+        notes.push("VERIFICATION EMPTY: no point was evaluated, so no maximum or RMS error is given".into());
+    }
+    notes
+}
+
 /// The table of an analytic run, with Monte-Carlo statistics when repeats > 1.
 #[must_use]
 pub fn run_table(result: &RunResult) -> String {
@@ -224,11 +275,7 @@ pub fn run_table(result: &RunResult) -> String {
     );
     let names: Vec<String> = result.cases.iter().map(|c| c.case.name.clone()).collect();
     let ids: Vec<&Identification> = result.cases.iter().map(|c| &c.identification).collect();
-    let ver: Vec<Option<(f64, f64)>> = result
-        .cases
-        .iter()
-        .map(|c| c.verification.as_ref().map(|v| (v.max_error, v.rms_error)))
-        .collect();
+    let ver: Vec<Option<&Verification>> = result.cases.iter().map(|c| c.verification.as_ref()).collect();
     body(
         &mut out,
         &names,
@@ -261,25 +308,33 @@ pub fn run_table(result: &RunResult) -> String {
             "\nMonte-Carlo over {} repeats (converged repeats only):",
             s.repeats
         );
+        let um = |v: Option<f64>| opt(v, |x| format!("{:.3} µm", x * 1e6));
         for (c, sm) in result.cases.iter().zip(sums) {
+            let verification = if sm.verified == 0 {
+                "no repeat has a complete verification".to_string()
+            } else {
+                format!(
+                    "verification (over {} repeat(s)) max error median {}, worst {}; RMS mean {}",
+                    sm.verified,
+                    um(sm.verification_max_median),
+                    um(sm.verification_max_max),
+                    um(sm.verification_rms_mean)
+                )
+            };
             let _ = writeln!(
                 out,
-                "[{}] converged {}/{}; verification max error median {:.3} µm, worst {:.3} µm; RMS mean {:.3} µm",
-                c.case.name,
-                sm.converged,
-                sm.repeats,
-                sm.verification_max_median * 1e6,
-                sm.verification_max_max * 1e6,
-                sm.verification_rms_mean * 1e6
+                "[{}] converged {}/{}; {verification}",
+                c.case.name, sm.converged, sm.repeats
             );
             for p in &sm.params {
+                let cell = |v: Option<f64>| opt(v, |x| format!("{:.3}", x * 1e6));
                 let _ = writeln!(
                     out,
-                    "    {:<11} mean − set {:>10.3} µm   spread {:>9.3} µm   mean reported σ {:>9.3} µm",
+                    "    {:<11} mean − set {:>10} µm   spread {:>9} µm   mean reported σ {:>9} µm",
                     p.name,
-                    (p.mean - p.truth) * 1e6,
-                    p.std * 1e6,
-                    p.mean_reported_std * 1e6
+                    cell(p.mean.map(|m| m - p.truth)),
+                    cell(p.std),
+                    cell(p.mean_reported_std)
                 );
             }
         }

@@ -6,6 +6,7 @@
 
 mod error;
 mod file;
+pub mod limits;
 mod resolve;
 mod runner;
 mod spans;
@@ -13,6 +14,7 @@ mod spans;
 pub use error::ScenarioError;
 pub use file::ScenarioFile;
 pub use resolve::{
-    Artifact, Case, Scenario, TwinOverride, TwinSettings, load_scenario, parse_params_file, parse_scenario,
+    Artifact, Case, Scenario, TwinOverride, TwinSettings, load_params_file, load_scenario, parse_params_file,
+    parse_scenario,
 };
 pub use runner::{CaseOutcome, CaseSummary, ParamSummary, RunObserver, RunResult, identify_case, run};

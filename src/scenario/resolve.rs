@@ -7,11 +7,16 @@ use nalgebra::Vector3;
 
 use super::ScenarioError;
 use super::file::{LayoutName, ParamsFile, ScenarioFile};
-use super::spans::{Seg, line_of, line_of_offset};
+use super::limits::{
+    MAX_ARTIFACTS, MAX_CASES, MAX_FORCE_N, MAX_LENGTH_MM, MAX_NAME_CHARS, MAX_POINTS_PER_CASE,
+    MAX_Q_SIGMA_UM, MAX_REPEATS, MAX_TOUCHES_PER_RUN, MAX_VERIFICATION_EVALUATIONS, MAX_VERIFICATION_POINTS,
+};
+use super::spans::{Seg, line_of, line_of_offset, path_at};
 use crate::identify::{Model, Unknown};
 use crate::kinematics::{Params, SingularityLimits, Stroke, inverse, singularity_measures};
 use crate::plan::{Layout, PlannedPoint, plan, split_evenly};
-use crate::simulate::VerificationVolume;
+use crate::simulate::{VerificationVolume, rng_for, sample_volume};
+use crate::text::ReadError;
 use crate::urdf::{Clearance, Mechanism, Override};
 
 const MM: f64 = 1e-3;
@@ -179,18 +184,30 @@ fn syntax(file: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
     ScenarioError::Syntax {
         file: file.to_string(),
         line: e.span().map_or(0, |s| line_of_offset(text, s.start)),
+        key: e.span().and_then(|s| path_at(text, s.start)),
         message: e.message().trim().to_string(),
     }
 }
 
+/// Read a text file: its contents, or why not (I/O error, or not UTF-8, with the line).
+fn read_text(path: &Path) -> Result<String, ScenarioError> {
+    let file = path.display().to_string();
+    crate::text::read_utf8(path).map_err(|e| match e {
+        ReadError::Io(message) => ScenarioError::Io { file, message },
+        ReadError::NotUtf8 { line, offset } => ScenarioError::NotUtf8 { file, line, offset },
+    })
+}
+
 /// Read and validate a scenario file.
 pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
-        file: file.clone(),
-        message: e.to_string(),
-    })?;
-    parse_scenario(&text, &file)
+    let text = read_text(path)?;
+    parse_scenario(&text, &path.display().to_string())
+}
+
+/// Read and validate a parameter file ([`parse_params_file`]).
+pub fn load_params_file(path: &Path) -> Result<Params, ScenarioError> {
+    let text = read_text(path)?;
+    parse_params_file(&text, &path.display().to_string())
 }
 
 /// Parse a parameter file (`rod_length_mm`, `carriage_offset_error_mm`, `probe_length_mm`).
@@ -201,13 +218,26 @@ pub fn parse_params_file(text: &str, file: &str) -> Result<Params, ScenarioError
 }
 
 fn nonneg_um(v: &Validator<'_>, table: &str, name: &str, x: f64) -> Result<f64, ScenarioError> {
-    if x.is_finite() && x >= 0.0 {
+    if x.is_finite() && (0.0..=MAX_LENGTH_MM * 1e3).contains(&x) {
         Ok(x * 1e-6)
     } else {
         Err(v.err(
             &[Seg::Key("twin"), Seg::Key(table), Seg::Key(name)],
-            format!("expected a non-negative number of µm, found {x}"),
+            format!(
+                "expected a number of µm in [0, {}], found {}",
+                MAX_LENGTH_MM * 1e3,
+                shown(x)
+            ),
         ))
+    }
+}
+
+/// A number as written in a message: plain, or in exponent form when huge or tiny.
+fn shown(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-6..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
@@ -242,19 +272,78 @@ impl Validator<'_> {
         }
     }
 
-    fn positive(&self, path: &[Seg<'_>], v: f64) -> Result<f64, ScenarioError> {
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
+    /// A positive length in mm, at most [`MAX_LENGTH_MM`]; returned in m.
+    fn positive_mm(&self, path: &[Seg<'_>], v: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() && v > 0.0 && v <= MAX_LENGTH_MM {
+            Ok(v * MM)
         } else {
-            Err(self.err(path, format!("expected a positive finite number, found {v}")))
+            Err(self.err(
+                path,
+                format!(
+                    "expected a positive length in mm, at most {MAX_LENGTH_MM}, found {}",
+                    shown(v)
+                ),
+            ))
         }
     }
 
-    fn finite(&self, path: &[Seg<'_>], v: f64) -> Result<f64, ScenarioError> {
-        if v.is_finite() {
+    /// A non-negative length in mm, at most [`MAX_LENGTH_MM`]; returned in m.
+    fn non_negative_mm(&self, path: &[Seg<'_>], v: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() && (0.0..=MAX_LENGTH_MM).contains(&v) {
+            Ok(v * MM)
+        } else {
+            Err(self.err(
+                path,
+                format!(
+                    "expected a length in mm in [0, {MAX_LENGTH_MM}], found {}",
+                    shown(v)
+                ),
+            ))
+        }
+    }
+
+    /// A coordinate or signed length in mm, |v| ≤ [`MAX_LENGTH_MM`]; returned in m.
+    fn coordinate_mm(&self, path: &[Seg<'_>], v: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() && v.abs() <= MAX_LENGTH_MM {
+            Ok(v * MM)
+        } else {
+            Err(self.err(
+                path,
+                format!(
+                    "expected a value in mm within ±{MAX_LENGTH_MM}, found {}",
+                    shown(v)
+                ),
+            ))
+        }
+    }
+
+    /// A count in `1..=max`.
+    fn count(&self, path: &[Seg<'_>], v: usize, max: usize, what: &str) -> Result<usize, ScenarioError> {
+        if (1..=max).contains(&v) {
             Ok(v)
         } else {
-            Err(self.err(path, format!("expected a finite number, found {v}")))
+            Err(self.err(path, format!("expected 1 … {max} {what}, found {v}")))
+        }
+    }
+
+    /// A name that is also a folder name: letters, digits, `_`, `-`, `.`, not starting with
+    /// `.` (no path separator, no `..`, no absolute path), at most [`MAX_NAME_CHARS`].
+    fn identifier(&self, path: &[Seg<'_>], name: &str, used_for: &str) -> Result<(), ScenarioError> {
+        let ok = !name.is_empty()
+            && name.chars().count() <= MAX_NAME_CHARS
+            && !name.starts_with('.')
+            && name
+                .chars()
+                .all(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | '.'));
+        if ok {
+            Ok(())
+        } else {
+            Err(self.err(
+                path,
+                format!(
+                    "expected an identifier of 1 … {MAX_NAME_CHARS} letters, digits, `_`, `-` or `.`, not starting with `.` ({used_for}), found {name:?}"
+                ),
+            ))
         }
     }
 
@@ -263,12 +352,12 @@ impl Validator<'_> {
         let mut dq = [0.0; 3];
         for i in 0..3 {
             let path = [base, &[Seg::Key("rod_length_mm"), Seg::Index(i)]].concat();
-            rod[i] = self.positive(&path, p.rod_length_mm[i])? * MM;
+            rod[i] = self.positive_mm(&path, p.rod_length_mm[i])?;
             let path = [base, &[Seg::Key("carriage_offset_error_mm"), Seg::Index(i)]].concat();
-            dq[i] = self.finite(&path, p.carriage_offset_error_mm[i])? * MM;
+            dq[i] = self.coordinate_mm(&path, p.carriage_offset_error_mm[i])?;
         }
         let path = [base, &[Seg::Key("probe_length_mm")]].concat();
-        let probe = self.positive(&path, p.probe_length_mm)? * MM;
+        let probe = self.positive_mm(&path, p.probe_length_mm)?;
         Ok(Params { rod, dq, probe })
     }
 }
@@ -278,47 +367,48 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
     let raw: ScenarioFile = toml::from_str(text).map_err(|e| syntax(file, text, &e))?;
     let v = Validator { file, text };
     let k = Seg::Key;
-    if raw.name.trim().is_empty() {
-        return Err(v.err(&[k("name")], "expected a non-empty name"));
-    }
-    if raw.repeats == 0 {
-        return Err(v.err(&[k("repeats")], "expected at least 1 repeat"));
-    }
+    v.identifier(&[k("name")], &raw.name, "it names the output folder out/<name>")?;
+    let repeats = v.count(&[k("repeats")], raw.repeats, MAX_REPEATS, "repeats")?;
     let nominal = v.params(&raw.machine.nominal, &[k("machine"), k("nominal")])?;
     let truth = v.params(&raw.machine.truth, &[k("machine"), k("true")])?;
+    let stroke_path = [k("machine"), k("stroke_mm")];
     let [smin, smax] = raw.machine.stroke_mm;
-    if !(smin.is_finite() && smax.is_finite() && smin < smax) {
+    let stroke = Stroke {
+        min: v.coordinate_mm(&[k("machine"), k("stroke_mm"), Seg::Index(0)], smin)?,
+        max: v.coordinate_mm(&[k("machine"), k("stroke_mm"), Seg::Index(1)], smax)?,
+    };
+    if stroke.min >= stroke.max {
         return Err(v.err(
-            &[k("machine"), k("stroke_mm")],
+            &stroke_path,
             format!("expected [min, max] with min < max, found [{smin}, {smax}]"),
         ));
     }
-    let stroke = Stroke {
-        min: smin * MM,
-        max: smax * MM,
-    };
-    let ball_d = raw.probe.ball_diameter_mm;
-    if !(ball_d.is_finite() && ball_d >= 0.0) {
-        return Err(v.err(
-            &[k("probe"), k("ball_diameter_mm")],
-            format!("expected a non-negative diameter, found {ball_d}"),
-        ));
-    }
-    let ball_radius = ball_d / 2.0 * MM;
+    let ball_radius =
+        v.non_negative_mm(&[k("probe"), k("ball_diameter_mm")], raw.probe.ball_diameter_mm)? / 2.0;
     if raw.artifacts.is_empty() {
         return Err(v.err(&[k("artifact")], "expected at least one [[artifact]]"));
+    }
+    if raw.artifacts.len() > MAX_ARTIFACTS {
+        return Err(v.err(
+            &[k("artifact"), Seg::Index(MAX_ARTIFACTS)],
+            format!(
+                "expected at most {MAX_ARTIFACTS} artifacts, found {}",
+                raw.artifacts.len()
+            ),
+        ));
     }
     let mut artifacts = Vec::new();
     for (i, a) in raw.artifacts.iter().enumerate() {
         let at = |key| [k("artifact"), Seg::Index(i), k(key)];
-        let radius = v.positive(&at("diameter_mm"), a.diameter_mm)? / 2.0 * MM;
+        let radius = v.positive_mm(&at("diameter_mm"), a.diameter_mm)? / 2.0;
         let mut center = Vector3::zeros();
         let mut nominal_center = Vector3::zeros();
         for c in 0..3 {
-            center[c] = v.finite(&[&at("center_mm")[..], &[Seg::Index(c)]].concat(), a.center_mm[c])? * MM;
+            center[c] =
+                v.coordinate_mm(&[&at("center_mm")[..], &[Seg::Index(c)]].concat(), a.center_mm[c])?;
             let nc = a.nominal_center_mm.map_or(a.center_mm[c], |n| n[c]);
             nominal_center[c] =
-                v.finite(&[&at("nominal_center_mm")[..], &[Seg::Index(c)]].concat(), nc)? * MM;
+                v.coordinate_mm(&[&at("nominal_center_mm")[..], &[Seg::Index(c)]].concat(), nc)?;
         }
         artifacts.push(Artifact {
             center,
@@ -355,17 +445,26 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
         ));
     }
     let sigma_um = raw.noise.q_sigma_um;
-    if !(sigma_um.is_finite() && sigma_um >= 0.0) {
+    if !(sigma_um.is_finite() && (0.0..=MAX_Q_SIGMA_UM).contains(&sigma_um)) {
         return Err(v.err(
             &[k("noise"), k("q_sigma_um")],
-            format!("expected a non-negative standard deviation, found {sigma_um}"),
+            format!(
+                "expected a standard deviation in µm in [0, {MAX_Q_SIGMA_UM}], found {}",
+                shown(sigma_um)
+            ),
         ));
     }
     let vf = raw.verification;
+    let verification_points = v.count(
+        &[k("verification"), k("points")],
+        vf.points,
+        MAX_VERIFICATION_POINTS,
+        "points",
+    )?;
     let volume = VerificationVolume {
-        radius: v.positive(&[k("verification"), k("radius_mm")], vf.radius_mm)? * MM,
-        z_min: v.finite(&[k("verification"), k("z_min_mm")], vf.z_min_mm)? * MM,
-        z_max: v.finite(&[k("verification"), k("z_max_mm")], vf.z_max_mm)? * MM,
+        radius: v.positive_mm(&[k("verification"), k("radius_mm")], vf.radius_mm)?,
+        z_min: v.coordinate_mm(&[k("verification"), k("z_min_mm")], vf.z_min_mm)?,
+        z_max: v.coordinate_mm(&[k("verification"), k("z_max_mm")], vf.z_max_mm)?,
     };
     if volume.z_min >= volume.z_max {
         return Err(v.err(
@@ -376,10 +475,28 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
     if raw.cases.is_empty() {
         return Err(v.err(&[k("case")], "expected at least one [[case]]"));
     }
+    if raw.cases.len() > MAX_CASES {
+        return Err(v.err(
+            &[k("case"), Seg::Index(MAX_CASES)],
+            format!("expected at most {MAX_CASES} cases, found {}", raw.cases.len()),
+        ));
+    }
     let mut names = BTreeSet::new();
     let mut cases = Vec::new();
     for (ci, c) in raw.cases.iter().enumerate() {
         let at = |key| [k("case"), Seg::Index(ci), k(key)];
+        if c.name.trim().is_empty()
+            || c.name.chars().count() > MAX_NAME_CHARS
+            || c.name.chars().any(char::is_control)
+        {
+            return Err(v.err(
+                &at("name"),
+                format!(
+                    "expected a case name of 1 … {MAX_NAME_CHARS} printable characters, found {:?}",
+                    c.name
+                ),
+            ));
+        }
         if !names.insert(c.name.clone()) {
             return Err(v.err(&at("name"), format!("duplicate case name `{}`", c.name)));
         }
@@ -410,9 +527,13 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
         let mut unknowns = Vec::new();
         for (j, name) in c.unknowns.iter().enumerate() {
             let p = [&at("unknowns")[..], &[Seg::Index(j)]].concat();
-            let u: Unknown = name
+            let mut u: Unknown = name
                 .parse()
                 .map_err(|e: crate::identify::ParseUnknownError| v.err(&p, e.to_string()))?;
+            if let Unknown::Radius(_) = u {
+                // One R shared by the case's spheres: it is the radius of each of them.
+                u = Unknown::Radius(spheres[0]);
+            }
             if unknowns.contains(&u) {
                 return Err(v.err(&p, format!("`{name}` listed twice")));
             }
@@ -427,12 +548,18 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
                     ),
                 ));
             }
-            if u == Unknown::Radius {
-                let r0 = artifacts[spheres[0]].radius;
-                if spheres.iter().any(|&s| artifacts[s].radius != r0) {
+            if let Unknown::Radius(first) = u {
+                let r0 = artifacts[first].radius;
+                if let Some(&other) = spheres.iter().find(|&&s| artifacts[s].radius != r0) {
                     return Err(v.err(
                         &p,
-                        "unknown `R` needs every sphere of the case to have the same diameter",
+                        format!(
+                            "unknown `R` is one radius shared by the case's spheres, but sphere {} is {} mm across and sphere {} {} mm: give the spheres one diameter or leave R known",
+                            first + 1,
+                            artifacts[first].radius * 2e3,
+                            other + 1,
+                            artifacts[other].radius * 2e3
+                        ),
                     ));
                 }
             }
@@ -479,29 +606,78 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
             );
         }
         for (name, &f) in &t.friction_n {
-            if !(f.is_finite() && f >= 0.0) {
+            if !(f.is_finite() && (0.0..=MAX_FORCE_N).contains(&f)) {
                 return Err(v.err(
                     &[k("twin"), k("friction_n"), k(name)],
-                    format!("expected a non-negative force in N, found {f}"),
+                    format!("expected a force in N in [0, {MAX_FORCE_N}], found {}", shown(f)),
                 ));
             }
             push("friction_n", name, Override::Friction(f));
         }
         for (name, &e) in &t.zero_offset_error_um {
-            if !e.is_finite() {
+            if !(e.is_finite() && e.abs() <= MAX_LENGTH_MM * 1e3) {
                 return Err(v.err(
                     &[k("twin"), k("zero_offset_error_um"), k(name)],
-                    format!("expected a finite number of µm, found {e}"),
+                    format!(
+                        "expected a number of µm within ±{}, found {}",
+                        MAX_LENGTH_MM * 1e3,
+                        shown(e)
+                    ),
                 ));
             }
             push("zero_offset_error_um", name, Override::ZeroOffsetError(e * 1e-6));
         }
     }
+    // Sizes before anything is planned: no allocation may depend on an unchecked count.
+    let per_sphere = raw.plan.points_per_sphere;
+    let total = raw.plan.points_total;
+    let mut touches_per_repeat = 0usize;
+    for (ci, case) in cases.iter().enumerate() {
+        let n = case.spheres.len();
+        let (points, path) = match (layout, per_sphere, total) {
+            (Layout::Iso10360, _, _) | (_, None, None) => {
+                (25 * n, vec![k("case"), Seg::Index(ci), k("spheres")])
+            }
+            (_, Some(p), _) => (p.saturating_mul(n), vec![k("plan"), k("points_per_sphere")]),
+            (_, None, Some(t)) => (t, vec![k("plan"), k("points_total")]),
+        };
+        if points > MAX_POINTS_PER_CASE {
+            return Err(v.err(
+                &path,
+                format!(
+                    "case `{}` would plan {points} touches: expected at most {MAX_POINTS_PER_CASE} per case",
+                    case.name
+                ),
+            ));
+        }
+        touches_per_repeat += points;
+    }
+    let touches = touches_per_repeat.saturating_mul(repeats);
+    if touches > MAX_TOUCHES_PER_RUN {
+        return Err(v.err(
+            &[k("repeats")],
+            format!(
+                "{repeats} repeats × {touches_per_repeat} planned touches = {touches} touches to simulate and identify: expected at most {MAX_TOUCHES_PER_RUN} in one run"
+            ),
+        ));
+    }
+    let evaluations = verification_points
+        .saturating_mul(cases.len())
+        .saturating_mul(repeats);
+    if evaluations > MAX_VERIFICATION_EVALUATIONS {
+        return Err(v.err(
+            &[k("verification"), k("points")],
+            format!(
+                "{repeats} repeats × {} cases × {verification_points} points = {evaluations} verification evaluations: expected at most {MAX_VERIFICATION_EVALUATIONS} in one run",
+                cases.len()
+            ),
+        ));
+    }
     let scenario = Scenario {
         name: raw.name,
         description: raw.description,
         seed: raw.seed,
-        repeats: raw.repeats,
+        repeats,
         nominal,
         truth,
         stroke,
@@ -513,7 +689,7 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
         points_per_sphere: raw.plan.points_per_sphere,
         sigma_q: sigma_um * 1e-6,
         volume,
-        verification_points: vf.points,
+        verification_points,
         cases,
         twin,
     };
@@ -530,26 +706,25 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
     }
     // An artifact is unreachable when the true machine cannot touch its pole, or no planned
     // point on it at all. (Single unreachable points become misses at run time.)
+    let check = |tip: &Vector3<f64>| {
+        let qm = inverse(&truth, tip)?;
+        stroke.check(&[qm[0] + truth.dq[0], qm[1] + truth.dq[1], qm[2] + truth.dq[2]])?;
+        singularity_measures(&truth, &qm)?.check(&scenario.limits)
+    };
     for (ai, a) in scenario.artifacts.iter().enumerate() {
         let pole = a.center + Vector3::new(0.0, 0.0, a.radius + ball_radius);
-        let check = |tip: &Vector3<f64>| {
-            let qm = inverse(&truth, tip)?;
-            stroke.check(&[qm[0] + truth.dq[0], qm[1] + truth.dq[1], qm[2] + truth.dq[2]])?;
-            singularity_measures(&truth, &qm)?.check(&scenario.limits)
-        };
         if let Err(e) = check(&pole) {
             return Err(v.err(
                 &[k("artifact"), Seg::Index(ai), k("center_mm")],
                 format!("sphere {} cannot be touched at its pole: {e}", ai + 1),
             ));
         }
-        for case in scenario.cases.iter().filter(|c| c.spheres.contains(&ai)) {
-            let pts: Vec<_> = scenario
-                .plan_for(case)
-                .into_iter()
-                .filter(|p| p.sphere == ai)
-                .collect();
-            if !pts.is_empty() && pts.iter().all(|p| check(&p.tip).is_err()) {
+    }
+    for case in &scenario.cases {
+        let planned = scenario.plan_for(case);
+        for &ai in &case.spheres {
+            let mut on_sphere = planned.iter().filter(|p| p.sphere == ai).peekable();
+            if on_sphere.peek().is_some() && on_sphere.all(|p| check(&p.tip).is_err()) {
                 return Err(v.err(
                     &[k("artifact"), Seg::Index(ai), k("center_mm")],
                     format!(
@@ -560,6 +735,25 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
                 ));
             }
         }
+    }
+    // The verification needs points the true machine reaches: its volume must meet the
+    // workspace (a volume mostly outside it is reported point by point at run time).
+    let sample = sample_volume(
+        &scenario.volume,
+        scenario.verification_points.min(1000),
+        &mut rng_for(scenario.seed, super::runner::VERIFICATION_STREAM),
+    );
+    if !sample.iter().any(|p| inverse(&truth, p).is_ok()) {
+        return Err(v.err(
+            &[k("verification"), k("radius_mm")],
+            format!(
+                "no verification point is within the true machine's reach (of {} drawn in r ≤ {} mm, z ∈ [{}, {}] mm): move the volume into the workspace",
+                sample.len(),
+                vf.radius_mm,
+                vf.z_min_mm,
+                vf.z_max_mm
+            ),
+        ));
     }
     Ok(scenario)
 }

@@ -13,7 +13,7 @@ use crate::plan::PlannedPoint;
 use crate::simulate::{Miss, Verification, rng_for, sample_volume, simulate_touches, verify};
 
 /// Random stream of the verification points (the repeats use streams 0, 1, 2, …).
-const VERIFICATION_STREAM: u64 = u64::MAX;
+pub(crate) const VERIFICATION_STREAM: u64 = u64::MAX;
 
 /// Observer of a scenario run; `()` observes nothing. Only the first repeat is observed.
 pub trait RunObserver {
@@ -57,12 +57,12 @@ pub struct ParamSummary {
     pub name: String,
     /// True value (m).
     pub truth: f64,
-    /// Mean estimate (m).
-    pub mean: f64,
-    /// Sample standard deviation of the estimates (m).
-    pub std: f64,
-    /// Mean of the reported standard uncertainties (m).
-    pub mean_reported_std: f64,
+    /// Mean estimate over the converged repeats (m); `None` when none converged.
+    pub mean: Option<f64>,
+    /// Sample standard deviation of the estimates (m); `None` with fewer than two.
+    pub std: Option<f64>,
+    /// Mean of the reported standard uncertainties (m); `None` when none was reported.
+    pub mean_reported_std: Option<f64>,
 }
 
 /// Statistics of a case over the Monte-Carlo repeats (converged repeats only).
@@ -74,12 +74,16 @@ pub struct CaseSummary {
     pub converged: usize,
     /// Per unknown.
     pub params: Vec<ParamSummary>,
-    /// Median over repeats of the verification maximum error (m).
-    pub verification_max_median: f64,
-    /// Largest verification maximum error over repeats (m).
-    pub verification_max_max: f64,
-    /// Mean over repeats of the verification RMS error (m).
-    pub verification_rms_mean: f64,
+    /// Repeats whose verification was complete (every reachable point evaluated): the
+    /// verification figures below are over these; the others are counted, not averaged in.
+    pub verified: usize,
+    /// Median over the verified repeats of the verification maximum error (m); `None` when
+    /// no repeat was verified.
+    pub verification_max_median: Option<f64>,
+    /// Largest verification maximum error over the verified repeats (m).
+    pub verification_max_max: Option<f64>,
+    /// Mean over the verified repeats of the verification RMS error (m).
+    pub verification_rms_mean: Option<f64>,
 }
 
 /// The result of a scenario run.
@@ -156,7 +160,7 @@ fn run_case(
         }
         v
     });
-    let outcome = CaseOutcome {
+    let mut outcome = CaseOutcome {
         case: case.clone(),
         planned,
         touches,
@@ -166,21 +170,28 @@ fn run_case(
         verification,
     };
     observer.case_finished(index, &outcome, scenario);
+    if !keep_details {
+        // A repeat only feeds the statistics: keep its memory to the estimate (repeats × touches
+        // would otherwise hold every plan, touch, residual and Jacobian of the run).
+        outcome.planned = Vec::new();
+        outcome.touches = Vec::new();
+        outcome.misses = Vec::new();
+        outcome.identification.residuals = None;
+        outcome.identification.jacobian = None;
+        outcome.identification.history = Vec::new();
+    }
     outcome
 }
 
-fn mean_std(v: &[f64]) -> (f64, f64) {
+/// Mean (none of no values) and sample standard deviation (none of fewer than two).
+fn mean_std(v: &[f64]) -> (Option<f64>, Option<f64>) {
     if v.is_empty() {
-        return (0.0, 0.0);
+        return (None, None);
     }
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    (mean, var.sqrt())
+    let std = (v.len() > 1).then(|| (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt());
+    (Some(mean), std)
 }
 
 fn summarize(scenario: &Scenario, case: &Case, runs: &[&CaseOutcome]) -> CaseSummary {
@@ -213,25 +224,24 @@ fn summarize(scenario: &Scenario, case: &Case, runs: &[&CaseOutcome]) -> CaseSum
             }
         })
         .collect();
-    let mut vmax: Vec<f64> = ok
+    // Only complete verifications: a maximum over the points where the model happened to work
+    // would understate the error.
+    let verified: Vec<(f64, f64)> = ok
         .iter()
-        .filter_map(|o| o.verification.as_ref().map(|v| v.max_error))
+        .filter_map(|o| o.verification.as_ref())
+        .filter(|v| v.complete())
+        .filter_map(|v| Some((v.max_error?, v.rms_error?)))
         .collect();
+    let mut vmax: Vec<f64> = verified.iter().map(|v| v.0).collect();
     vmax.sort_by(f64::total_cmp);
-    let vrms: Vec<f64> = ok
-        .iter()
-        .filter_map(|o| o.verification.as_ref().map(|v| v.rms_error))
-        .collect();
+    let vrms: Vec<f64> = verified.iter().map(|v| v.1).collect();
     CaseSummary {
         repeats: runs.len(),
         converged: ok.len(),
         params,
-        verification_max_median: if vmax.is_empty() {
-            0.0
-        } else {
-            vmax[vmax.len() / 2]
-        },
-        verification_max_max: vmax.last().copied().unwrap_or(0.0),
+        verified: verified.len(),
+        verification_max_median: vmax.get(vmax.len() / 2).copied(),
+        verification_max_max: vmax.last().copied(),
         verification_rms_mean: mean_std(&vrms).0,
     }
 }

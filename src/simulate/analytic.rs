@@ -40,9 +40,25 @@ pub fn simulate_touches(
     sigma_q: f64,
     rng: &mut impl Rng,
 ) -> (Vec<Touch>, Vec<Miss>) {
-    let normal = Normal::new(0.0, sigma_q.max(0.0)).expect("finite non-negative sigma");
     let mut touches = Vec::with_capacity(plan.len());
     let mut misses = Vec::new();
+    let Ok(normal) = Normal::new(0.0, sigma_q).map_err(|_| ()).and_then(|n| {
+        if sigma_q.is_finite() && sigma_q >= 0.0 {
+            Ok(n)
+        } else {
+            Err(())
+        }
+    }) else {
+        // No touch can be simulated without a noise model: every point is a miss, with why.
+        for (index, p) in plan.iter().enumerate() {
+            misses.push(Miss {
+                index,
+                sphere: p.sphere,
+                reason: format!("encoder noise σ = {sigma_q} m is not a finite non-negative number"),
+            });
+        }
+        return (touches, misses);
+    };
     for (index, p) in plan.iter().enumerate() {
         let reading = inverse(truth, &p.tip).and_then(|qm| {
             let virt = [qm[0] + truth.dq[0], qm[1] + truth.dq[1], qm[2] + truth.dq[2]];
@@ -102,20 +118,36 @@ pub fn sample_volume(volume: &VerificationVolume, n: usize, rng: &mut impl Rng) 
 }
 
 /// Tip errors of a calibrated model over a set of points (paper §5, "1,000 points").
+///
+/// Every requested point is counted once: evaluated, out of the true machine's reach, or a
+/// failure of the identified model. The maximum and RMS are over the evaluated points and
+/// absent when there are none.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Verification {
+    /// Points requested.
+    pub requested: usize,
     /// Points evaluated.
     pub points: usize,
-    /// Points the true machine cannot reach (skipped).
+    /// Points the true machine cannot reach (not evaluated).
     pub unreachable: usize,
-    /// Points where the identified model has no forward solution (counted as failures).
+    /// Points the true machine reaches where the identified model has no forward solution:
+    /// the model fails there, so its error is unknown (and unbounded).
     pub model_failures: usize,
-    /// Largest tip error (m).
-    pub max_error: f64,
-    /// RMS tip error (m).
-    pub rms_error: f64,
+    /// Largest tip error over the evaluated points (m); `None` when none was evaluated.
+    pub max_error: Option<f64>,
+    /// RMS tip error over the evaluated points (m); `None` when none was evaluated.
+    pub rms_error: Option<f64>,
     /// Per evaluated point: (true tip, error vector = identified − true), in m.
     pub errors: Vec<([f64; 3], [f64; 3])>,
+}
+
+impl Verification {
+    /// Whether every point the true machine reaches was evaluated (no model failure) and
+    /// there was at least one: only then is the maximum the maximum over the volume.
+    #[must_use]
+    pub fn complete(&self) -> bool {
+        self.points > 0 && self.model_failures == 0
+    }
 }
 
 /// For every point: the true machine's encoder reading (no noise), mapped through the
@@ -123,32 +155,35 @@ pub struct Verification {
 #[must_use]
 pub fn verify(truth: &Params, identified: &Params, points: &[Vector3<f64>]) -> Verification {
     let mut v = Verification {
+        requested: points.len(),
         points: 0,
         unreachable: 0,
         model_failures: 0,
-        max_error: 0.0,
-        rms_error: 0.0,
+        max_error: None,
+        rms_error: None,
         errors: Vec::with_capacity(points.len()),
     };
     let mut sum2 = 0.0;
+    let mut max: f64 = 0.0;
     for p in points {
         let Ok(qm) = inverse(truth, p) else {
             v.unreachable += 1;
             continue;
         };
         match forward(identified, &qm) {
-            Ok(x) => {
+            Ok(x) if (x - p).norm().is_finite() => {
                 let e = x - p;
                 v.points += 1;
-                v.max_error = v.max_error.max(e.norm());
+                max = max.max(e.norm());
                 sum2 += e.norm_squared();
                 v.errors.push(((*p).into(), e.into()));
             }
-            Err(_) => v.model_failures += 1,
+            _ => v.model_failures += 1,
         }
     }
     if v.points > 0 {
-        v.rms_error = (sum2 / v.points as f64).sqrt();
+        v.max_error = Some(max);
+        v.rms_error = Some((sum2 / v.points as f64).sqrt());
     }
     v
 }

@@ -478,9 +478,13 @@ impl RunObserver for Recorder {
                     .with_radii([0.001f32]),
             );
         }
-        if let Some(v) = &o.verification {
-            let vmax = v.max_error.max(f64::MIN_POSITIVE);
-            let mag = magnification(v.max_error);
+        if let Some((v, max_error, rms_error)) = o
+            .verification
+            .as_ref()
+            .and_then(|v| Some((v, v.max_error?, v.rms_error?)))
+        {
+            let vmax = max_error.max(f64::MIN_POSITIVE);
+            let mag = magnification(max_error);
             let pts: Vec<[f32; 3]> = v
                 .errors
                 .iter()
@@ -511,11 +515,12 @@ impl RunObserver for Recorder {
             self.event(
                 "INFO",
                 format!(
-                    "case `{}`: verification max {:.3} µm, RMS {:.3} µm over {} points (arrows ×{})",
+                    "case `{}`: verification max {:.3} µm, RMS {:.3} µm over {} points, {} model failure(s) (arrows ×{})",
                     o.case.name,
-                    v.max_error * 1e6,
-                    v.rms_error * 1e6,
+                    max_error * 1e6,
+                    rms_error * 1e6,
                     v.points,
+                    v.model_failures,
                     mag
                 ),
             );

@@ -63,26 +63,29 @@ fn table2_three_unknowns_meets_the_paper_bounds() {
     let v = c.verification.as_ref().unwrap();
     assert_eq!(v.points + v.unreachable, 1000);
     assert!(v.points >= 990, "{} verification points reachable", v.points);
-    assert!(v.max_error <= 20e-6, "verification max {} µm", v.max_error * 1e6);
-    assert!(v.rms_error > 0.0 && v.rms_error <= v.max_error);
+    assert_eq!(v.model_failures, 0);
+    let (max, rms) = (v.max_error.unwrap(), v.rms_error.unwrap());
+    assert!(max <= 20e-6, "verification max {} µm", max * 1e6);
+    assert!(rms > 0.0 && rms <= max);
 }
 
 fn check_spread(r: &RunResult, case: usize, names: &[&str]) {
     let sm = &r.summaries.as_ref().unwrap()[case];
     assert_eq!(sm.converged, sm.repeats);
     for p in sm.params.iter().filter(|p| names.contains(&p.name.as_str())) {
-        let ratio = p.std / p.mean_reported_std;
+        let (mean, std, reported) = (p.mean.unwrap(), p.std.unwrap(), p.mean_reported_std.unwrap());
+        let ratio = std / reported;
         assert!(
             (0.75..=1.25).contains(&ratio),
             "`{}` {}: spread {} µm vs reported {} µm",
             r.cases[case].case.name,
             p.name,
-            p.std * 1e6,
-            p.mean_reported_std * 1e6
+            std * 1e6,
+            reported * 1e6
         );
         // Unbiased to within a few standard errors of the mean.
         assert!(
-            (p.mean - p.truth).abs() <= 4.0 * p.std / (sm.repeats as f64).sqrt() + 1e-9,
+            (mean - p.truth).abs() <= 4.0 * std / (sm.repeats as f64).sqrt() + 1e-9,
             "{} biased",
             p.name
         );
@@ -217,4 +220,86 @@ fn model_failure_at_start_is_reported() {
     let id = solve(&problem, &SolverSettings::default(), &mut ());
     assert!(matches!(id.termination, TerminationReason::ModelFailure { .. }));
     assert!(!id.converged() && id.statistics.is_none());
+}
+
+/// Regression (issue 10): one unknown R over several spheres moves the radius of every sphere
+/// touched (and starts from theirs, checked equal).
+#[test]
+fn shared_radius_moves_every_touched_sphere() {
+    let s = pcmm::scenario::load_scenario(&shipped("paper_table3.toml")).unwrap();
+    let case = Case {
+        name: "R over spheres 2 and 3".into(),
+        unknowns: ["l0", "l1", "l2", "R"]
+            .iter()
+            .map(|n| n.parse().unwrap())
+            .collect(),
+        spheres: vec![1, 2],
+    };
+    let mut s0 = s.clone();
+    s0.sigma_q = 0.0;
+    let truth = s0.true_model();
+    let mut base = truth.clone();
+    base.params.rod = s0.nominal.rod; // Δq known (at its true value), the rods unknown
+    for r in &mut base.radii {
+        *r += 1e-4; // every sphere's R starts 0.1 mm off
+    }
+    let unknowns = vec![
+        Unknown::Rod(0),
+        Unknown::Rod(1),
+        Unknown::Rod(2),
+        Unknown::Radius(1),
+    ];
+    let problem = Problem {
+        touches: touches(&s0, &case, 0),
+        unknowns: unknowns.clone(),
+        base: base.clone(),
+    };
+    let id = solve(&problem, &SolverSettings::default(), &mut ());
+    assert!(id.converged(), "{:?}", id.termination);
+    assert!(
+        (id.estimate[3] - truth.radii[1]).abs() < 1e-12,
+        "R {}",
+        id.estimate[3]
+    );
+    assert!((id.model.radii[2] - truth.radii[2]).abs() < 1e-12);
+    assert!(id.residual_rms.unwrap() < 1e-15);
+    // Spheres of different radii cannot share one R: reported, not fitted.
+    let mut uneven = base;
+    uneven.radii[2] += 1e-3;
+    let problem = Problem {
+        touches: touches(&s0, &case, 0),
+        unknowns,
+        base: uneven,
+    };
+    let id = solve(&problem, &SolverSettings::default(), &mut ());
+    assert!(
+        matches!(&id.termination, TerminationReason::ModelFailure { message } if message.contains("sphere 3")),
+        "{:?}",
+        id.termination
+    );
+}
+
+/// Regression (issue 10): a starting sphere centre at −1e305 m made the residuals infinite and
+/// the SVD of the step loop for ever. The solver reports the start as a model failure at once.
+#[test]
+fn non_finite_start_is_reported_not_a_hang() {
+    let s = pcmm::scenario::load_scenario(&shipped("paper_table2.toml")).unwrap();
+    let case = &s.cases[1];
+    let mut base = s.nominal_model();
+    base.centers[0].z = -1e305;
+    let problem = Problem {
+        touches: touches(&s, case, 0),
+        unknowns: case.unknowns.clone(),
+        base,
+    };
+    let t0 = std::time::Instant::now();
+    let id = solve(&problem, &SolverSettings::default(), &mut ());
+    assert!(t0.elapsed().as_secs() < 10);
+    assert!(
+        matches!(&id.termination, TerminationReason::ModelFailure { message } if message.contains("not finite")),
+        "{:?}",
+        id.termination
+    );
+    assert!(!id.converged() && id.statistics.is_none());
+    assert!(id.estimate.iter().all(|v| v.is_finite()));
 }

@@ -56,7 +56,7 @@ fn wrong_type_names_key_and_line() {
     let t = base().replace("seed = 2", "seed = \"two\"");
     let (line, msg) = expect_err(&t);
     assert_eq!(line, line_of(&t, "seed = \"two\""));
-    assert!(msg.contains("integer") || msg.contains("u64"), "{msg}");
+    assert!(msg.contains("key `seed`") && msg.contains("u64"), "{msg}");
 }
 
 #[test]
@@ -133,4 +133,191 @@ fn invalid_toml_gives_a_line() {
     let t = base().replace("[probe]", "[probe");
     let (line, _) = expect_err(&t);
     assert_eq!(line, line_of(&t, "[probe"));
+}
+
+fn expect_key_err(text: &str, key: &str) -> String {
+    let (line, msg) = expect_err(text);
+    assert!(line > 0, "no line: {msg}");
+    assert!(
+        msg.contains(&format!("key `{key}`")),
+        "expected key `{key}` named: {msg}"
+    );
+    msg
+}
+
+/// Regression (issue 10): sizes of 2⁶³ panicked (capacity overflow), 10⁹ repeats ran out of
+/// memory. Every size has a documented limit, checked on loading (so by `pcmm check`).
+#[test]
+fn sizes_beyond_the_documented_limits_are_rejected() {
+    let huge = "9223372036854775808";
+    for (from, to, key) in [
+        ("points = 1000", format!("points = {huge}"), "verification.points"),
+        (
+            "points_total = 36",
+            format!("points_total = {huge}"),
+            "plan.points_total",
+        ),
+        ("repeats = 30", format!("repeats = {huge}"), "repeats"),
+        ("repeats = 30", "repeats = 1000000000".to_string(), "repeats"),
+        (
+            "points_total = 36",
+            "points_total = 1000000000".to_string(),
+            "plan.points_total",
+        ),
+    ] {
+        let t = base().replace(from, &to);
+        assert_ne!(t, base());
+        let msg = expect_key_err(&t, key);
+        assert!(msg.contains("expected"), "{msg}");
+    }
+    // Each limit alone is not enough: 10 000 repeats × 2 cases × 10 000 touches is too much work.
+    let t = base()
+        .replace(
+            "repeats = 30",
+            &format!("repeats = {}", pcmm::scenario::limits::MAX_REPEATS),
+        )
+        .replace("points_total = 36", "points_total = 10000");
+    let msg = expect_key_err(&t, "repeats");
+    assert!(msg.contains("touches to simulate"), "{msg}");
+    let t = base().replace("repeats = 30", "repeats = 10001");
+    let msg = expect_key_err(&t, "repeats");
+    assert!(msg.contains("expected 1 … 10000 repeats"), "{msg}");
+    let t = base()
+        .replace("repeats = 30", "repeats = 1000")
+        .replace("points = 1000", "points = 1000000");
+    let msg = expect_key_err(&t, "verification.points");
+    assert!(msg.contains("verification evaluations"), "{msg}");
+    // At the limits themselves a scenario is accepted.
+    let t = base().replace(
+        "repeats = 30",
+        &format!("repeats = {}", pcmm::scenario::limits::MAX_REPEATS),
+    );
+    parse_scenario(&t, "ok.toml").unwrap();
+}
+
+/// Regression (issue 10): a nominal centre at −1e308 mm made `run` loop for ever in the SVD.
+/// The file is refused (lengths are bounded), and the solver itself stops on such a start.
+#[test]
+fn absurd_nominal_centre_is_rejected() {
+    let t = base().replace(
+        "center_mm = [0.0, 0.0, 114.0]",
+        "center_mm = [0.0, 0.0, 114.0]\nnominal_center_mm = [0.0, 0.0, -1e308]",
+    );
+    let msg = expect_key_err(&t, "artifact[0].nominal_center_mm[2]");
+    assert!(msg.contains("-1e308"), "{msg}");
+}
+
+/// Regression (issue 10): a sphere below the carriages' plane passed `check` (its pole had the
+/// mirror pose's carriage positions) and `run` printed "converged yes" over hidden failures.
+#[test]
+fn sphere_below_the_base_is_unreachable() {
+    let t = base().replace("center_mm = [0.0, 0.0, 114.0]", "center_mm = [0, 0, -300]");
+    let msg = expect_key_err(&t, "artifact[0].center_mm");
+    assert!(msg.contains("pole") && msg.contains("z + l_p > 0"), "{msg}");
+}
+
+/// Regression (issue 10): no verification points, or a volume out of the machine's reach,
+/// gave figures over zero items.
+#[test]
+fn verification_needs_points_in_reach() {
+    let t = base().replace("points = 1000", "points = 0");
+    expect_key_err(&t, "verification.points");
+    let t = base().replace("radius_mm = 100.0", "radius_mm = 1e6");
+    expect_key_err(&t, "verification.radius_mm");
+    // Within the length limit, but entirely above the machine.
+    let t = base()
+        .replace("z_min_mm = 120.0", "z_min_mm = 5000.0")
+        .replace("z_max_mm = 240.0", "z_max_mm = 6000.0");
+    let msg = expect_key_err(&t, "verification.radius_mm");
+    assert!(msg.contains("reach"), "{msg}");
+}
+
+/// Regression (issue 10): `name = "../../escape"` wrote results outside `out/`.
+#[test]
+fn scenario_name_is_an_identifier() {
+    for bad in ["../../escape", "/tmp/abs", "a/b", "a\\\\b", "..", ".hidden", ""] {
+        let t = base().replace("name = \"paper_table2\"", &format!("name = \"{bad}\""));
+        let msg = expect_key_err(&t, "name");
+        assert!(msg.contains("identifier"), "{bad}: {msg}");
+    }
+    let t = base().replace("name = \"paper_table2\"", "name = \"table-2_v1.0\"");
+    assert_eq!(parse_scenario(&t, "ok.toml").unwrap().name, "table-2_v1.0");
+}
+
+/// Regression (issue 10): serde type errors named the line but not the key.
+#[test]
+fn type_errors_name_the_key() {
+    for (from, to, key) in [
+        (
+            "unknowns = [\"l0\", \"l1\", \"l2\"]",
+            "unknowns = [\"l0\", 5, \"l2\"]",
+            "case[0].unknowns[1]",
+        ),
+        ("points_total = 36", "points_total = -3", "plan.points_total"),
+        (
+            "ball_diameter_mm = 2.0",
+            "ball_diameter_mm = 2.0\nball_colour = \"red\"",
+            "probe.ball_colour",
+        ),
+        ("diameter_mm = 25.4\n", "", "artifact[0]"),
+    ] {
+        let t = base().replace(from, to);
+        assert_ne!(t, base());
+        expect_key_err(&t, key);
+    }
+}
+
+/// Regression (issue 10): a file that is not UTF-8 is named as such, with the line.
+#[test]
+fn non_utf8_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("latin1.toml");
+    let mut bytes = base().into_bytes();
+    let at = bytes.windows(4).position(|w| w == b"seed").unwrap();
+    bytes.insert(at, 0xE9); // 'é' in Latin-1
+    std::fs::write(&p, bytes).unwrap();
+    let e = pcmm::scenario::load_scenario(&p).unwrap_err();
+    assert!(matches!(e, ScenarioError::NotUtf8 { line: 6, .. }), "{e:?}");
+    let msg = e.to_string();
+    assert!(msg.contains("latin1.toml:6") && msg.contains("UTF-8"), "{msg}");
+}
+
+/// Regression (issue 10): with `R` unknown on a case touching sphere 2 only, its set value and
+/// start came from sphere 1. The shared R is its case's, and spheres of different sizes
+/// cannot share one.
+#[test]
+fn shared_radius_belongs_to_the_case_spheres() {
+    let t = base()
+        .replace(
+            "diameter_mm = 25.4",
+            "diameter_mm = 25.4\n\n[[artifact]]\ncenter_mm = [30.0, 20.0, 150.0]\ndiameter_mm = 30.0",
+        )
+        .replace(
+            "unknowns = [\"l0\", \"l1\", \"l2\"]",
+            "spheres = [2]\nunknowns = [\"l0\", \"l1\", \"l2\", \"R\"]",
+        );
+    let s = parse_scenario(&t, "r.toml").unwrap();
+    let case = &s.cases[0];
+    assert_eq!(case.unknowns[3], pcmm::identify::Unknown::Radius(1));
+    // Set value and start: sphere 2's 15 mm + the 1 mm ball, not sphere 1's 12.7 + 1 mm.
+    assert!((s.true_model().get(case.unknowns[3]) - 0.016).abs() < 1e-15);
+    let mut s0 = s.clone();
+    s0.sigma_q = 0.0;
+    let touches = pcmm::simulate::simulate_touches(
+        &s0.truth,
+        &s0.stroke,
+        &s0.limits,
+        &s0.plan_for(case),
+        0.0,
+        &mut pcmm::simulate::rng_for(1, 0),
+    )
+    .0;
+    let id = pcmm::scenario::identify_case(&s0, case, touches, &mut ());
+    assert!(id.converged(), "{:?}", id.termination);
+    assert!((id.initial[3] - 0.016).abs() < 1e-15, "start {}", id.initial[3]);
+    assert!((id.estimate[3] - 0.016).abs() < 1e-12, "R {}", id.estimate[3]);
+    // One R over spheres of 25.4 and 30 mm: refused, naming both.
+    let t = t.replace("spheres = [2]", "spheres = [1, 2]");
+    let msg = expect_key_err(&t, "case[0].unknowns[3]");
+    assert!(msg.contains("sphere 1") && msg.contains("sphere 2"), "{msg}");
 }

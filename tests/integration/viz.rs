@@ -53,11 +53,11 @@ fn memory_recording_holds_touches_and_iterations() {
             Some(c.identification.iterations + 1)
         );
         assert!(rows.contains_key(&format!("/cases/{slug}/verification/points")));
-        let v = c.verification.as_ref().unwrap();
-        let mag = pcmm::viz::magnification(v.max_error);
+        let max_error = c.verification.as_ref().unwrap().max_error.unwrap();
+        let mag = pcmm::viz::magnification(max_error);
         assert!(
-            v.max_error * mag <= pcmm::viz::ERROR_ARROW_MAX
-                && v.max_error * mag * 10.0 > pcmm::viz::ERROR_ARROW_MAX
+            max_error * mag <= pcmm::viz::ERROR_ARROW_MAX
+                && max_error * mag * 10.0 > pcmm::viz::ERROR_ARROW_MAX
         );
         assert!(
             rows.contains_key(&format!("/cases/{slug}/verification/errors_x{}", mag as i64)),

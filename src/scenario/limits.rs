@@ -1,0 +1,27 @@
+//! The documented limits of a scenario: every size and every value has a bound, checked by
+//! `pcmm check` (and so by every command that loads a scenario), so that no file can make a
+//! run exhaust the memory, run for days or overflow.
+
+/// Monte-Carlo repeats.
+pub const MAX_REPEATS: usize = 10_000;
+/// `[[artifact]]` entries.
+pub const MAX_ARTIFACTS: usize = 100;
+/// `[[case]]` entries.
+pub const MAX_CASES: usize = 100;
+/// Planned touches of one case (`points_total`, or `points_per_sphere` × its spheres).
+pub const MAX_POINTS_PER_CASE: usize = 10_000;
+/// `[verification] points`.
+pub const MAX_VERIFICATION_POINTS: usize = 1_000_000;
+/// Touches simulated and identified in one run: repeats × the planned touches of all cases.
+pub const MAX_TOUCHES_PER_RUN: usize = 10_000_000;
+/// Verification evaluations in one run: repeats × cases × verification points.
+pub const MAX_VERIFICATION_EVALUATIONS: usize = 1_000_000_000;
+/// Every length or coordinate in a scenario, in mm (10 m: the machine is well under 1 m); the
+/// `[twin]` overrides in µm are bounded by the same length.
+pub const MAX_LENGTH_MM: f64 = 10_000.0;
+/// A force override in `[twin.friction_n]`, N.
+pub const MAX_FORCE_N: f64 = 10_000.0;
+/// `[noise] q_sigma_um` (100 mm).
+pub const MAX_Q_SIGMA_UM: f64 = 100_000.0;
+/// Characters of a scenario or case name.
+pub const MAX_NAME_CHARS: usize = 100;

@@ -1,0 +1,43 @@
+//! Reading the text files the loaders parse (scenarios, parameter files, URDF, touches):
+//! every one must be UTF-8, and a file that is not is told apart from one that cannot be read.
+
+use std::path::Path;
+
+/// Why a text file could not be had.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) enum ReadError {
+    /// The operating system's message.
+    Io(String),
+    /// Not UTF-8: the 1-based line and the byte offset of the first invalid byte.
+    NotUtf8 { line: usize, offset: usize },
+}
+
+impl ReadError {
+    /// The message after the file name, e.g. `not UTF-8 text (…)`.
+    pub(crate) fn message(&self) -> String {
+        match self {
+            Self::Io(m) => format!("cannot read: {m}"),
+            Self::NotUtf8 { offset, .. } => {
+                format!("not UTF-8 text (invalid byte at offset {offset}): save the file as UTF-8")
+            }
+        }
+    }
+
+    /// The line to report (0 when there is none).
+    pub(crate) fn line(&self) -> usize {
+        match self {
+            Self::Io(_) => 0,
+            Self::NotUtf8 { line, .. } => *line,
+        }
+    }
+}
+
+/// The contents of `path` as UTF-8 text.
+pub(crate) fn read_utf8(path: &Path) -> Result<String, ReadError> {
+    let bytes = std::fs::read(path).map_err(|e| ReadError::Io(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let line = e.as_bytes()[..offset].iter().filter(|&&b| b == b'\n').count() + 1;
+        ReadError::NotUtf8 { line, offset }
+    })
+}
