@@ -12,6 +12,16 @@ pub enum UrdfError {
         /// The operating system's message.
         message: String,
     },
+    /// The file is not UTF-8 text.
+    #[error("{file}:{line}: not UTF-8 text (invalid byte at offset {offset}): save the file as UTF-8")]
+    NotUtf8 {
+        /// The file.
+        file: String,
+        /// 1-based line of the first invalid byte.
+        line: usize,
+        /// Byte offset of the first invalid byte.
+        offset: usize,
+    },
     /// Not XML, or not URDF as urdf-rs reads it.
     #[error("{file}: not a valid URDF: {message}")]
     Parse {

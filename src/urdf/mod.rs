@@ -17,6 +17,7 @@
 mod error;
 mod mechanism;
 mod parse;
+mod standard;
 
 pub use error::UrdfError;
 pub use mechanism::{

@@ -9,6 +9,7 @@ use super::UrdfError;
 use super::mechanism::{
     Clearance, ClosureDesc, Drive, JointDesc, JointKind, LinkDesc, Mechanism, ShapeDesc, ShapeKind,
 };
+use super::standard;
 
 /// Namespace URI of the extension elements (bound to the prefix `pcmm` in our files).
 pub const PCMM_NS: &str = "https://example.org/pcmm-twin/urdf-extensions/1";
@@ -16,9 +17,16 @@ pub const PCMM_NS: &str = "https://example.org/pcmm-twin/urdf-extensions/1";
 /// Read and validate a URDF file.
 pub fn load_urdf(path: &Path) -> Result<Mechanism, UrdfError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| UrdfError::Io {
-        file: file.clone(),
-        message: e.to_string(),
+    let text = crate::text::read_utf8(path).map_err(|e| match e {
+        crate::text::ReadError::Io(message) => UrdfError::Io {
+            file: file.clone(),
+            message,
+        },
+        crate::text::ReadError::NotUtf8 { line, offset } => UrdfError::NotUtf8 {
+            file: file.clone(),
+            line,
+            offset,
+        },
     })?;
     parse_urdf(&text, &file)
 }
@@ -93,33 +101,42 @@ impl Ctx<'_> {
         }
     }
 
-    fn non_negative(
+    /// A number in `[min, max]` (`unit` for the message).
+    fn ranged(
         &self,
         node: roxmltree::Node<'_, '_>,
         attr: &str,
         default: Option<f64>,
+        (min, max): (f64, f64),
+        unit: &str,
     ) -> Result<f64, UrdfError> {
         let v = self.num(node, attr, default)?;
-        if v < 0.0 {
-            return Err(self.elem_err(
+        if (min..=max).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.elem_err(
                 node,
                 Self::ext_name(node),
-                format!("attribute `{attr}` = {v}: expected a value ≥ 0"),
-            ));
+                format!("attribute `{attr}` = {v}: expected a value ≥ {min} and ≤ {max} {unit}"),
+            ))
         }
-        Ok(v)
     }
 
     fn vec3(&self, node: roxmltree::Node<'_, '_>, attr: &str) -> Result<Vector3<f64>, UrdfError> {
-        let s = node.attribute(attr).ok_or_else(|| {
+        node.attribute(attr).ok_or_else(|| {
             self.elem_err(node, Self::ext_name(node), format!("missing attribute `{attr}`"))
         })?;
-        let v: Vec<f64> = s.split_whitespace().filter_map(|t| t.parse().ok()).collect();
-        if v.len() != 3 || s.split_whitespace().count() != 3 {
+        let v = standard::numbers(node, attr, 3)
+            .map_err(|m| self.elem_err(node, Self::ext_name(node), m))?
+            .unwrap_or_default();
+        if let Some(x) = v.iter().find(|x| x.abs() > standard::MAX_LENGTH_M) {
             return Err(self.elem_err(
                 node,
                 Self::ext_name(node),
-                format!("attribute `{attr}`: expected three numbers, found `{s}`"),
+                format!(
+                    "attribute `{attr}`: {x} is beyond {} m (URDF lengths are metres; is this mm?)",
+                    standard::MAX_LENGTH_M
+                ),
             ));
         }
         Ok(Vector3::new(v[0], v[1], v[2]))
@@ -128,10 +145,57 @@ impl Ctx<'_> {
     fn clearance(&self, node: roxmltree::Node<'_, '_>) -> Result<Clearance, UrdfError> {
         self.only_attrs(node, &["radial_um", "axial_um"])?;
         Ok(Clearance {
-            radial: self.non_negative(node, "radial_um", Some(0.0))? * 1e-6,
-            axial: self.non_negative(node, "axial_um", Some(0.0))? * 1e-6,
+            radial: self.ranged(node, "radial_um", Some(0.0), (0.0, MAX_PLAY_UM), "µm")? * 1e-6,
+            axial: self.ranged(node, "axial_um", Some(0.0), (0.0, MAX_PLAY_UM), "µm")? * 1e-6,
         })
     }
+}
+
+/// Clearance or backlash of one joint, µm (10 mm).
+const MAX_PLAY_UM: f64 = 10_000.0;
+/// Screw lead, mm per revolution.
+const LEAD_MM: (f64, f64) = (0.01, 1000.0);
+/// Encoder lines per motor revolution.
+const ENCODER_LINES: (f64, f64) = (1.0, 10_000_000.0);
+/// Profile speed, mm/s: below 1 mm/s a move of the stroke takes longer than a simulation
+/// should run.
+const SPEED_MM_S: (f64, f64) = (1.0, 10_000.0);
+/// Profile acceleration, mm/s².
+const ACCEL_MM_S2: (f64, f64) = (10.0, 1_000_000.0);
+/// Homing zero-offset error, µm (±100 mm).
+const ZERO_OFFSET_UM: (f64, f64) = (-100_000.0, 100_000.0);
+
+/// Extension elements may only sit in `<robot>`, a `<joint>` or a `<pcmm:loop_closure>`
+/// (which of them where is checked where each is read).
+fn check_extension_places(ctx: &Ctx<'_>, root: roxmltree::Node<'_, '_>) -> Result<(), UrdfError> {
+    for e in root
+        .descendants()
+        .filter(|n| n.is_element() && n.tag_name().namespace() == Some(PCMM_NS))
+    {
+        let Some(parent) = e.parent_element() else {
+            continue;
+        };
+        let (pname, pns) = (parent.tag_name().name(), parent.tag_name().namespace());
+        let allowed = match pns {
+            None => parent == root || pname == "joint",
+            Some(ns) => ns == PCMM_NS && pname == "loop_closure",
+        };
+        if !allowed {
+            let place = if pns == Some(PCMM_NS) {
+                format!("pcmm:{pname}")
+            } else {
+                standard::describe(parent)
+            };
+            return Err(ctx.elem_err(
+                e,
+                Ctx::ext_name(e),
+                format!(
+                    "unknown extension element in <{place}> (extension elements go in <robot>, a <joint> or a <pcmm:loop_closure>)"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn ext_children<'a, 'i>(node: roxmltree::Node<'a, 'i>) -> impl Iterator<Item = roxmltree::Node<'a, 'i>> {
@@ -146,9 +210,13 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
         message,
     };
     let doc = roxmltree::Document::parse(text).map_err(|e| parse_err(e.to_string()))?;
-    let robot = urdf_rs::read_from_string(text).map_err(|e| parse_err(e.to_string()))?;
     let ctx = Ctx { file, doc: &doc };
     let root_el = doc.root_element();
+    // Our checks first, with element and line: what urdf-rs then refuses is rare.
+    standard::check(&doc, file)?;
+    check_extension_places(&ctx, root_el)?;
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| parse_err(format!("{e} (reported by urdf-rs, which gives no line)")))?;
     let mech_err = |message: String| UrdfError::Mechanism {
         file: file.to_string(),
         message,
@@ -298,7 +366,10 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
                 "clearance" => desc.clearance = Some(ctx.clearance(e)?),
                 "backlash" => {
                     ctx.only_attrs(e, &["width_um"])?;
-                    backlash = Some((ctx.non_negative(e, "width_um", None)? * 1e-6, e));
+                    backlash = Some((
+                        ctx.ranged(e, "width_um", None, (0.0, MAX_PLAY_UM), "µm")? * 1e-6,
+                        e,
+                    ));
                 }
                 "drive" => drive_node = Some(e),
                 other => {
@@ -345,34 +416,27 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
                     format!("carriage link `{cname}` does not exist"),
                 )
             })?;
-            let positive = |attr: &str, default: f64| -> Result<f64, UrdfError> {
-                let v = ctx.num(e, attr, Some(default))?;
-                if v > 0.0 {
-                    Ok(v)
-                } else {
-                    Err(ctx.elem_err(
-                        e,
-                        "pcmm:drive".into(),
-                        format!("attribute `{attr}` = {v}: expected a value > 0"),
-                    ))
-                }
-            };
-            let lines = positive("encoder_lines", 2000.0)?;
-            let quad = positive("quadrature", 4.0)?;
-            if lines.fract() != 0.0 || quad.fract() != 0.0 {
+            let lines = ctx.ranged(e, "encoder_lines", Some(2000.0), ENCODER_LINES, "")?;
+            let quad = ctx.num(e, "quadrature", Some(4.0))?;
+            if lines.fract() != 0.0 || ![1.0, 2.0, 4.0].contains(&quad) {
                 return Err(ctx.elem_err(
                     e,
                     "pcmm:drive".into(),
-                    "encoder_lines and quadrature must be whole numbers".into(),
+                    format!(
+                        "encoder_lines = {lines}, quadrature = {quad}: expected a whole number of lines and a quadrature of 1, 2 or 4"
+                    ),
                 ));
             }
+            // Whole and at most 4·10⁷: the product fits a u32 exactly.
+            let counts_per_rev = (lines * quad) as u32;
             desc.drive = Some(Drive {
                 carriage,
-                lead: positive("lead_mm", 5.0)? * 1e-3,
-                counts_per_rev: (lines * quad) as u32,
-                zero_offset_error: ctx.num(e, "zero_offset_error_um", Some(0.0))? * 1e-6,
-                max_speed: positive("max_speed_mm_s", 100.0)? * 1e-3,
-                max_accel: positive("max_accel_mm_s2", 1000.0)? * 1e-3,
+                lead: ctx.ranged(e, "lead_mm", Some(5.0), LEAD_MM, "mm")? * 1e-3,
+                counts_per_rev,
+                zero_offset_error: ctx.ranged(e, "zero_offset_error_um", Some(0.0), ZERO_OFFSET_UM, "µm")?
+                    * 1e-6,
+                max_speed: ctx.ranged(e, "max_speed_mm_s", Some(100.0), SPEED_MM_S, "mm/s")? * 1e-3,
+                max_accel: ctx.ranged(e, "max_accel_mm_s2", Some(1000.0), ACCEL_MM_S2, "mm/s²")? * 1e-3,
                 backlash: backlash.map_or(0.0, |(b, _)| b),
             });
         }
@@ -426,12 +490,15 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
     // Robot-level extensions: loop closures.
     let mut closures = Vec::new();
     for e in ext_children(root_el) {
-        if e.tag_name().name() != "loop_closure" {
-            return Err(ctx.elem_err(
-                e,
-                Ctx::ext_name(e),
-                "unknown extension element in <robot> (expected pcmm:loop_closure)".into(),
-            ));
+        match e.tag_name().name() {
+            "loop_closure" => {}
+            _ => {
+                return Err(ctx.elem_err(
+                    e,
+                    Ctx::ext_name(e),
+                    "unknown extension element in <robot> (expected pcmm:loop_closure)".into(),
+                ));
+            }
         }
         ctx.only_attrs(e, &["name", "type", "parent", "child", "parent_xyz", "child_xyz"])?;
         let name = e.attribute("name").unwrap_or("").to_string();

@@ -151,3 +151,102 @@ fn not_xml_is_a_parse_error() {
         Err(UrdfError::Parse { .. })
     ));
 }
+
+/// The line of `err`'s message (`m.urdf:LINE: …`).
+fn err_line(e: &str) -> usize {
+    e.split(':').nth(1).and_then(|l| l.parse().ok()).unwrap_or(0)
+}
+
+fn line_with(t: &str, needle: &str) -> usize {
+    t.lines().position(|l| l.contains(needle)).expect("needle") + 1
+}
+
+/// Regression (issue 10): `nan` in an origin or a closure's `child_xyz` passed validation; an
+/// inertia of 1e5 kg·m² on the tip, a speed of 0.001 mm/s, lengths in mm, `lead_mm = 1e-300`
+/// and `encoder_lines = 1e12` were taken (silently saturating integers, or hanging the twin);
+/// `pcmm:gizmo` inside `<link>` was accepted; urdf-rs's "invalid float literal" named nothing.
+/// Each is an error naming the element and its line.
+#[test]
+fn every_value_is_validated_with_element_and_line() {
+    let base = shipped();
+    let cases: Vec<(String, String, &str, &[&str])> = vec![
+        (
+            "<origin xyz=\"0.274946802489415 0 0\" rpy=\"0 0 0\"/>".into(),
+            "<origin xyz=\"nan 0 0\" rpy=\"0 0 0\"/>".into(),
+            "nan 0 0",
+            &["origin in joint axis_0_guide", "xyz", "three finite numbers"],
+        ),
+        (
+            "child_xyz=\"0.02 0.05 0\"".into(),
+            "child_xyz=\"0.02 nan 0\"".into(),
+            "0.02 nan 0",
+            &["pcmm:loop_closure", "child_xyz", "three finite numbers"],
+        ),
+        (
+            "<link name=\"tip\"/>".into(),
+            "<link name=\"tip\"><inertial><mass value=\"0.0003\"/><inertia ixx=\"1e5\" ixy=\"0\" ixz=\"0\" iyy=\"1e5\" iyz=\"0\" izz=\"1e5\"/></inertial></link>".into(),
+            "ixx=\"1e5\"",
+            &["inertia in link tip", "gyration"],
+        ),
+        (
+            "max_speed_mm_s=\"100\"".into(),
+            "max_speed_mm_s=\"0.001\"".into(),
+            "max_speed_mm_s=\"0.001\"",
+            &["pcmm:drive", "max_speed_mm_s", "≥ 1"],
+        ),
+        (
+            "<origin xyz=\"0.274946802489415 0 0\" rpy=\"0 0 0\"/>".into(),
+            "<origin xyz=\"274.946802489415 0 0\" rpy=\"0 0 0\"/>".into(),
+            "274.946802489415",
+            &["origin in joint axis_0_guide", "is this mm"],
+        ),
+        (
+            "lead_mm=\"5\"".into(),
+            "lead_mm=\"1e-300\"".into(),
+            "1e-300",
+            &["pcmm:drive", "lead_mm"],
+        ),
+        (
+            "encoder_lines=\"2000\"".into(),
+            "encoder_lines=\"1e12\"".into(),
+            "1e12",
+            &["pcmm:drive", "encoder_lines"],
+        ),
+        (
+            "<link name=\"tip\"/>".into(),
+            "<link name=\"tip\">\n    <pcmm:gizmo/>\n  </link>".into(),
+            "pcmm:gizmo",
+            &["pcmm:gizmo", "link tip", "extension elements go in"],
+        ),
+        (
+            "<mass value=\"0.15\"/>".into(),
+            "<mass value=\"heavy\"/>".into(),
+            "heavy",
+            &["mass in link effector", "value", "a finite number"],
+        ),
+    ];
+    for (from, to, needle, expect) in cases {
+        let t = base.replacen(&from, &to, 1);
+        assert_ne!(t, base, "{from}");
+        let e = err(&t);
+        for x in expect {
+            assert!(e.contains(x), "`{to}`: expected `{x}` in: {e}");
+        }
+        assert_eq!(err_line(&e), line_with(&t, needle), "`{to}`: {e}");
+    }
+}
+
+/// Regression (issue 10): a URDF that is not UTF-8 is named as such, with its line.
+#[test]
+fn non_utf8_urdf_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("latin1.urdf");
+    let t = shipped().replacen("<robot name=\"pcmm\"", "<robot name=\"pcmm\u{e9}\"", 1);
+    let mut bytes = t.into_bytes();
+    let at = bytes.windows(2).position(|w| w == [0xC3, 0xA9]).unwrap();
+    bytes.splice(at..at + 2, [0xE9]); // 'é' in Latin-1
+    std::fs::write(&p, bytes).unwrap();
+    let e = pcmm::urdf::load_urdf(&p).unwrap_err();
+    assert!(matches!(e, UrdfError::NotUtf8 { line: 6, .. }), "{e:?}");
+    assert!(e.to_string().contains("latin1.urdf:6: not UTF-8"), "{e}");
+}
