@@ -24,4 +24,5 @@ pub mod scenario;
 pub mod simulate;
 pub mod twin;
 pub mod urdf;
+#[cfg(feature = "viz")]
 pub mod viz;
