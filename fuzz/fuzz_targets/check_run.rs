@@ -7,8 +7,12 @@ use pcmm::report::{results_json, run_table};
 use pcmm::scenario::{parse_scenario, run};
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
-    let Ok(mut s) = parse_scenario(text, "fuzz.toml") else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(mut s) = parse_scenario(text, "fuzz.toml") else {
+        return;
+    };
     // Reduced: two repeats, few points, few cases (the check above was on the full file).
     s.repeats = s.repeats.min(2);
     s.verification_points = s.verification_points.min(40);

@@ -6,7 +6,9 @@ use libfuzzer_sys::fuzz_target;
 use pcmm::scenario::{ScenarioError, limits, parse_scenario};
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     match parse_scenario(text, "fuzz.toml") {
         Ok(s) => {
             assert!((1..=limits::MAX_REPEATS).contains(&s.repeats));
@@ -22,7 +24,13 @@ fuzz_target!(|data: &[u8]| {
                 assert!(planned <= limits::MAX_POINTS_PER_CASE.max(25 * c.spheres.len()));
             }
             for a in &s.artifacts {
-                assert!(a.radius > 0.0 && a.center.iter().chain(a.nominal_center.iter()).all(|v| v.is_finite()));
+                assert!(
+                    a.radius > 0.0
+                        && a.center
+                            .iter()
+                            .chain(a.nominal_center.iter())
+                            .all(|v| v.is_finite())
+                );
             }
         }
         Err(e) => {

@@ -7,8 +7,12 @@ use pcmm::report::{TouchRow, read_touches, write_touches};
 
 fuzz_target!(|data: &[u8]| {
     // First byte: how many spheres the scenario has (1 … 8) and whether a case is named.
-    let Some((&head, rest)) = data.split_first() else { return };
-    let Ok(text) = std::str::from_utf8(rest) else { return };
+    let Some((&head, rest)) = data.split_first() else {
+        return;
+    };
+    let Ok(text) = std::str::from_utf8(rest) else {
+        return;
+    };
     let spheres = usize::from(head % 8) + 1;
     let case = (head & 0x80 != 0).then_some("6 parameters");
     match read_touches(text, "fuzz.csv", case, spheres) {
@@ -22,16 +26,27 @@ fuzz_target!(|data: &[u8]| {
                     assert!((n - 1.0).abs() < 1e-9, "{d:?}");
                 }
             }
-            let rows: Vec<TouchRow<'_>> = touches.iter().map(|touch| TouchRow { case: "c", touch }).collect();
+            let rows: Vec<TouchRow<'_>> = touches
+                .iter()
+                .map(|touch| TouchRow { case: "c", touch })
+                .collect();
             let mut csv = Vec::new();
             write_touches(&mut csv, &rows).expect("writing to memory");
-            let back = read_touches(std::str::from_utf8(&csv).expect("utf-8"), "back.csv", Some("c"), spheres)
-                .expect("what was written reads back");
+            let back = read_touches(
+                std::str::from_utf8(&csv).expect("utf-8"),
+                "back.csv",
+                Some("c"),
+                spheres,
+            )
+            .expect("what was written reads back");
             assert_eq!(back.len(), touches.len());
             for (a, b) in touches.iter().zip(&back) {
                 assert_eq!(a.sphere, b.sphere);
                 for i in 0..3 {
-                    assert!((a.q[i] - b.q[i]).abs() <= 1e-15 * a.q[i].abs().max(1e-3), "{a:?} {b:?}");
+                    assert!(
+                        (a.q[i] - b.q[i]).abs() <= 1e-15 * a.q[i].abs().max(1e-3),
+                        "{a:?} {b:?}"
+                    );
                 }
             }
         }

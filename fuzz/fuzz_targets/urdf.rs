@@ -6,7 +6,9 @@ use libfuzzer_sys::fuzz_target;
 use pcmm::urdf::parse_urdf;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     match parse_urdf(text, "fuzz.urdf") {
         Ok(m) => {
             for l in &m.links {
@@ -22,7 +24,12 @@ fuzz_target!(|data: &[u8]| {
                 }
             }
             for c in &m.closures {
-                assert!(c.parent_anchor.iter().chain(c.child_anchor.iter()).all(|v| v.is_finite()));
+                assert!(
+                    c.parent_anchor
+                        .iter()
+                        .chain(c.child_anchor.iter())
+                        .all(|v| v.is_finite())
+                );
             }
             if let Ok(vl) = m.virtual_link() {
                 assert!(vl.params.rod.iter().all(|v| v.is_finite()) && vl.params.probe.is_finite());
