@@ -34,3 +34,20 @@ macro_rules! avx2_dispatch {
 }
 
 pub(crate) use avx2_dispatch;
+
+/// For the tests that compare the AVX2 build of a kernel with its baseline build: whether this
+/// CPU has AVX2. When it has not, the comparison would set the baseline against itself, so it
+/// is skipped, and said so on the terminal (written past the test harness's output capture).
+#[cfg(test)]
+pub(crate) fn avx2_available_or_report_skip(test: &str) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        return true;
+    }
+    use std::io::Write as _;
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED: {test}: this CPU has no AVX2, so its AVX2 build cannot be compared with the baseline here"
+    );
+    false
+}

@@ -285,13 +285,38 @@ mod tests {
     }
 
     #[test]
-    fn dot_matches_naive_sum_for_every_length() {
-        for n in 0..11 {
-            let a: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
-            let b: Vec<f64> = (0..n).map(|i| 0.5 * i as f64 - 2.0).collect();
-            let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
-            assert_eq!(dot(&a, &b), naive, "n = {n}");
+    fn dot_sums_in_its_documented_order_for_every_length() {
+        // Products of very different sizes, where the order of the additions changes the
+        // result: the kernel must sum in four lanes (lane l takes the products l, l+4, …),
+        // combine them as (0 + 2) + (1 + 3), and add the tail last, whatever the length.
+        let big = 2f64.powi(60);
+        for n in 0..14 {
+            let a: Vec<f64> = (0..n)
+                .map(|i| match i % 4 {
+                    0 => big,
+                    2 => -big,
+                    _ => 1.0 + i as f64,
+                })
+                .collect();
+            let b: Vec<f64> = (0..n)
+                .map(|i| if i % 4 == 2 { 1.0 } else { 1.0 + (i / 4) as f64 })
+                .collect();
+            let p: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x * y).collect();
+            let body = n - n % 4;
+            let mut lane = [0.0; 4];
+            for (i, v) in p[..body].iter().enumerate() {
+                lane[i % 4] += v;
+            }
+            let tail: f64 = p[body..].iter().sum();
+            let expected = (lane[0] + lane[2]) + (lane[1] + lane[3]) + tail;
+            assert_eq!(dot(&a, &b).to_bits(), expected.to_bits(), "n = {n}");
         }
+        // Lanes first, then the tail: (2⁶⁰ − 2⁶⁰) + 1 = 1, where (1 + 2⁶⁰) − 2⁶⁰ = 0.
+        assert_eq!(dot(&[big, -big, 0.0, 0.0, 1.0], &[1.0; 5]), 1.0);
+        // The values do tell orders apart: the plain left-to-right sum differs here.
+        let (a, b): (Vec<f64>, Vec<f64>) = (vec![big, 1.0, -big, 1.0, 1.0], vec![1.0; 5]);
+        let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert_ne!(dot(&a, &b), naive);
     }
     type Kernel = dyn Fn(&mut [f64], &mut [f64], usize, &mut [f64]);
 
@@ -299,6 +324,10 @@ mod tests {
     fn householder_is_bit_identical_on_every_code_path() {
         // The AVX2 build of the kernel must give the same bits as the baseline (determinism
         // across machines), on shapes that exercise every remainder of the 4-wide loops.
+        // Without AVX2 the dispatcher runs the baseline: nothing to compare, said so.
+        if !crate::simd::avx2_available_or_report_skip("householder_is_bit_identical_on_every_code_path") {
+            return;
+        }
         for (m, n) in [(36, 9), (13, 5), (7, 7), (146, 18), (3, 2)] {
             let a: Vec<f64> = (0..m * n)
                 .map(|i| ((i * 7919 + 13) % 101) as f64 / 50.0 - 1.0 + 1e-3 * (i as f64).sin())

@@ -325,7 +325,19 @@ mod tests {
             }
         }
         assert_eq!(failures, expected);
-        // The baseline (SSE2) build of the block gives the same bits as the AVX2 one used above.
+        assert_eq!(
+            failures.iter().map(|f| f.0).collect::<Vec<_>>(),
+            vec![3, 70, 71, 149]
+        );
+        assert!(matches!(failures[1].1, KinematicsError::NoAssembly { .. }));
+        assert!(matches!(failures[2].1, KinematicsError::IllPosed { .. }));
+        // The baseline (SSE2) build of the block gives the same bits as the AVX2 one used above
+        // (which, without AVX2, is the baseline itself: then there is nothing to compare).
+        if !crate::simd::avx2_available_or_report_skip(
+            "forward_many_is_forward_bit_for_bit (AVX2 vs baseline)",
+        ) {
+            return;
+        }
         for (qs, ts) in qm.chunks(64).zip(tips.chunks(64)) {
             let mut base = vec![Vector3::zeros(); qs.len()];
             let mut ok = vec![false; qs.len()];
@@ -336,11 +348,5 @@ mod tests {
                 }
             }
         }
-        assert_eq!(
-            failures.iter().map(|f| f.0).collect::<Vec<_>>(),
-            vec![3, 70, 71, 149]
-        );
-        assert!(matches!(failures[1].1, KinematicsError::NoAssembly { .. }));
-        assert!(matches!(failures[2].1, KinematicsError::IllPosed { .. }));
     }
 }

@@ -123,7 +123,15 @@ mod tests {
                 assert!((n.norm() - 1.0).abs() < 1e-14);
             }
             if let Layout::Cap { max_polar } = layout {
-                assert!(v.iter().all(|n| n.z >= max_polar.cos()));
+                // Within the cap, and filling it: the rim and the pole are reached to within
+                // the spacing of the points (area 2π(1 − cos θ_max) shared by 36).
+                let rim = max_polar.cos();
+                assert!(v.iter().all(|n| n.z >= rim));
+                let band = (1.0 - rim) / 36.0;
+                let lowest = v.iter().map(|n| n.z).fold(f64::INFINITY, f64::min);
+                let highest = v.iter().map(|n| n.z).fold(f64::NEG_INFINITY, f64::max);
+                assert!(lowest - rim <= band, "lowest z {lowest}, rim {rim}");
+                assert!(1.0 - highest <= band, "highest z {highest}");
             }
         }
         // Area-uniform full sphere: centroid near the origin.

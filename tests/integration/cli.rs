@@ -1,8 +1,26 @@
 //! The command line, end to end: run, identify from the written touches, kin, check.
 
+use std::path::Path;
+
 use serde_json::Value;
 
 use crate::harness::{pcmm, pcmm_env, root, shipped, text};
+
+/// `pcmm identify TOUCHES --scenario SCENARIO [--case CASE] --out OUT`.
+fn identify(touches: &Path, scenario: &Path, case: Option<&str>, out: &Path) -> std::process::Output {
+    let mut args = vec![
+        "identify",
+        touches.to_str().unwrap(),
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    if let Some(c) = case {
+        args.extend(["--case", c]);
+    }
+    pcmm(&args, &root())
+}
 
 fn json(path: &std::path::Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
@@ -55,34 +73,146 @@ fn run_writes_results_and_touches_that_identify_round_trips() {
         assert_eq!(c["correlation"].as_array().unwrap().len(), n);
     }
     assert!((cases[0]["true"]["l0"].as_f64().unwrap() - 291.0).abs() < 1e-12);
-    // Identify from the written touches: the same estimates. The CSV rounds q to 1e-16
-    // relative, and the least-squares minimum itself is only defined to ~1e-8 mm by the f64
-    // cost (the cost is flat to 1e-12 relative there), so agreement is asked to 1e-6 mm: far
-    // below the 0.1 µm printed in the tables.
+    // Identify from the written touches: against the truth, within 4 of the standard
+    // uncertainties the identification reports (not against the run's own estimate: the same
+    // solver twice would agree whatever it computed).
     let out2 = tmp.path().join("id");
-    let touches = out.join("touches.csv");
-    let o = pcmm(
-        &[
-            "identify",
-            touches.to_str().unwrap(),
-            "--scenario",
-            scen.to_str().unwrap(),
-            "--case",
-            "6 parameters",
-            "--out",
-            out2.to_str().unwrap(),
-        ],
-        &root(),
-    );
+    let o = identify(&out.join("touches.csv"), &scen, Some("6 parameters"), &out2);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let m = json(&out2.join("results.json"));
     let mc = &m["cases"][0];
     assert!(mc.get("true").is_none() && mc.get("verification").is_none());
     assert_eq!(mc["touches"], 36);
+    assert_eq!(mc["converged"], true);
     for (name, v) in mc["identified"].as_object().unwrap() {
-        let sim = cases[1]["identified"][name].as_f64().unwrap();
-        assert!((v.as_f64().unwrap() - sim).abs() < 1e-6, "{name}: {v} vs {sim}");
+        let truth = cases[1]["true"][name].as_f64().unwrap();
+        let std = mc["std_uncertainty"][name].as_f64().unwrap();
+        assert!(std > 0.0 && std < 0.2, "{name}: σ {std} mm");
+        let off = (v.as_f64().unwrap() - truth).abs();
+        assert!(off <= 4.0 * std, "{name}: {v} mm vs true {truth} mm (σ {std} mm)");
     }
+}
+
+/// A scenario file from the shipped Table 2 with `edit` applied, written into `dir`.
+fn scenario_with(dir: &std::path::Path, name: &str, edit: &[(&str, &str)]) -> std::path::PathBuf {
+    let mut t = std::fs::read_to_string(shipped("paper_table2.toml")).unwrap();
+    for (from, to) in edit {
+        assert!(t.contains(from), "{from}");
+        t = t.replace(from, to);
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, t).unwrap();
+    p
+}
+
+/// Without noise, `run` writes exactly the carriage readings of the true machine at the planned
+/// points (computed here with the IK, independently of the run), and `identify` on them finds
+/// the true parameters; `--case` picks the rows and unknowns of a case in a file with several.
+#[test]
+fn noise_free_touches_round_trip_to_the_truth_for_each_case() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = scenario_with(
+        tmp.path(),
+        "exact.toml",
+        &[
+            ("q_sigma_um = 5.0", "q_sigma_um = 0.0"),
+            ("repeats = 30", "repeats = 1"),
+        ],
+    );
+    let out = tmp.path().join("run");
+    let o = pcmm(
+        &["run", scen.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &root(),
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = pcmm::scenario::load_scenario(&scen).unwrap();
+    let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 72, "two cases of 36 touches");
+    for (case_index, case) in s.cases.iter().enumerate() {
+        let plan = s.plan_for(case);
+        let mine: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == case.name).collect();
+        assert_eq!(mine.len(), plan.len());
+        for (r, p) in mine.iter().zip(&plan) {
+            let q = pcmm::kinematics::inverse(&s.truth, &p.tip).unwrap();
+            for i in 0..3 {
+                let written: f64 = r[2 + i].parse().unwrap();
+                assert!(
+                    (written - q[i] * 1e3).abs() <= 1e-12,
+                    "{written} vs {}",
+                    q[i] * 1e3
+                );
+            }
+        }
+        let out2 = tmp.path().join(format!("id{case_index}"));
+        let o = identify(&out.join("touches.csv"), &scen, Some(&case.name), &out2);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        let m = json(&out2.join("results.json"));
+        let mc = &m["cases"][0];
+        assert_eq!(mc["name"], case.name.as_str());
+        assert_eq!(mc["touches"], 36);
+        let unknowns: Vec<String> = case.unknowns.iter().map(ToString::to_string).collect();
+        assert_eq!(mc["unknowns"], serde_json::json!(unknowns));
+        let truth = s.true_model();
+        for (u, name) in case.unknowns.iter().zip(&unknowns) {
+            let v = mc["identified"][name].as_f64().unwrap();
+            assert!((v - truth.get(*u) * 1e3).abs() <= 1e-6, "{name}: {v} mm");
+        }
+    }
+    // A case the scenario does not have: an error listing the cases.
+    let o = identify(
+        &out.join("touches.csv"),
+        &scen,
+        Some("9 parameters"),
+        &tmp.path().join("none"),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("no case named `9 parameters`") && e.contains("3 parameters, 6 parameters"),
+        "{e}"
+    );
+}
+
+/// `identify` exits 1 (not 0) when the fit does not converge, and says so; its results.json
+/// records it.
+#[test]
+fn identify_exit_code_says_not_converged() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table2.toml");
+    let out = tmp.path().join("run");
+    let o = pcmm(
+        &["run", scen.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &root(),
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // Believed rods of 100 mm: no touch assembles at the start.
+    let bad = scenario_with(
+        tmp.path(),
+        "short.toml",
+        &[(
+            "rod_length_mm = [290.0, 290.0, 290.0]",
+            "rod_length_mm = [100.0, 100.0, 100.0]",
+        )],
+    );
+    let out2 = tmp.path().join("id");
+    let o = identify(&out.join("touches.csv"), &bad, None, &out2);
+    assert_eq!(o.status.code(), Some(1), "{}{}", text(&o.stdout), text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("NOT CONVERGED: ModelFailure"),
+        "{}",
+        text(&o.stdout)
+    );
+    let m = json(&out2.join("results.json"));
+    assert_eq!(m["cases"][0]["converged"], false);
+    assert_eq!(m["cases"][0]["name"], "3 parameters");
+    // The library refuses to guess a case in a file with several.
+    let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
+    let e = pcmm::report::read_touches(&csv, "t.csv", None, 1).unwrap_err();
+    assert!(
+        e.message.contains("several cases (3 parameters, 6 parameters)"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -166,7 +296,14 @@ fn check_reports_what_is_wrong() {
         &root(),
     );
     assert!(o.status.success());
-    assert!(text(&o.stdout).contains("ok"));
+    let scen = shipped("paper_table3.toml");
+    assert_eq!(
+        text(&o.stdout),
+        format!(
+            "{}: ok — scenario `paper_table3`, 4 artifact(s), 4 case(s), 20 repeat(s)\n",
+            scen.display()
+        )
+    );
     let tmp = tempfile::tempdir().unwrap();
     let bad = tmp.path().join("bad.toml");
     let t = std::fs::read_to_string(shipped("paper_table2.toml"))
@@ -174,9 +311,22 @@ fn check_reports_what_is_wrong() {
         .replace("q_sigma_um = 5.0", "q_sigma_um = -5.0");
     std::fs::write(&bad, t).unwrap();
     let o = pcmm(&["check", bad.to_str().unwrap()], &root());
-    assert!(!o.status.success());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
     let e = text(&o.stderr);
-    assert!(e.contains("bad.toml:") && e.contains("noise.q_sigma_um"), "{e}");
+    let line = std::fs::read_to_string(&bad)
+        .unwrap()
+        .lines()
+        .position(|l| l.contains("q_sigma_um = -5.0"))
+        .unwrap()
+        + 1;
+    assert!(
+        e.starts_with(&format!(
+            "error: {}:{line}: key `noise.q_sigma_um`:",
+            bad.display()
+        )) && e.contains("-5"),
+        "{e}"
+    );
     let o = pcmm(
         &["check", tmp.path().join("missing.toml").to_str().unwrap()],
         &root(),

@@ -21,19 +21,33 @@ fn touches(s: &Scenario, case: &Case, stream: u64) -> Vec<pcmm::identify::Touch>
     .0
 }
 
-/// Without noise the identification must land on the truth (≤ 1e-6 mm) in every identifiable
-/// case of every shipped scenario.
+/// Without noise the identification must land on the truth (≤ 1e-6 mm) in every case of every
+/// shipped scenario: each of them is identifiable (the list says so, so that a case that
+/// stopped being identifiable fails here instead of being skipped).
 #[test]
 fn noise_free_identification_recovers_the_truth() {
-    for (file, mut s) in shipped_scenarios() {
+    let expected: &[(&str, &[&str])] = &[
+        ("paper_table1_analytic", &["6 parameters", "5 parameters"]),
+        ("paper_table2", &["3 parameters", "6 parameters"]),
+        (
+            "paper_table3",
+            &["1 sphere", "2 spheres", "3 spheres", "4 spheres"],
+        ),
+    ];
+    let all = shipped_scenarios();
+    assert_eq!(all.len(), expected.len());
+    for ((file, mut s), (name, cases)) in all.into_iter().zip(expected) {
+        assert_eq!(&s.name, name, "{file}");
+        assert_eq!(
+            s.cases.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(),
+            *cases
+        );
         s.sigma_q = 0.0;
         let truth = s.true_model();
         for case in &s.cases {
             let id = identify_case(&s, case, touches(&s, case, 0), &mut ());
             let stats = id.statistics.as_ref().unwrap();
-            if !stats.identifiable {
-                continue;
-            }
+            assert!(stats.identifiable, "{file} `{}`: rank {}", case.name, stats.rank);
             assert!(id.converged(), "{file} `{}`: {:?}", case.name, id.termination);
             for (u, est) in id.unknowns.iter().zip(id.estimate.iter()) {
                 let err_mm = (est - truth.get(*u)).abs() * 1e3;
@@ -43,7 +57,10 @@ fn noise_free_identification_recovers_the_truth() {
     }
 }
 
-/// Paper Table 2, 3 unknowns, shipped seed: rods within 10 µm, verification max ≤ 20 µm.
+/// Paper Table 2, 3 unknowns, shipped seed: rods within the paper's 1.5 µm (measured here
+/// 0.1-0.3 µm), verification max within the paper's 2.7 µm (measured 1.56 µm), and not
+/// suspiciously good: 5 µm encoder noise cannot give a verification RMS below 0.1 µm
+/// (measured 0.56 µm).
 #[test]
 fn table2_three_unknowns_meets_the_paper_bounds() {
     let s = pcmm::scenario::load_scenario(&shipped("paper_table2.toml")).unwrap();
@@ -58,15 +75,25 @@ fn table2_three_unknowns_meets_the_paper_bounds() {
     assert!(c.identification.converged());
     for i in 0..3 {
         let err = (c.identification.estimate[i] - s.truth.rod[i]).abs();
-        assert!(err <= 10e-6, "l{i} off by {} µm", err * 1e6);
+        assert!(err <= 1.5e-6, "l{i} off by {} µm", err * 1e6);
     }
     let v = c.verification.as_ref().unwrap();
     assert_eq!(v.points + v.unreachable, 1000);
     assert!(v.points >= 990, "{} verification points reachable", v.points);
     assert_eq!(v.model_failures, 0);
     let (max, rms) = (v.max_error.unwrap(), v.rms_error.unwrap());
-    assert!(max <= 20e-6, "verification max {} µm", max * 1e6);
-    assert!(rms > 0.0 && rms <= max);
+    assert!(max <= 2.7e-6, "verification max {} µm", max * 1e6);
+    assert!(rms >= 0.1e-6, "verification RMS {} µm", rms * 1e6);
+    // The figures are those of the error vectors kept per point (recomputed here).
+    let norms: Vec<f64> = v
+        .errors
+        .iter()
+        .map(|(_, e)| nalgebra::Vector3::from(*e).norm())
+        .collect();
+    assert_eq!(norms.len(), v.points);
+    assert_eq!(norms.iter().copied().fold(0.0, f64::max), max);
+    let rms_again = (norms.iter().map(|n| n * n).sum::<f64>() / norms.len() as f64).sqrt();
+    assert!((rms_again - rms).abs() <= 1e-12 * rms);
 }
 
 fn check_spread(r: &RunResult, case: usize, names: &[&str]) {
@@ -157,6 +184,7 @@ fn probe_length_with_sphere_height_is_not_identifiable() {
 struct Recorder {
     iterations: Vec<usize>,
     rms: Vec<f64>,
+    thetas: Vec<nalgebra::DVector<f64>>,
     finals: usize,
 }
 
@@ -164,23 +192,48 @@ impl IdentifyObserver for Recorder {
     fn observe_iter(&mut self, s: &IterState<'_>) {
         self.iterations.push(s.iteration);
         self.rms.push(s.residual_rms);
+        self.thetas.push(s.theta.clone());
     }
     fn observe_final(&mut self, _r: &Identification) {
         self.finals += 1;
     }
 }
 
-/// Observers see every accepted iteration, and the cost never rises.
+/// Observers see every accepted iteration, and the cost never rises: the residual RMS each
+/// observed parameter vector really has (recomputed from the problem, not taken from the
+/// solver) is what was reported, and it falls.
 #[test]
 fn observer_sees_monotone_descent() {
     let s = pcmm::scenario::load_scenario(&shipped("paper_table1_analytic.toml")).unwrap();
     let case = &s.cases[0];
     let mut rec = Recorder::default();
-    let id = identify_case(&s, case, touches(&s, case, 0), &mut rec);
+    let t = touches(&s, case, 0);
+    let id = identify_case(&s, case, t.clone(), &mut rec);
+    assert!(id.converged() && id.iterations >= 2, "{:?}", id.termination);
     assert_eq!(rec.finals, 1);
     assert_eq!(rec.iterations, (0..=id.iterations).collect::<Vec<_>>());
-    assert_eq!(rec.rms, id.history);
-    assert!(rec.rms.windows(2).all(|w| w[1] <= w[0]));
+    let problem = Problem {
+        touches: t,
+        unknowns: case.unknowns.clone(),
+        base: s.nominal_model(),
+    };
+    let actual: Vec<f64> = rec
+        .thetas
+        .iter()
+        .map(|theta| {
+            let f = problem.residuals(&problem.model(theta)).unwrap();
+            (f.norm_squared() / f.len() as f64).sqrt()
+        })
+        .collect();
+    for (i, (a, r)) in actual.iter().zip(&rec.rms).enumerate() {
+        assert!(
+            (a - r).abs() <= 1e-12 * a,
+            "iteration {i}: reported {r}, actual {a}"
+        );
+    }
+    assert!(actual.windows(2).all(|w| w[1] < w[0]), "{actual:?}");
+    assert_eq!(rec.thetas.first(), Some(&problem.initial()));
+    assert_eq!(rec.thetas.last(), Some(&id.estimate));
 }
 
 /// An iteration limit is reported as not converged, with the data kept.
@@ -302,4 +355,39 @@ fn non_finite_start_is_reported_not_a_hang() {
     );
     assert!(!id.converged() && id.statistics.is_none());
     assert!(id.estimate.iter().all(|v| v.is_finite()));
+}
+
+/// The uncertainty predicted from σ_q (sandwich covariance of the unweighted fit, and the
+/// Cramér–Rao bound) matches the spread of the estimates over 240 seeded repeats: within ±15 %
+/// (the spread's own relative standard error is ~4.6 %, so 3.3 of them), and the sandwich is
+/// never below the bound.
+#[test]
+fn predicted_covariance_matches_monte_carlo_spread() {
+    let mut s = pcmm::scenario::load_scenario(&shipped("paper_table2.toml")).unwrap();
+    s.repeats = 240;
+    s.verification_points = 10;
+    let r = run(&s, &mut ());
+    for (c, sm) in r.cases.iter().zip(r.summaries.as_ref().unwrap()) {
+        assert_eq!(sm.converged, sm.repeats);
+        let p = c.predicted.as_ref().expect("predicted from σ_q");
+        for (i, u) in c.identification.unknowns.iter().enumerate() {
+            let spread = sm.params[i].std.unwrap();
+            let (ls, cr) = (p.std_least_squares[i], p.std_cramer_rao[i]);
+            assert!(
+                ls >= cr * (1.0 - 1e-9),
+                "`{}` {u}: sandwich {ls} below the bound {cr}",
+                c.case.name
+            );
+            for (what, v) in [("sandwich", ls), ("Cramér–Rao", cr)] {
+                let ratio = spread / v;
+                assert!(
+                    (0.85..=1.15).contains(&ratio),
+                    "`{}` {u}: spread {:.3} µm vs {what} {:.3} µm",
+                    c.case.name,
+                    spread * 1e6,
+                    v * 1e6
+                );
+            }
+        }
+    }
 }

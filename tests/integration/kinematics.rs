@@ -1,7 +1,9 @@
 //! Round trips and invariants of the virtual link model.
 
 use nalgebra::Vector3;
-use pcmm::kinematics::{Params, forward, inverse, inverse_virtual, joint_jacobian};
+use pcmm::kinematics::{
+    Params, SingularityLimits, forward, inverse, inverse_virtual, joint_jacobian, singularity_measures,
+};
 use proptest::prelude::*;
 
 fn params() -> impl Strategy<Value = Params> {
@@ -30,14 +32,32 @@ proptest! {
         prop_assert!((back - tip).norm() * 1e3 <= 1e-9, "error {} mm", (back - tip).norm() * 1e3);
     }
 
-    /// IK(FK(q)) = q for carriage positions that assemble (outer-root branch).
+    /// IK(FK(q)) = q, with the carriage readings sampled directly (not taken from IK) over
+    /// 200 … 280 mm, where the machine assembles with every carriage beyond the effector.
     #[test]
-    fn ik_of_fk_is_identity(p in params(), r in 0.0..100.0f64, phi in 0.0..std::f64::consts::TAU, z in 120.0..240.0f64, dz in -5.0..5.0f64) {
-        let tip = Vector3::new(r * phi.cos(), r * phi.sin(), z + dz) * 1e-3;
-        let q = inverse(&p, &tip).unwrap();
-        let again = inverse(&p, &forward(&p, &q).unwrap()).unwrap();
+    fn ik_of_fk_is_identity(p in params(), q in prop::array::uniform3(200.0..280.0f64)) {
+        let q = q.map(|v| v * 1e-3);
+        let tip = forward(&p, &q);
+        prop_assert!(tip.is_ok(), "{q:?} does not assemble: {tip:?}");
+        let again = inverse(&p, &tip.unwrap()).unwrap();
         for i in 0..3 {
-            prop_assert!((again[i] - q[i]).abs() * 1e3 <= 1e-9);
+            prop_assert!((again[i] - q[i]).abs() * 1e3 <= 1e-9, "axis {i}: {} vs {} mm", again[i] * 1e3, q[i] * 1e3);
+        }
+    }
+
+    /// Over a box far larger than the workspace (the effector below the carriages' plane
+    /// included), IK either refuses the tip or answers carriage positions whose FK is that
+    /// tip (away from singular poses, where FK loses digits): never the mirror pose.
+    #[test]
+    fn ik_answers_are_right_or_errors(p in params(), x in -400.0..400.0f64, y in -400.0..400.0f64, z in -400.0..400.0f64) {
+        let tip = Vector3::new(x, y, z) * 1e-3;
+        if let Ok(q) = inverse(&p, &tip) {
+            prop_assert!(tip.z + p.probe > 0.0);
+            let m = singularity_measures(&p, &q);
+            if m.is_ok_and(|m| m.check(&SingularityLimits::default()).is_ok()) {
+                let back = forward(&p, &q).unwrap();
+                prop_assert!((back - tip).norm() * 1e3 <= 1e-9, "tip {tip:?} came back as {back:?}");
+            }
         }
     }
 
