@@ -224,7 +224,7 @@ fn nonneg_um(v: &Validator<'_>, table: &str, name: &str, x: f64) -> Result<f64, 
         Err(v.err(
             &[Seg::Key("twin"), Seg::Key(table), Seg::Key(name)],
             format!(
-                "expected a number of µm in [0, {}], found {}",
+                "expected a non-negative number of µm, at most {}, found {}",
                 MAX_LENGTH_MM * 1e3,
                 shown(x)
             ),
