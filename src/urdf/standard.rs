@@ -175,18 +175,42 @@ pub(crate) fn check(doc: &roxmltree::Document<'_>, file: &str) -> Result<(), Urd
                 }
             }
         }
-        if tag == "geometry"
-            && !node.children().any(|k| {
-                k.is_element()
-                    && matches!(
-                        k.tag_name().name(),
-                        "box" | "cylinder" | "sphere" | "capsule" | "mesh"
-                    )
-            })
+        if tag == "geometry" {
+            let shapes: Vec<Node<'_, '_>> = node.children().filter(Node::is_element).collect();
+            match shapes.as_slice() {
+                [one] if matches!(one.tag_name().name(), "box" | "cylinder" | "sphere") => {}
+                [one] => {
+                    return Err(err(
+                        *one,
+                        format!(
+                            "geometry <{}> is not supported (expected <box>, <cylinder> or <sphere>)",
+                            one.tag_name().name()
+                        ),
+                    ));
+                }
+                _ => {
+                    return Err(err(
+                        node,
+                        format!(
+                            "expected exactly one of <box>, <cylinder>, <sphere> inside <geometry>, found {}",
+                            shapes.len()
+                        ),
+                    ));
+                }
+            }
+        }
+        if tag == "joint"
+            && let Some(t) = node.attribute("type")
+            && !matches!(
+                t,
+                "fixed" | "revolute" | "continuous" | "prismatic" | "floating" | "planar" | "spherical"
+            )
         {
             return Err(err(
                 node,
-                "expected one of <box>, <cylinder>, <sphere> inside <geometry>".into(),
+                format!(
+                    "joint type `{t}` is not a URDF joint type (fixed, revolute, continuous, prismatic, …)"
+                ),
             ));
         }
         let mut values: Vec<(&str, Vec<f64>)> = Vec::new();

@@ -224,6 +224,18 @@ fn every_value_is_validated_with_element_and_line() {
             "heavy",
             &["mass in link effector", "value", "a finite number"],
         ),
+        (
+            "<joint name=\"axis_0_guide\" type=\"prismatic\">".into(),
+            "<joint name=\"axis_0_guide\" type=\"sliding\">".into(),
+            "sliding",
+            &["joint axis_0_guide", "`sliding`"],
+        ),
+        (
+            "<geometry><cylinder radius=\"0.065\" length=\"0.012\"/></geometry>".into(),
+            "<geometry><mesh filename=\"effector.stl\"/></geometry>".into(),
+            "effector.stl",
+            &["mesh in link effector", "not supported"],
+        ),
     ];
     for (from, to, needle, expect) in cases {
         let t = base.replacen(&from, &to, 1);
