@@ -65,10 +65,10 @@ for t in "${targets[@]}"; do
   execs=${execs:-0}
   total=$((total + execs))
   summary+=("$t: $execs executions in $(( $(date +%s) - start )) s, 0 crashes, corpus $(ls "$corpus_root/$t" | wc -l) inputs")
+  echo "fuzz: ${summary[-1]}"
   rm -f "$log"
 done
-printf 'fuzz: %s\n' "${summary[@]}"
-echo "fuzz: $total executions in all"
+echo "fuzz: $total executions in all (${#summary[@]} target(s))"
 if [ "$total" -lt "$min_execs" ]; then
   echo "fuzz: FAILED: fewer than $min_execs executions"
   exit 1

@@ -157,11 +157,15 @@ pub fn read_touches(
         let approach = match dir_cols {
             Some(dc) if dc.iter().all(|&c| rec.get(c).is_some_and(|s| !s.is_empty())) => {
                 let d = [num(dc[0], "dir_x")?, num(dc[1], "dir_y")?, num(dc[2], "dir_z")?];
-                let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-                if n == 0.0 {
+                // Scaled by the largest component first: the squares of huge or tiny
+                // components would overflow or underflow (a direction of 1e200 came out as −0).
+                let m = d.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+                if m == 0.0 {
                     return Err(err(line, "approach direction is the zero vector".into()));
                 }
-                Some([d[0] / n, d[1] / n, d[2] / n])
+                let s = d.map(|v| v / m);
+                let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+                Some(s.map(|v| v / n))
             }
             _ => None,
         };
@@ -224,6 +228,29 @@ mod tests {
             }
         }
         assert_eq!(back[1].approach, None);
+    }
+
+    /// Found by the `touches` fuzz target: a direction of huge (or tiny) components came out
+    /// as (−0, −0, −0), the squares overflowing. Any non-zero direction reads as a unit vector.
+    #[test]
+    fn extreme_directions_normalise_to_unit_vectors() {
+        for (dir, expect) in [
+            ("-1e200,-1e200,0", [-0.5f64.sqrt(), -0.5f64.sqrt(), 0.0]),
+            ("3e-320,0,-4e-320", [0.6, 0.0, -0.8]),
+            ("0,2,0", [0.0, 1.0, 0.0]),
+        ] {
+            let t = read_touches(
+                &format!("sphere,q0_mm,q1_mm,q2_mm,dir_x,dir_y,dir_z\n1,250,250,250,{dir}\n"),
+                "d.csv",
+                None,
+                1,
+            )
+            .unwrap();
+            let d = t[0].approach.unwrap();
+            for i in 0..3 {
+                assert!((d[i] - expect[i]).abs() < 1e-15, "{dir}: {d:?}");
+            }
+        }
     }
 
     #[test]
