@@ -12,7 +12,9 @@
 
 #![warn(missing_docs)]
 
+mod linalg;
 mod simd;
+mod text;
 
 pub mod flank;
 pub mod identify;
@@ -26,4 +28,5 @@ pub mod statics;
 pub mod sweep;
 pub mod twin;
 pub mod urdf;
+#[cfg(feature = "viz")]
 pub mod viz;

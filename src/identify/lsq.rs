@@ -11,6 +11,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::linalg::{self, NotConverged};
+
 /// `Σ a_i·b_i` over the common length, in four partial sums (vectorises to packed SIMD).
 #[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -106,13 +108,14 @@ impl Factor {
     /// The least-squares solution of `A·x ≈ b` (the pseudo-inverse step `x = A# b`):
     /// `R⁻¹Qᵀb` by back-substitution when R is well conditioned, otherwise the SVD of R with
     /// singular values below `rtol·σ_max` treated as zero (the minimum-norm solution).
-    #[must_use]
-    pub fn solve(&self, rtol: f64) -> DVector<f64> {
+    /// The SVD is capped ([`crate::linalg`]): non-finite entries or a decomposition that does
+    /// not converge are an error, never a hang.
+    pub fn solve(&self, rtol: f64) -> Result<DVector<f64>, NotConverged> {
         if self.well_conditioned(rtol) {
             let mut x = self.qtb.clone();
             back_substitute(&self.r, x.as_mut_slice());
             if x.iter().all(|v| v.is_finite()) {
-                return x;
+                return Ok(x);
             }
         }
         pinv_solve_svd(&self.r, &self.qtb, rtol)
@@ -132,8 +135,7 @@ impl Factor {
 
     /// The damped least-squares step: `[A; diag(sqrt(d))]·x ≈ [b; 0]`, solved as the
     /// equivalent `[R; diag(sqrt(d))]·x ≈ [Qᵀb; 0]` (2n rows instead of m + n).
-    #[must_use]
-    pub fn solve_damped(&self, d: &[f64], rtol: f64) -> DVector<f64> {
+    pub fn solve_damped(&self, d: &[f64], rtol: f64) -> Result<DVector<f64>, NotConverged> {
         let n = self.r.ncols();
         let a = DMatrix::from_fn(2 * n, n, |i, j| {
             if i < n {
@@ -200,12 +202,11 @@ fn householder_body(w: &mut [f64], rhs: &mut [f64], rows: usize, diag: &mut [f64
 
 /// Truncated pseudo-inverse solution of `a·x ≈ b` by SVD (singular values below `rtol·σ_max`
 /// treated as zero): the minimum-norm least-squares solution.
-fn pinv_solve_svd(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVector<f64> {
-    let svd = a.clone().svd(true, true);
-    let (u, vt) = (
-        svd.u.as_ref().expect("u requested"),
-        svd.v_t.as_ref().expect("v requested"),
-    );
+fn pinv_solve_svd(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> Result<DVector<f64>, NotConverged> {
+    let svd = linalg::svd(a.clone(), true, true, "the triangular factor R")?;
+    let (Some(u), Some(vt)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
+        unreachable!("u and v were requested")
+    };
     let smax = svd.singular_values.max();
     let utb = u.tr_mul(b);
     let y = DVector::from_fn(svd.singular_values.len(), |i, _| {
@@ -216,7 +217,7 @@ fn pinv_solve_svd(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVector<f64>
             0.0
         }
     });
-    vt.tr_mul(&y)
+    Ok(vt.tr_mul(&y))
 }
 
 #[cfg(test)]
@@ -224,7 +225,7 @@ mod tests {
     use super::*;
 
     fn pinv_solve(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> DVector<f64> {
-        Factor::new(a, b).solve(rtol)
+        Factor::new(a, b).solve(rtol).unwrap()
     }
 
     #[test]
@@ -263,7 +264,7 @@ mod tests {
             .cholesky()
             .unwrap()
             .solve(&(a.transpose() * &b));
-        assert!((fac.solve(1e-12) - &x_ref).amax() < 1e-10);
+        assert!((fac.solve(1e-12).unwrap() - &x_ref).amax() < 1e-10);
         // Aᵀb, ‖Ax‖² and the residual norm from the factor.
         assert!((fac.at_b() - a.transpose() * &b).amax() < 1e-12);
         assert!((fac.image_norm2(&x_ref) - (&a * &x_ref).norm_squared()).abs() < 1e-10);
@@ -280,17 +281,42 @@ mod tests {
             .cholesky()
             .unwrap()
             .solve(&(stacked.transpose() * &sb));
-        assert!((fac.solve_damped(&d, 1e-12) - damped_ref).amax() < 1e-10);
+        assert!((fac.solve_damped(&d, 1e-12).unwrap() - damped_ref).amax() < 1e-10);
     }
 
     #[test]
-    fn dot_matches_naive_sum_for_every_length() {
-        for n in 0..11 {
-            let a: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
-            let b: Vec<f64> = (0..n).map(|i| 0.5 * i as f64 - 2.0).collect();
-            let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
-            assert_eq!(dot(&a, &b), naive, "n = {n}");
+    fn dot_sums_in_its_documented_order_for_every_length() {
+        // Products of very different sizes, where the order of the additions changes the
+        // result: the kernel must sum in four lanes (lane l takes the products l, l+4, …),
+        // combine them as (0 + 2) + (1 + 3), and add the tail last, whatever the length.
+        let big = 2f64.powi(60);
+        for n in 0..14 {
+            let a: Vec<f64> = (0..n)
+                .map(|i| match i % 4 {
+                    0 => big,
+                    2 => -big,
+                    _ => 1.0 + i as f64,
+                })
+                .collect();
+            let b: Vec<f64> = (0..n)
+                .map(|i| if i % 4 == 2 { 1.0 } else { 1.0 + (i / 4) as f64 })
+                .collect();
+            let p: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x * y).collect();
+            let body = n - n % 4;
+            let mut lane = [0.0; 4];
+            for (i, v) in p[..body].iter().enumerate() {
+                lane[i % 4] += v;
+            }
+            let tail: f64 = p[body..].iter().sum();
+            let expected = (lane[0] + lane[2]) + (lane[1] + lane[3]) + tail;
+            assert_eq!(dot(&a, &b).to_bits(), expected.to_bits(), "n = {n}");
         }
+        // Lanes first, then the tail: (2⁶⁰ − 2⁶⁰) + 1 = 1, where (1 + 2⁶⁰) − 2⁶⁰ = 0.
+        assert_eq!(dot(&[big, -big, 0.0, 0.0, 1.0], &[1.0; 5]), 1.0);
+        // The values do tell orders apart: the plain left-to-right sum differs here.
+        let (a, b): (Vec<f64>, Vec<f64>) = (vec![big, 1.0, -big, 1.0, 1.0], vec![1.0; 5]);
+        let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert_ne!(dot(&a, &b), naive);
     }
     type Kernel = dyn Fn(&mut [f64], &mut [f64], usize, &mut [f64]);
 
@@ -298,6 +324,10 @@ mod tests {
     fn householder_is_bit_identical_on_every_code_path() {
         // The AVX2 build of the kernel must give the same bits as the baseline (determinism
         // across machines), on shapes that exercise every remainder of the 4-wide loops.
+        // Without AVX2 the dispatcher runs the baseline: nothing to compare, said so.
+        if !crate::simd::avx2_available_or_report_skip("householder_is_bit_identical_on_every_code_path") {
+            return;
+        }
         for (m, n) in [(36, 9), (13, 5), (7, 7), (146, 18), (3, 2)] {
             let a: Vec<f64> = (0..m * n)
                 .map(|i| ((i * 7919 + 13) % 101) as f64 / 50.0 - 1.0 + 1e-3 * (i as f64).sin())

@@ -356,9 +356,11 @@ impl Cycle<'_> {
     fn recover(&mut self, observer: &mut dyn CycleObserver) -> Result<(), TwinError> {
         let c = self.twin.commanded_tip();
         let up = Vector3::new(c.x, c.y, self.safe_height().max(c.z + self.settings.prehit));
-        self.twin.start_line(&up, None, None)?;
-        while self.twin.moving() {
-            self.step(Some(0.0), observer)?;
+        // Out of reach up there: the machine stays where it stopped.
+        if self.twin.start_line(&up, None, None).is_ok() {
+            while self.twin.moving() {
+                self.step(Some(0.0), observer)?;
+            }
         }
         Ok(())
     }
@@ -434,16 +436,17 @@ impl Cycle<'_> {
                 }
                 Err(reason) => self.miss(index, p, reason, &mut misses, observer),
             }
-            // Retract to the pre-hit point.
-            self.twin.start_line(&prehit, None, None)?;
-            while self.twin.moving() {
-                self.step(Some(0.0), observer)?;
+            // Retract to the pre-hit point (where the approach began: in reach).
+            if self.twin.start_line(&prehit, None, None).is_ok() {
+                while self.twin.moving() {
+                    self.step(Some(0.0), observer)?;
+                }
             }
         }
+        // Finally up to the safe height, when that is clear and in reach.
         let c = self.twin.commanded_tip();
         let up = Vector3::new(c.x, c.y, self.safe_height().max(c.z));
-        if self.route(&up).is_ok() {
-            self.twin.start_line(&up, None, None)?;
+        if self.route(&up).is_ok() && self.twin.start_line(&up, None, None).is_ok() {
             self.run(observer)?;
         }
         observer.done();

@@ -167,6 +167,22 @@ pub fn write_touches(out: impl Write, rows: &[TouchRow<'_>], with_truth: bool) -
     Ok(())
 }
 
+/// Read touches from a CSV file ([`read_touches`]); a file that cannot be read or is not
+/// UTF-8 is an error naming it (and the line of the first invalid byte).
+pub fn load_touches(
+    path: &std::path::Path,
+    case: Option<&str>,
+    spheres: usize,
+) -> Result<Vec<Touch>, TouchCsvError> {
+    let file = path.display().to_string();
+    let text = crate::text::read_utf8(path).map_err(|e| TouchCsvError {
+        file: file.clone(),
+        line: e.line(),
+        message: e.message(),
+    })?;
+    read_touches(&text, &file, case, spheres)
+}
+
 /// Read touches from CSV text. With a `case` column, only rows of `case` are kept (all rows
 /// when `case` is `None` and the file holds one case). `spheres` is the number of artifacts.
 pub fn read_touches(
@@ -260,11 +276,15 @@ pub fn read_touches(
         let approach = match dir_cols {
             Some(dc) if dc.iter().all(|&c| rec.get(c).is_some_and(|s| !s.is_empty())) => {
                 let d = [num(dc[0], "dir_x")?, num(dc[1], "dir_y")?, num(dc[2], "dir_z")?];
-                let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-                if n == 0.0 {
+                // Scaled by the largest component first: the squares of huge or tiny
+                // components would overflow or underflow (a direction of 1e200 came out as −0).
+                let m = d.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+                if m == 0.0 {
                     return Err(err(line, "approach direction is the zero vector".into()));
                 }
-                Some([d[0] / n, d[1] / n, d[2] / n])
+                let s = d.map(|v| v / m);
+                let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+                Some(s.map(|v| v / n))
             }
             _ => None,
         };
@@ -327,6 +347,29 @@ mod tests {
             }
         }
         assert_eq!(back[1].approach, None);
+    }
+
+    /// Found by the `touches` fuzz target: a direction of huge (or tiny) components came out
+    /// as (−0, −0, −0), the squares overflowing. Any non-zero direction reads as a unit vector.
+    #[test]
+    fn extreme_directions_normalise_to_unit_vectors() {
+        for (dir, expect) in [
+            ("-1e200,-1e200,0", [-0.5f64.sqrt(), -0.5f64.sqrt(), 0.0]),
+            ("3e-320,0,-4e-320", [0.6, 0.0, -0.8]),
+            ("0,2,0", [0.0, 1.0, 0.0]),
+        ] {
+            let t = read_touches(
+                &format!("sphere,q0_mm,q1_mm,q2_mm,dir_x,dir_y,dir_z\n1,250,250,250,{dir}\n"),
+                "d.csv",
+                None,
+                1,
+            )
+            .unwrap();
+            let d = t[0].approach.unwrap();
+            for i in 0..3 {
+                assert!((d[i] - expect[i]).abs() < 1e-15, "{dir}: {d:?}");
+            }
+        }
     }
 
     #[test]

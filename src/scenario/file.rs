@@ -43,6 +43,10 @@ pub struct ScenarioFile {
     /// The probing cycle of physics mode.
     #[serde(default)]
     pub cycle: CycleFile,
+    /// Also run the plan with each imperfection alone and all together, and print which
+    /// produces what (physics mode).
+    #[serde(default)]
+    pub attribution: bool,
     /// A grid of scenario values for `pcmm sweep`; validated by [`crate::sweep::parse_sweep`]
     /// (which names each key and its line), so kept as a raw table here.
     #[serde(default)]

@@ -6,6 +6,7 @@
 
 mod error;
 mod file;
+pub mod limits;
 mod physics;
 mod resolve;
 pub(crate) mod runner;
@@ -15,8 +16,8 @@ pub use error::ScenarioError;
 pub use file::{ModeName, ScenarioFile};
 pub use physics::{PhysicsSource, true_machine, visiting_order};
 pub use resolve::{
-    Artifact, Case, ProbeOverrides, Scenario, TwinOverride, TwinSettings, load_scenario, parse_params_file,
-    parse_scenario,
+    Artifact, Case, ProbeOverrides, Scenario, TwinOverride, TwinSettings, load_params_file, load_scenario,
+    parse_params_file, parse_scenario,
 };
 pub use runner::{
     AnalyticSource, CaseOutcome, CaseSummary, Measured, ParamSummary, RunObserver, RunResult, SourceError,

@@ -244,7 +244,11 @@ impl PhysicsSource {
     }
 
     /// The run of `planned`, from the cache or made now (once, whoever asks at the same time).
-    fn run(&self, scenario: &Scenario, planned: &[PlannedPoint]) -> Arc<OnceLock<Result<CycleRun, SourceError>>> {
+    fn run(
+        &self,
+        scenario: &Scenario,
+        planned: &[PlannedPoint],
+    ) -> Arc<OnceLock<Result<CycleRun, SourceError>>> {
         let slot = self.slot(planned);
         slot.get_or_init(|| {
             let mut obs = self.take_observer();

@@ -226,8 +226,8 @@ fn fit(
         o1_mm: obs.as_ref().map(|o| o.o1 * 1e3),
         o3_mm: obs.as_ref().map(|o| o.o3 * 1e3),
         o4_mm: obs.as_ref().map(|o| o.o4 * 1e3),
-        verification_max_um: verification.as_ref().map(|v| v.max_error * 1e6),
-        verification_rms_um: verification.as_ref().map(|v| v.rms_error * 1e6),
+        verification_max_um: verification.as_ref().and_then(|v| v.max_error).map(|m| m * 1e6),
+        verification_rms_um: verification.as_ref().and_then(|v| v.rms_error).map(|m| m * 1e6),
     })
 }
 

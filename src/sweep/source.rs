@@ -159,7 +159,11 @@ pub fn source_for(
     spec: &SweepSpec,
 ) -> Result<Box<dyn TouchSource>, SweepError> {
     match mode {
-        Mode::Analytic => Ok(Box::new(AnalyticBacklashSource::new(scenario, machine, spec.trigger)?)),
+        Mode::Analytic => Ok(Box::new(AnalyticBacklashSource::new(
+            scenario,
+            machine,
+            spec.trigger,
+        )?)),
         Mode::Physics => Ok(Box::new(crate::scenario::PhysicsSource::with_machine(
             scenario,
             machine,

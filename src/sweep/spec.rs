@@ -514,6 +514,7 @@ pub fn parse_sweep(text: &str, file: &str, scenario: &Scenario) -> Result<Option
     let root: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
         file: file.to_string(),
         line: 0,
+        key: None,
         message: e.message().trim().to_string(),
     })?;
     let Some(raw) = root.get("sweep") else {

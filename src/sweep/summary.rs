@@ -28,8 +28,9 @@ impl Stat {
         }
         let (mean, std) = crate::scenario::runner::mean_std(v);
         Some(Self {
-            mean,
-            std,
+            mean: mean?,
+            // One value has no spread: 0, as documented.
+            std: std.unwrap_or(0.0),
             max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         })
     }

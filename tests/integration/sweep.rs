@@ -330,27 +330,4 @@ fn a_malformed_sweep_names_the_key_and_its_line() {
         e.contains("case[0].unknowns[0]") && e.contains("flank_models"),
         "{e}"
     );
-    // Physics mode is accepted by the file and refused by the run, naming the key's line.
-    let tmp = tempfile::tempdir().unwrap();
-    let scen = tmp.path().join("physics.toml");
-    let t = study_with("[sweep]\nmode = [\"physics\"]\n", 0.5);
-    std::fs::write(&scen, &t).unwrap();
-    let o = pcmm(
-        &[
-            "sweep",
-            scen.to_str().unwrap(),
-            "--out",
-            tmp.path().join("o").to_str().unwrap(),
-        ],
-        &root(),
-    );
-    let err = text(&o.stderr);
-    assert!(!o.status.success(), "{err}");
-    assert!(
-        err.contains(&format!(
-            "physics.toml:{}: mode \"physics\"",
-            line_starting(&t, "mode =")
-        )) && err.contains("not available yet"),
-        "{err}"
-    );
 }
