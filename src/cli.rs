@@ -510,7 +510,16 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
     if physics.is_some() {
         say!("{}", report::physics_touch_lines(&result, wall));
     }
-    let json = serde_json::to_string_pretty(&report::results_json(&result))?;
+    let mut results = serde_json::to_value(report::results_json(&result))?;
+    if s.attribution && physics.is_some() {
+        let urdf = pcmm::urdf::load_urdf(Path::new(&s.twin.urdf))?;
+        let t = std::time::Instant::now();
+        let a = scenario::attribution(&s, &urdf)?;
+        say!("{}", report::attribution_text(&a, &s));
+        sayln!("  ({} runs in {:.1} s)", a.rows.len(), t.elapsed().as_secs_f64());
+        results["attribution"] = serde_json::to_value(&a)?;
+    }
+    let json = serde_json::to_string_pretty(&results)?;
     write_file(&dir.join("results.json"), json.as_bytes())?;
     let rows = report::touch_rows(&result);
     let mut csv = Vec::new();

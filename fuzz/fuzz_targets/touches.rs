@@ -28,10 +28,10 @@ fuzz_target!(|data: &[u8]| {
             }
             let rows: Vec<TouchRow<'_>> = touches
                 .iter()
-                .map(|touch| TouchRow { case: "c", touch })
+                .map(|touch| TouchRow::touch("c", touch))
                 .collect();
             let mut csv = Vec::new();
-            write_touches(&mut csv, &rows).expect("writing to memory");
+            write_touches(&mut csv, &rows, false).expect("writing to memory");
             let back = read_touches(
                 std::str::from_utf8(&csv).expect("utf-8"),
                 "back.csv",

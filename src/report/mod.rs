@@ -1,12 +1,14 @@
 //! Writers of results: the paper-style text tables, `results.json` and `touches.csv`.
 //! These are the I/O edge for results; the math modules never format or write.
 
+mod attribution;
 mod csv_touches;
 mod json;
 mod physics;
 mod table;
 mod twin;
 
+pub use attribution::attribution_text;
 pub use csv_touches::{TRUTH_COLUMNS, TouchRow, load_touches, read_touches, write_touches};
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
 pub use physics::{physics_touch_lines, touch_rows};

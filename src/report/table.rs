@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use crate::identify::{Identification, Model, Unknown};
-use crate::scenario::{CaseOutcome, RunResult, Scenario};
+use crate::scenario::{CaseOutcome, ModeName, RunResult, Scenario};
 use crate::simulate::Verification;
 
 fn order_key(u: &Unknown) -> (u8, usize, u8) {
@@ -255,18 +255,29 @@ fn verification_notes(v: &Verification) -> Vec<String> {
 pub fn run_table(result: &RunResult) -> String {
     let s: &Scenario = &result.scenario;
     let mut out = String::new();
+    let physics = s.mode == ModeName::Physics;
     let _ = writeln!(
         out,
-        "Scenario `{}` — analytic simulation (IK + noise, paper §5)",
-        s.name
+        "Scenario `{}` — {}",
+        s.name,
+        if physics {
+            "physics twin (probing cycle on the simulated machine)"
+        } else {
+            "analytic simulation (IK + noise, paper §5)"
+        }
     );
     if !s.description.is_empty() {
         let _ = writeln!(out, "{}", s.description.trim());
     }
+    // In physics mode the encoder readings come from the twin's latches: σ_q is not used.
+    let noise = if physics {
+        "touches from the twin's latched encoders".to_string()
+    } else {
+        format!("σ_q = {:.3} µm per axis", s.sigma_q * 1e6)
+    };
     let _ = writeln!(
         out,
-        "σ_q = {:.3} µm per axis, seed {}, {} repeat(s); verification: {} points, r ≤ {:.1} mm, z ∈ [{:.1}, {:.1}] mm\n",
-        s.sigma_q * 1e6,
+        "{noise}, seed {}, {} repeat(s); verification: {} points, r ≤ {:.1} mm, z ∈ [{:.1}, {:.1}] mm\n",
         s.seed,
         s.repeats,
         s.verification_points,
@@ -287,6 +298,16 @@ pub fn run_table(result: &RunResult) -> String {
     );
     for c in &result.cases {
         misses_note(&mut out, c);
+        if let Some(p) = c.case.paper_rods {
+            let _ = writeln!(
+                out,
+                "[{}] the publication identified l0/l1/l2 = {:.2}/{:.2}/{:.2} mm on its machine",
+                c.case.name,
+                p[0] * 1e3,
+                p[1] * 1e3,
+                p[2] * 1e3
+            );
+        }
         if let Some(p) = &c.predicted {
             let parts: Vec<String> = c
                 .identification

@@ -297,4 +297,7 @@ pub struct CaseFile {
     /// Spheres touched in this case, numbered from 1 (default: all).
     #[serde(default)]
     pub spheres: Option<Vec<usize>>,
+    /// The rod lengths a publication identified for this case (mm), to compare with.
+    #[serde(default)]
+    pub paper_rod_length_mm: Option<[f64; 3]>,
 }

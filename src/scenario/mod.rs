@@ -4,6 +4,7 @@
 //! Parsing (`file`) is the I/O edge: [`parse_scenario`] takes the text and a name for messages,
 //! [`load_scenario`] reads a file. Every error names the file, the line and the key.
 
+mod attribution;
 mod error;
 mod file;
 pub mod limits;
@@ -12,6 +13,7 @@ mod resolve;
 pub(crate) mod runner;
 pub(crate) mod spans;
 
+pub use attribution::{Attribution, AttributionCase, AttributionRow, attribution};
 pub use error::ScenarioError;
 pub use file::{ModeName, ScenarioFile};
 pub use physics::{PhysicsSource, true_machine, visiting_order};

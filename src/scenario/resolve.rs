@@ -86,6 +86,8 @@ pub struct Case {
     pub unknowns: Vec<Unknown>,
     /// Spheres touched (0-based).
     pub spheres: Vec<usize>,
+    /// The rod lengths a publication identified for this case (m), to compare with.
+    pub paper_rods: Option<[f64; 3]>,
 }
 
 /// A validated scenario, all values SI.
@@ -806,10 +808,22 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
         if unknowns.is_empty() {
             return Err(v.err(&at("unknowns"), "expected at least one unknown"));
         }
+        let paper_rods = match c.paper_rod_length_mm {
+            None => None,
+            Some(l) => {
+                let mut out = [0.0; 3];
+                for (i, x) in l.iter().enumerate() {
+                    out[i] =
+                        v.positive_mm(&[&at("paper_rod_length_mm")[..], &[Seg::Index(i)]].concat(), *x)?;
+                }
+                Some(out)
+            }
+        };
         cases.push(Case {
             name: c.name.clone(),
             unknowns,
             spheres,
+            paper_rods,
         });
     }
     let mut twin = TwinSettings {

@@ -172,6 +172,7 @@ fn probe_length_with_sphere_height_is_not_identifiable() {
             .map(|n| n.parse().unwrap())
             .collect(),
         spheres: vec![0],
+        paper_rods: None,
     };
     let id = identify_case(&s, &case, touches(&s, &case, 0), &mut ());
     let st = id.statistics.as_ref().unwrap();
@@ -293,6 +294,7 @@ fn shared_radius_moves_every_touched_sphere() {
             .map(|n| n.parse().unwrap())
             .collect(),
         spheres: vec![1, 2],
+        paper_rods: None,
     };
     let mut s0 = s.clone();
     s0.sigma_q = 0.0;
