@@ -26,10 +26,7 @@ fuzz_target!(|data: &[u8]| {
                     assert!((n - 1.0).abs() < 1e-9, "{d:?}");
                 }
             }
-            let rows: Vec<TouchRow<'_>> = touches
-                .iter()
-                .map(|touch| TouchRow::touch("c", touch))
-                .collect();
+            let rows: Vec<TouchRow<'_>> = touches.iter().map(|touch| TouchRow::touch("c", touch)).collect();
             let mut csv = Vec::new();
             write_touches(&mut csv, &rows, false).expect("writing to memory");
             let back = read_touches(

@@ -4,6 +4,7 @@ mod cli;
 mod harness;
 mod identification;
 mod kinematics;
+mod probe;
 mod report;
 mod scenarios;
 mod sweep;

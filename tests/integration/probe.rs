@@ -1,0 +1,518 @@
+//! The probing cycle on the physics twin: physics touches against the analytic simulation, the
+//! trigger's contact on the sphere, convergence in the step size, misses and refusals, and
+//! determinism over runs and thread counts.
+
+use std::sync::{Arc, Mutex};
+
+use nalgebra::Vector3;
+use pcmm::identify::Unknown;
+use pcmm::plan::PlannedPoint;
+use pcmm::probe::CycleObserver;
+use pcmm::scenario::{PhysicsSource, RunResult, Scenario, parse_scenario, run, run_with};
+use pcmm::twin::{Twin, TwinConfig, TwinObserver};
+use pcmm::urdf::{Mechanism, load_urdf};
+
+use crate::harness::{pcmm, root, text};
+
+/// A Table-1-like scenario on the physics twin: one 1-inch sphere on its stem, `points`
+/// touches on the upper 60° cap; true rods tens of µm off the nominal ones.
+fn table1(points: usize, extra: &str) -> String {
+    format!(
+        r#"
+name = "probe_test"
+seed = 5
+repeats = 1
+mode = "physics"
+
+[machine.nominal]
+rod_length_mm = [290.0, 290.0, 290.0]
+probe_length_mm = 20.0
+
+[machine.true]
+rod_length_mm = [290.035, 289.970, 290.020]
+probe_length_mm = 20.0
+
+[probe]
+ball_diameter_mm = 2.0
+
+[[artifact]]
+center_mm = [-4.7, -27.0, 114.0]
+diameter_mm = 25.4
+
+[plan]
+layout = "cap"
+max_polar_deg = 60.0
+points_total = {points}
+
+[[case]]
+name = "3 parameters"
+unknowns = ["l0", "l1", "l2"]
+
+[[case]]
+name = "6 parameters"
+unknowns = ["l0", "l1", "l2", "sphere1.x", "sphere1.y", "sphere1.z"]
+{extra}
+"#
+    )
+}
+
+/// No imperfection of the machine (the URDF's backlash and clearance are 0) and a probe
+/// without pre-travel or scatter that a reading could see: stiff stylus, light trigger, no
+/// latency, no lobing, no repeatability scatter.
+fn ideal_probe(s: &str) -> String {
+    s.replace(
+        "[probe]\nball_diameter_mm = 2.0\n",
+        "[probe]\nball_diameter_mm = 2.0\ntrigger_force_lateral_n = 0.01\ntrigger_force_axial_n = 0.01\n\
+         stiffness_lateral_n_per_mm = 30000.0\nstiffness_axial_n_per_mm = 30000.0\nlobing_um = 0.0\n\
+         repeatability_sigma_um = 0.0\nlatency_us = 0.0\n",
+    )
+}
+
+fn scenario(text: &str) -> Scenario {
+    parse_scenario(text, "probe_test.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn urdf() -> Mechanism {
+    load_urdf(&root().join("urdf/pcmm.urdf")).unwrap()
+}
+
+/// The URDF's machine with encoders of `counts_per_rev` counts per screw turn.
+fn with_encoders(mut m: Mechanism, counts_per_rev: u32) -> Mechanism {
+    for j in &mut m.joints {
+        if let Some(d) = j.drive.as_mut() {
+            d.counts_per_rev = counts_per_rev;
+        }
+    }
+    m
+}
+
+fn physics(s: &Scenario, m: &Mechanism, cfg: TwinConfig) -> RunResult {
+    let source = PhysicsSource::with_machine(s, m, cfg).unwrap_or_else(|e| panic!("{e}"));
+    run_with(s, &source, &mut ()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn rods(r: &RunResult, case: usize) -> [f64; 3] {
+    std::array::from_fn(|i| r.cases[case].identification.model.get(Unknown::Rod(i)))
+}
+
+/// With every imperfection and the probe's pre-travel and scatter at zero, and encoders fine
+/// enough not to matter (62.5 pm per count), the identification from the twin's touches
+/// equals the analytic identification of the same plan: rods within 0.2 µm (measured 0.15 µm
+/// with the sphere centre unknown: the 60° cap makes that fit ill-conditioned), and within
+/// 0.05 µm for the rods alone (measured 0.014 µm).
+#[test]
+fn ideal_physics_touches_identify_as_the_analytic_ones() {
+    let text = ideal_probe(&table1(36, ""));
+    let s = scenario(&text);
+    let analytic = run(
+        &Scenario {
+            mode: pcmm::scenario::ModeName::Analytic,
+            ..s.clone()
+        },
+        &mut (),
+    );
+    let source =
+        PhysicsSource::with_machine(&s, &with_encoders(urdf(), 80_000_000), TwinConfig::default()).unwrap();
+    let twin = run_with(&s, &source, &mut ()).unwrap();
+    for case in 0..2 {
+        let (a, p) = (&analytic.cases[case], &twin.cases[case]);
+        assert_eq!(p.touches.len(), 36, "{:?}", p.misses);
+        assert!(p.misses.is_empty());
+        assert!(a.identification.converged() && p.identification.converged());
+        // The latch is inside the step: each trigger's deflection is the probe's pre-travel
+        // along the contact normal (0.24-0.33 nm), where a fine step advances the approach
+        // by 1.25 µm.
+        for t in &p.truth {
+            let d = t.deflection.unwrap();
+            let n = (Vector3::from(t.contact.unwrap()) - s.artifacts[0].center).normalize();
+            let pre = source.probe().pretravel(&n);
+            assert!(
+                (d - pre).abs() < 1e-12,
+                "touch {}: deflection {d:e} m, pre-travel {pre:e} m",
+                t.index
+            );
+        }
+        let (ra, rp) = (rods(&analytic, case), rods(&twin, case));
+        for i in 0..3 {
+            // The analytic fit recovers the truth; the physics one within 0.2 µm of it.
+            assert!((ra[i] - s.truth.rod[i]).abs() < 1e-9);
+            let d = (rp[i] - ra[i]).abs();
+            let bound = [0.05e-6, 0.2e-6][case];
+            assert!(d <= bound, "case {case}: l{i} differs by {:.3} µm", d * 1e6);
+        }
+    }
+}
+
+/// Backlash and clearance of a realistic machine (10 µm on every screw, 8/4 µm in the
+/// effector's ball joints) and the URDF's TP20-class probe.
+const IMPERFECT: &str = r#"
+[twin.backlash_um]
+axis_0_screw = 10.0
+axis_1_screw = 10.0
+axis_2_screw = 10.0
+
+[twin.clearance_um]
+rod_0_a_effector = { radial = 8.0, axial = 4.0 }
+rod_0_b_effector = { radial = 8.0, axial = 4.0 }
+rod_1_a_effector = { radial = 8.0, axial = 4.0 }
+rod_1_b_effector = { radial = 8.0, axial = 4.0 }
+rod_2_a_effector = { radial = 8.0, axial = 4.0 }
+rod_2_b_effector = { radial = 8.0, axial = 4.0 }
+"#;
+
+/// Every trigger of a realistic machine and probe: the true contact point lies on the sphere,
+/// and the true ball centre is inside the sphere (radius + ball radius) by a deflection within
+/// the probe's configured pre-travel band (six σ of scatter wide), which is the deflection
+/// the touch reports.
+#[test]
+fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
+    let s = scenario(&table1(18, IMPERFECT).replace("repeats = 1", "repeats = 3"));
+    let source = PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default()).unwrap();
+    let (lo, hi) = source.probe().pretravel_band(6.0);
+    // The URDF probe: 1.8-2.2 µm of pre-travel, ±0.5 µm lobing, 6 σ = 1.05 µm of scatter.
+    assert!(lo >= 0.0 && hi > 2.5e-6 && hi < 3.5e-6, "{lo} {hi}");
+    let r = run_with(&s, &source, &mut ()).unwrap();
+    let a = &s.artifacts[0];
+    let reach = a.radius + s.ball_radius;
+    for c in &r.cases {
+        assert_eq!(c.truth.len(), 18, "{:?}", c.misses);
+        for t in &c.truth {
+            let contact = Vector3::from(t.contact.unwrap());
+            let on = (contact - a.center).norm() - a.radius;
+            assert!(
+                on.abs() <= 1e-9,
+                "touch {}: contact {:.3} nm off the sphere",
+                t.index,
+                on * 1e9
+            );
+            let overlap = reach - (Vector3::from(t.tip) - a.center).norm();
+            assert!(
+                overlap >= lo - 1e-9 && overlap <= hi + 1e-9,
+                "touch {}: deflection {:.4} µm outside [{:.4}, {:.4}] µm",
+                t.index,
+                overlap * 1e6,
+                lo * 1e6,
+                hi * 1e6
+            );
+            let reported = t.deflection.unwrap();
+            assert!(
+                (reported - overlap).abs() <= 2e-9,
+                "touch {}: {reported} vs {overlap}",
+                t.index
+            );
+        }
+    }
+}
+
+/// Halving the step of both phases (transit and fine) changes no latched encoder count by more
+/// than one (0.625 µm): the trigger instant is found inside the step and the encoders are read
+/// on the drive's motion there. The machine is the rigid one with the URDF's probe: with play in the
+/// joints the reading itself depends on the step (measured: backlash 10 µm alone changes counts
+/// by up to 4, clearance 8/4 µm alone by up to 31), because the nut's passage across its gap and
+/// the effector's place inside the sockets' play are not fixed by the statics there (docs/twin.md).
+#[test]
+fn halving_the_step_changes_no_count_by_more_than_one() {
+    let s = scenario(&table1(12, ""));
+    let m = urdf();
+    let base = TwinConfig::default();
+    let mut half = base;
+    half.transit.dt /= 2.0;
+    half.fine.dt /= 2.0;
+    let (a, b) = (physics(&s, &m, base), physics(&s, &m, half));
+    let counts = |r: &RunResult| -> Vec<(usize, [i64; 3])> {
+        r.cases[0]
+            .truth
+            .iter()
+            .map(|t| (t.index, t.counts.unwrap()))
+            .collect()
+    };
+    let (ca, cb) = (counts(&a), counts(&b));
+    assert_eq!(ca.len(), 12);
+    assert_eq!(
+        ca.iter().map(|c| c.0).collect::<Vec<_>>(),
+        cb.iter().map(|c| c.0).collect::<Vec<_>>()
+    );
+    let mut worst = 0;
+    for ((i, x), (_, y)) in ca.iter().zip(&cb) {
+        for k in 0..3 {
+            let d = (x[k] - y[k]).abs();
+            worst = worst.max(d);
+            assert!(d <= 1, "touch {i} axis {k}: {} vs {} counts", x[k], y[k]);
+        }
+    }
+    // The counts are real readings, not all zero or equal.
+    assert!(ca.windows(2).all(|w| w[0].1 != w[1].1));
+    eprintln!("largest count change on halving the step: {worst}");
+}
+
+/// A sphere 1.5 mm from where the scenario says: the points that do not trigger are reported
+/// as misses with the reason, kept with the touches, and the run goes on (no panic; the CLI
+/// exits normally and writes the miss rows).
+#[test]
+fn a_displaced_sphere_gives_reported_misses() {
+    let file_text = table1(12, "").replace(
+        "center_mm = [-4.7, -27.0, 114.0]\n",
+        "center_mm = [-3.2, -27.0, 114.0]\nnominal_center_mm = [-4.7, -27.0, 114.0]\n",
+    );
+    let s = scenario(&file_text);
+    let r = physics(&s, &urdf(), TwinConfig::default());
+    for c in &r.cases {
+        assert_eq!(c.touches.len() + c.misses.len(), 12);
+        assert!(!c.misses.is_empty());
+        assert!(
+            c.misses
+                .iter()
+                .any(|m| m.reason.contains("is sphere 1 where the scenario says")),
+            "{:?}",
+            c.misses
+        );
+        assert!(c.touches.iter().all(|t| t.q.iter().all(|v| v.is_finite())));
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("displaced.toml");
+    std::fs::write(&file, &file_text).unwrap();
+    let out = tmp.path().join("out");
+    let o = pcmm(
+        &["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &root(),
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
+    let misses = r.cases.iter().map(|c| c.misses.len()).sum::<usize>();
+    assert!(csv.lines().any(|l| l.contains("is sphere 1 where")));
+    assert_eq!(csv.lines().count() - 1, 24, "{misses} misses among 24 rows");
+}
+
+/// Records which planned point the cycle is on and the tip's height at every step.
+#[derive(Clone, Default)]
+struct Heights(Arc<Mutex<HeightLog>>);
+
+/// The planned point being worked on, and (point, tip z) at every step.
+type HeightLog = (Option<usize>, Vec<(usize, f64)>);
+
+impl TwinObserver for Heights {
+    fn observe_step(&mut self, twin: &Twin) {
+        let mut g = self.0.lock().unwrap();
+        if let Some(i) = g.0 {
+            g.1.push((i, twin.tip().z));
+        }
+    }
+}
+
+impl CycleObserver for Heights {
+    fn point_started(&mut self, index: usize, _point: &PlannedPoint, _twin: &Twin) {
+        self.0.lock().unwrap().0 = Some(index);
+    }
+}
+
+/// Two spheres probed with a third one between them at the same height: the straight move from
+/// the first sphere to the second, which is taken without the third sphere, would hit it and is
+/// re-routed over the safe height (10 mm over the highest sphere's top); nothing is missed.
+/// (The third sphere is off the home pose, where the tip starts.)
+#[test]
+fn a_blocked_move_is_rerouted_over_the_safe_height() {
+    let layout = |third: &str| {
+        table1(16, "")
+            .replace(
+                "[[artifact]]\ncenter_mm = [-4.7, -27.0, 114.0]\ndiameter_mm = 25.4\n",
+                &format!(
+                    "[[artifact]]\ncenter_mm = [-80.0, -40.0, 140.0]\ndiameter_mm = 25.4\n\n\
+                     [[artifact]]\ncenter_mm = [80.0, -40.0, 140.0]\ndiameter_mm = 25.4\n{third}"
+                ),
+            )
+            .replace(
+                "unknowns = [\"l0\", \"l1\", \"l2\"]\n",
+                "unknowns = [\"l0\", \"l1\", \"l2\"]\nspheres = [1, 2]\n",
+            )
+    };
+    // The highest tip while going for the first point of sphere 2, with or without the third.
+    let transfer = |text: &str| -> f64 {
+        let s = scenario(text);
+        let source = PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default()).unwrap();
+        let heights = Heights::default();
+        source.set_observer(Box::new(heights.clone()));
+        let plan = s.plan_for(&s.cases[0]);
+        let measured = pcmm::scenario::TouchSource::measure(&source, &s, &plan, 0).unwrap();
+        assert!(measured.misses.is_empty(), "{:?}", measured.misses);
+        assert_eq!(measured.touches.len(), 16);
+        let order = pcmm::scenario::visiting_order(&plan);
+        let first2 = order.iter().position(|&i| plan[i].sphere == 1).unwrap();
+        assert!(first2 > 0 && order[..first2].iter().all(|&i| plan[i].sphere == 0));
+        let g = heights.0.lock().unwrap();
+        g.1.iter()
+            .filter(|(k, _)| *k == order[first2])
+            .map(|(_, z)| *z)
+            .fold(f64::MIN, f64::max)
+    };
+    let top = 0.140 + 0.0127 + 0.001;
+    let free = transfer(&layout(""));
+    assert!(free < top + 0.004, "without the third sphere: {} mm", free * 1e3);
+    let blocked = transfer(&layout(
+        "\n[[artifact]]\ncenter_mm = [0.0, -40.0, 140.0]\ndiameter_mm = 25.4\n",
+    ));
+    assert!(blocked >= top + 0.010 - 1e-6, "with it: {} mm", blocked * 1e3);
+}
+
+/// A full-sphere plan on a sphere on its stem: the points the probe cannot reach are refused
+/// before any motion, each with a message naming the point's obstacle; the upper points are
+/// touched.
+#[test]
+fn unreachable_points_are_refused_naming_the_obstacle() {
+    let text = table1(14, "").replace("layout = \"cap\"\nmax_polar_deg = 60.0\n", "layout = \"full\"\n");
+    let s = scenario(&text);
+    let r = physics(&s, &urdf(), TwinConfig::default());
+    let c = &r.cases[0];
+    assert_eq!(c.touches.len() + c.misses.len(), 14);
+    assert!(c.touches.len() >= 3, "{:?}", c.misses);
+    assert!(!c.misses.is_empty());
+    for m in &c.misses {
+        assert!(m.reason.starts_with("refused:"), "{}", m.reason);
+        assert!(
+            ["sphere 1", "the stem of sphere 1", "the base of sphere 1"]
+                .iter()
+                .any(|o| m.reason.contains(o)),
+            "{}",
+            m.reason
+        );
+        // Refused points are below the reachable cap.
+        let p = &c.planned[m.index];
+        assert!(p.tip.z - s.artifacts[0].center.z < 0.0127 * 0.5, "{m:?}");
+    }
+}
+
+/// The same physics run twice gives bit-identical touches, truth and statistics, and so do one
+/// and two threads (the plans and repeats run in parallel).
+#[test]
+fn physics_runs_are_bit_identical_over_runs_and_threads() {
+    let s = scenario(&table1(10, IMPERFECT).replace("repeats = 1", "repeats = 4"));
+    let m = urdf();
+    let digest = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let r = physics(&s, &m, TwinConfig::default());
+            let cases: Vec<_> = r
+                .cases
+                .iter()
+                .map(|c| {
+                    (
+                        &c.touches,
+                        &c.truth,
+                        &c.misses,
+                        c.identification.estimate.as_slice(),
+                    )
+                })
+                .collect();
+            format!("{cases:?} {:?}", r.summaries)
+        })
+    };
+    let a = digest(2);
+    assert_eq!(a, digest(2));
+    assert_eq!(a, digest(1));
+    assert!(a.contains("screw_force"));
+}
+
+/// `pcmm identify` on a physics run's touches.csv (truth columns, a miss row, two cases) finds
+/// the identification the run reports, to 1 nm (measured up to 0.2 nm on the
+/// ill-conditioned 6-unknown fit: the solver stops on a step below 1e-10 of ‖θ‖, about 50 pm, and the mm values
+/// read back differ from the run's metres in the last bit): the file carries the latched
+/// readings at full precision and the reader skips what is not a touch.
+#[test]
+fn identify_on_a_physics_touches_file_gives_the_runs_identification() {
+    let file_text = table1(12, IMPERFECT).replace(
+        "center_mm = [-4.7, -27.0, 114.0]\n",
+        "center_mm = [-4.2, -27.0, 114.0]\nnominal_center_mm = [-4.7, -27.0, 114.0]\n",
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("physics.toml");
+    std::fs::write(&file, &file_text).unwrap();
+    let out = tmp.path().join("run");
+    let o = pcmm(
+        &["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &root(),
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let json = |p: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let run = json(&out.join("results.json"));
+    let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().contains("true_tip_x_mm"));
+    for (k, case) in ["3 parameters", "6 parameters"].iter().enumerate() {
+        let rc = &run["cases"][k];
+        assert_eq!(rc["name"], *case);
+        let id = tmp.path().join(format!("id{k}"));
+        let o = pcmm(
+            &[
+                "identify",
+                out.join("touches.csv").to_str().unwrap(),
+                "--scenario",
+                file.to_str().unwrap(),
+                "--case",
+                case,
+                "--out",
+                id.to_str().unwrap(),
+            ],
+            &root(),
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let m = &json(&id.join("results.json"))["cases"][0];
+        assert_eq!(m["touches"], rc["touches"]);
+        let identified = rc["identified"].as_object().unwrap();
+        assert_eq!(identified.len(), [3, 6][k]);
+        for (name, v) in identified {
+            let (a, b) = (v.as_f64().unwrap(), m["identified"][name].as_f64().unwrap());
+            assert!(
+                (a - b).abs() <= 1e-6,
+                "{case} {name}: run {a} mm, identify {b} mm"
+            );
+        }
+    }
+}
+
+/// The attribution of a machine whose only imperfection is 10 µm of backlash on every screw
+/// (no Δq, no clearance, a probe without lobing or scatter): the Δq, clearance and probe rows
+/// have nothing to switch on and equal the ideal row bit for bit; the backlash row equals the
+/// scenario as written; and backlash moves the identified rods by more than a micrometre.
+/// (With the sphere centre unknown, 12 touches on the 60° cap magnify the encoders' 0.625 µm
+/// counts to ~8 µm on the rods even on the ideal machine.)
+#[test]
+fn attribution_switches_on_one_imperfection_at_a_time() {
+    let backlash = IMPERFECT.split("[twin.clearance_um]").next().unwrap();
+    let s = scenario(&ideal_probe(&table1(12, backlash)));
+    let a = pcmm::scenario::attribution(&s, &urdf()).unwrap();
+    let labels: Vec<&str> = a.rows.iter().map(|r| r.label.as_str()).collect();
+    assert_eq!(a.rows.len(), 6, "{labels:?}");
+    let (ideal, all) = (&a.rows[0], &a.rows[5]);
+    assert!(ideal.label.starts_with("ideal") && all.label.starts_with("all together"));
+    let row = |key: &str| {
+        a.rows[1..5]
+            .iter()
+            .find(|r| r.label.to_lowercase().contains(key))
+            .unwrap_or_else(|| panic!("no {key} row in {labels:?}"))
+    };
+    for key in ["zero-offset", "clearance", "probe"] {
+        assert_eq!(row(key).cases, ideal.cases, "{key}");
+    }
+    let b = row("backlash");
+    assert_eq!(b.cases, all.cases);
+    assert_eq!(b.magnitude_um, Some(10.0));
+    for (bc, ic) in b.cases.iter().zip(&ideal.cases) {
+        let shift = (0..3)
+            .map(|i| (bc.rod_error_um[i].unwrap() - ic.rod_error_um[i].unwrap()).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            shift > 1.0,
+            "{}: backlash moves the rods by {shift:.3} µm",
+            bc.case
+        );
+    }
+    // The ideal machine's rods, three unknowns: within the 0.625 µm encoder count.
+    assert!(
+        ideal.cases[0].rod_error_um.iter().all(|e| e.unwrap().abs() < 0.7),
+        "{:?}",
+        ideal.cases[0]
+    );
+}
