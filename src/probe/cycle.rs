@@ -237,47 +237,71 @@ struct Contact {
     point: Vector3<f64>,
 }
 
-impl Cycle<'_> {
-    fn spheres(&self) -> impl Iterator<Item = &Obstacle> {
-        self.obstacles.iter().filter(|o| o.part == Part::Sphere)
-    }
+/// The nearest sphere of `obstacles` within `prediction` of a ball of `radius` at `tip`
+/// (parry's contact query).
+fn nearest_contact(
+    tip: &Vector3<f64>,
+    radius: f64,
+    obstacles: &[Obstacle],
+    prediction: f64,
+) -> Option<Contact> {
+    obstacles
+        .iter()
+        .filter(|o| o.part == Part::Sphere)
+        .filter_map(|o| {
+            ball_contact(tip, radius, o, prediction).map(|(d, n, p)| Contact {
+                sphere: o.artifact,
+                distance: d,
+                normal: n,
+                point: p,
+            })
+        })
+        .min_by(|a, b| a.distance.total_cmp(&b.distance))
+}
 
+impl Cycle<'_> {
     /// The nearest sphere within `prediction` of the ball (parry's contact query).
     fn contact(&self, prediction: f64) -> Option<Contact> {
-        let b = self.twin.tip();
-        self.spheres()
-            .filter_map(|o| {
-                ball_contact(&b, self.probe.ball_radius, o, prediction).map(|(d, n, p)| Contact {
-                    sphere: o.artifact,
-                    distance: d,
-                    normal: n,
-                    point: p,
-                })
-            })
-            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+        nearest_contact(
+            &self.twin.tip(),
+            self.probe.ball_radius,
+            self.obstacles,
+            prediction,
+        )
     }
 
-    /// One step: the contact force of the current overlap acts on the ball during it (with
-    /// the trigger state `triggered_at`, the deflection at which the seat opened); fine
-    /// settings near an artifact.
+    /// One step: the contact force of the overlap acts on the ball during it, re-evaluated
+    /// before every substep of the fine phase (with the trigger state `triggered_at`, the
+    /// deflection at which the seat opened); fine settings near an artifact.
     fn step(
         &mut self,
         triggered_at: Option<f64>,
         observer: &mut dyn CycleObserver,
     ) -> Result<Option<Contact>, TwinError> {
-        let near = self.contact(self.settings.fine_distance.max(self.probe.overtravel));
-        let force = near.map_or(Vector3::zeros(), |c| {
-            c.normal * self.probe.contact_force(&c.normal, -c.distance, triggered_at)
-        });
-        self.twin.set_tip_force(force);
+        let prediction = self.settings.fine_distance.max(self.probe.overtravel);
+        let near = self.contact(prediction);
         let fine = near.is_some_and(|c| c.distance <= self.settings.fine_distance);
         let phase: Phase = if fine {
             self.twin.config().fine
         } else {
             self.twin.config().transit
         };
-        self.twin.step(phase, observer)?;
-        Ok(self.contact(self.settings.fine_distance.max(self.probe.overtravel)))
+        let (probe, obstacles) = (&self.probe, self.obstacles);
+        // Within the step the seat opens where the controller stops at the latest (six σ past
+        // the mean pre-travel along the normal): an overlap that grows past the trigger inside
+        // a step is not pushed back by the seated stylus's stiffness.
+        let mut force = |twin: &Twin| {
+            nearest_contact(&twin.tip(), probe.ball_radius, obstacles, prediction).map_or(
+                Vector3::zeros(),
+                |c| {
+                    let opens = triggered_at
+                        .unwrap_or_else(|| probe.pretravel(&c.normal) + 6.0 * probe.repeatability + 1e-10);
+                    c.normal * probe.contact_force(&c.normal, -c.distance, Some(opens))
+                },
+            )
+        };
+        self.twin.step_with(phase, observer, &mut force)?;
+        Ok(self.contact(prediction))
     }
 
     /// Run the current motion to its end with contact forces, watching for an unexpected

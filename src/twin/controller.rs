@@ -520,6 +520,19 @@ impl Twin {
 
     /// One step of `phase` (see [`Phase::split`]), then the observer.
     pub fn step(&mut self, phase: Phase, observer: &mut dyn TwinObserver) -> Result<(), TwinError> {
+        let f = self.tip_force;
+        self.step_with(phase, observer, &mut move |_| f)
+    }
+
+    /// [`Twin::step`] with the force on the tip taken from `tip_force` before every rapier step
+    /// (every substep of a split phase): a contact force that follows the overlap within the
+    /// step, where one held over the step lags it by a step's advance.
+    pub fn step_with(
+        &mut self,
+        phase: Phase,
+        observer: &mut dyn TwinObserver,
+        tip_force: &mut dyn FnMut(&Twin) -> Vector3<f64>,
+    ) -> Result<(), TwinError> {
         let (calls, sub) = if phase.split && phase.substeps > 1 {
             (
                 phase.substeps,
@@ -535,6 +548,7 @@ impl Twin {
         };
         let mut load = [0.0; 3];
         for _ in 0..calls {
+            self.tip_force = tip_force(self);
             self.world_step(sub)?;
             for (i, l) in load.iter_mut().enumerate() {
                 *l += self.last_substep_screw_force(i) / calls as f64;

@@ -114,6 +114,7 @@ fn ideal_physics_touches_identify_as_the_analytic_ones() {
     let source =
         PhysicsSource::with_machine(&s, &with_encoders(urdf(), 80_000_000), TwinConfig::default()).unwrap();
     let twin = run_with(&s, &source, &mut ()).unwrap();
+    let mut worst_tip: f64 = 0.0;
     for case in 0..2 {
         let (a, p) = (&analytic.cases[case], &twin.cases[case]);
         assert_eq!(p.touches.len(), 36, "{:?}", p.misses);
@@ -122,7 +123,18 @@ fn ideal_physics_touches_identify_as_the_analytic_ones() {
         // The latch is inside the step: each trigger's deflection is the probe's pre-travel
         // along the contact normal (0.24-0.33 nm), where a fine step advances the approach
         // by 1.25 µm.
-        for t in &p.truth {
+        for (t, x) in p.truth.iter().zip(&p.touches) {
+            // At the trigger the twin's ball is where the true machine's kinematics put it for
+            // the latched readings: within 50 nm (measured 30.5 nm, moving at 5 mm/s).
+            let fk = pcmm::kinematics::forward(&s.truth, &x.q).unwrap();
+            let e = (fk - Vector3::from(t.tip)).norm();
+            worst_tip = worst_tip.max(e);
+            assert!(
+                e <= 50e-9,
+                "touch {}: tip {:.1} nm from the kinematics",
+                t.index,
+                e * 1e9
+            );
             let d = t.deflection.unwrap();
             let n = (Vector3::from(t.contact.unwrap()) - s.artifacts[0].center).normalize();
             let pre = source.probe().pretravel(&n);
@@ -141,6 +153,7 @@ fn ideal_physics_touches_identify_as_the_analytic_ones() {
             assert!(d <= bound, "case {case}: l{i} differs by {:.3} µm", d * 1e6);
         }
     }
+    eprintln!("largest tip error at a trigger: {:.1} nm", worst_tip * 1e9);
 }
 
 /// Backlash and clearance of a realistic machine (10 µm on every screw, 8/4 µm in the
