@@ -49,7 +49,8 @@ fn bench(c: &mut Criterion) {
     let tip = Vector3::new(0.03, -0.04, 0.18);
     let q = inverse(&p, &tip).unwrap();
     c.bench_function("fk", |b| b.iter(|| forward(black_box(&p), black_box(&q))));
-    // 1000 poses over the verification volume (DESIGN §1: radius 100 mm, z 100-200 mm).
+    // 1000 poses in a cylinder of radius 100 mm, z 100-200 mm: around the centre of the
+    // workspace (the verification volume itself is r ≤ 100 mm, z 120-240 mm; docs/geometry.md).
     let qs: Vec<[f64; 3]> = (0..1000)
         .map(|i| {
             let t = f64::from(i);

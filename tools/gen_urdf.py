@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Generate urdf/pcmm.urdf: the 3-DOF linear-delta PCMM of the paper (Fig. 2, 4).
 
-Dimensions are the design values of DESIGN §1 (metres in the URDF). The zero configuration of
+Dimensions are the design values of docs/geometry.md (metres in the URDF). The zero configuration of
 every joint is the HOME pose: probe tip at (0, 0, 150) mm, so that the loop closures coincide
 when the twin inserts them. Run: python3 tools/gen_urdf.py > urdf/pcmm.urdf
 """

@@ -10,7 +10,7 @@
 //! of that offset (the paper's Δq). [`Params`] holds `l`, `Δq` and `l_p`.
 //!
 //! The paper's eq. (4) is printed with sign errors in the rod-length terms; [`forward`] uses
-//! the corrected closed form (DESIGN §2), verified by the round trip `forward(inverse(p)) = p`.
+//! the corrected closed form (docs/geometry.md), verified by the round trip `forward(inverse(p)) = p`.
 
 mod error;
 mod jacobian;

@@ -32,7 +32,7 @@ impl Params {
         }
     }
 
-    /// The nominal design of DESIGN §1: rods 290 mm, probe 20 mm.
+    /// The nominal design (docs/geometry.md): rods 290 mm, probe 20 mm.
     #[must_use]
     pub fn nominal() -> Self {
         Self::symmetric(0.290, 0.020)
@@ -53,7 +53,7 @@ pub(crate) fn carriage_point(i: usize, q: f64) -> Vector3<f64> {
     Vector3::new(q * AXES[i][0], q * AXES[i][1], 0.0)
 }
 
-/// Stroke of the virtual carriages in metres (DESIGN §1: 0 … 360 mm).
+/// Stroke of the virtual carriages in metres (default 0 … 360 mm, docs/geometry.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Stroke {
     /// Lowest virtual carriage position in metres.

@@ -113,7 +113,8 @@ pub fn simulate_flanked_touches(
     (touches, misses, flanks)
 }
 
-/// The verification volume for the probe tip: a vertical cylinder (DESIGN §1). Metres.
+/// The verification volume for the probe tip: a vertical cylinder (default r ≤ 100 mm,
+/// z 120-240 mm; docs/geometry.md). Metres.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct VerificationVolume {
     /// Radius about the z axis (m).

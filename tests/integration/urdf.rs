@@ -21,7 +21,7 @@ fn err(text: &str) -> String {
 }
 
 /// The nominal virtual-link parameters are derived from the URDF and equal the design values
-/// of DESIGN §1 (rods 290 mm, probe 20 mm, carriage travel = q + 40 mm).
+/// of docs/geometry.md (rods 290 mm, probe 20 mm, carriage travel = q + 40 mm).
 #[test]
 fn derived_nominal_equals_the_design() {
     let m = parse_urdf(&shipped(), "pcmm.urdf").unwrap();
