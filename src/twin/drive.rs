@@ -1,8 +1,8 @@
 //! Servo drive model: a trapezoidal velocity profile per axis, followed exactly by the motor
 //! (a stiff position servo: a rapier motor is a PD spring without integral action and droops
 //! by micrometres under load, docs/rapier-facts.md, so the nut is prescribed kinematically),
-//! a ball screw, and a quadrature
-//! encoder on the motor side: backlash is invisible to it, as on the real machine.
+//! a ball screw, and a quadrature encoder on the motor side: backlash is invisible to it, as
+//! on the real machine.
 
 /// A trapezoidal (or triangular) velocity profile from `p0` to `p1` (any unit `u`; speeds in
 /// u/s, accelerations in u/s²).
