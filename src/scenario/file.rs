@@ -183,7 +183,7 @@ pub struct CycleFile {
     /// Search past the nominal contact before a miss (mm, default 1).
     #[serde(default)]
     pub search_mm: Option<f64>,
-    /// Clearance every move keeps from every stand (mm, default 0.5).
+    /// Clearance every move keeps from every stand (mm, default 0.2; less than `prehit_mm`).
     #[serde(default)]
     pub margin_mm: Option<f64>,
     /// Clearance of the stylus and probe body from the probed sphere (mm, default 0.1).
