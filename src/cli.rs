@@ -237,6 +237,11 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Run(a) => run_scenario(&a),
         Command::Check { scenario } => {
             let s = scenario::load_scenario(&scenario)?;
+            if s.mode == pcmm::scenario::ModeName::Physics || !s.twin.overrides.is_empty() {
+                // The twin's overrides and the probe are checked against the URDF as a physics
+                // run would (an unknown joint, a probe without pre-travel, an unreadable URDF).
+                pcmm::scenario::PhysicsSource::new(&s)?;
+            }
             sayln!(
                 "{}: ok — scenario `{}`, {} artifact(s), {} case(s), {} repeat(s)",
                 scenario.display(),
@@ -245,6 +250,15 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 s.cases.len(),
                 s.repeats
             );
+            if s.mode == pcmm::scenario::ModeName::Physics || !s.twin.overrides.is_empty() {
+                sayln!(
+                    "  physics: the twin's overrides and the probe are valid on {}",
+                    s.twin.urdf
+                );
+            }
+            for note in ignored_in_analytic_mode(&s) {
+                sayln!("  note: {note}");
+            }
             let text = fs::read_to_string(&scenario)?;
             if let Some(sw) = pcmm::sweep::parse_sweep(&text, &scenario.display().to_string(), &s)? {
                 sayln!(
@@ -456,6 +470,28 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// What an analytic run of `s` leaves out that the file asks for (physics-mode settings).
+fn ignored_in_analytic_mode(s: &Scenario) -> Vec<String> {
+    let mut out = Vec::new();
+    if s.mode != pcmm::scenario::ModeName::Analytic {
+        return out;
+    }
+    if !s.twin.overrides.is_empty() {
+        let keys: Vec<&str> = s.twin.overrides.iter().map(|o| o.key.as_str()).collect();
+        out.push(format!(
+            "the [twin] imperfections ({}) act in physics mode only (`--mode physics`); the analytic run ignores them",
+            keys.join(", ")
+        ));
+    }
+    if s.cycle != pcmm::probe::CycleSettings::default() {
+        out.push("the [cycle] settings act in physics mode only; the analytic run ignores them".into());
+    }
+    if s.attribution {
+        out.push("`attribution = true` acts in physics mode only; the analytic run makes none".into());
+    }
+    out
+}
+
 fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
     use pcmm::scenario::{AnalyticSource, ModeName, PhysicsSource, TouchSource};
     let mut s: Scenario = scenario::load_scenario(&a.scenario)?;
@@ -467,6 +503,9 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
             ModeArg::Analytic => ModeName::Analytic,
             ModeArg::Physics => ModeName::Physics,
         };
+    }
+    for note in ignored_in_analytic_mode(&s) {
+        eprintln!("note: {note}");
     }
     let dir = out_dir(a.out.as_deref(), s.name.clone())?;
     let physics = match s.mode {

@@ -74,6 +74,14 @@ pub enum TerminationReason {
     NoDescent,
     /// The iteration limit was reached.
     MaxIterations,
+    /// Fewer touches than unknowns: nothing to solve (a probing run that made no touch, or a
+    /// plan too small for its unknowns).
+    TooFewTouches {
+        /// Touches given.
+        touches: usize,
+        /// Unknowns asked for.
+        unknowns: usize,
+    },
     /// The kinematic model could not be evaluated at the starting values (or gave non-finite
     /// residuals there).
     ModelFailure {
@@ -86,6 +94,29 @@ pub enum TerminationReason {
         /// What failed.
         message: String,
     },
+}
+
+impl std::fmt::Display for TerminationReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::StepTolerance => write!(f, "converged (step below the tolerance)"),
+            Self::GradientTolerance => write!(f, "converged (gradient below the tolerance)"),
+            Self::RoundingFloor => write!(f, "converged (minimum reached to rounding)"),
+            Self::NoDescent => write!(
+                f,
+                "no step lowers the cost, yet the optimality conditions do not hold"
+            ),
+            Self::MaxIterations => write!(f, "the iteration limit was reached"),
+            Self::TooFewTouches { touches, unknowns } => {
+                write!(
+                    f,
+                    "{touches} touch(es) for {unknowns} unknowns: nothing to identify"
+                )
+            }
+            Self::ModelFailure { message } => write!(f, "the model cannot be evaluated: {message}"),
+            Self::NumericalFailure { message } => write!(f, "a decomposition failed: {message}"),
+        }
+    }
 }
 
 impl TerminationReason {
@@ -204,6 +235,26 @@ pub fn solve(
             model: problem.base.clone(),
             iterations: 0,
             termination: TerminationReason::ModelFailure { message },
+            residual_rms: None,
+            history: Vec::new(),
+            statistics: None,
+            residuals: None,
+            jacobian: None,
+        };
+        observer.observe_final(&result);
+        return result;
+    }
+    if m < n {
+        let result = Identification {
+            unknowns: unknowns.clone(),
+            initial: problem.initial(),
+            estimate: problem.initial(),
+            model: problem.base.clone(),
+            iterations: 0,
+            termination: TerminationReason::TooFewTouches {
+                touches: m,
+                unknowns: n,
+            },
             residual_rms: None,
             history: Vec::new(),
             statistics: None,

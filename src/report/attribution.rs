@@ -44,7 +44,7 @@ pub fn attribution_text(a: &Attribution, s: &Scenario) -> String {
                 um(c.rod_error_um[2]),
                 c.verification_max_um
                     .map_or_else(|| "—".into(), |v| format!("{v:.1}")),
-                row.misses
+                c.misses
             );
         }
         // Sensitivities against the ideal run.

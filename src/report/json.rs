@@ -8,6 +8,17 @@ use crate::identify::{Identification, Model, NoiseModelCovariance};
 use crate::scenario::{Case, CaseSummary, Scenario};
 use crate::simulate::{Miss, Verification};
 
+/// A planned touch that was not made.
+#[derive(Debug, Clone, Serialize)]
+pub struct MissJson {
+    /// Index in the plan.
+    pub index: usize,
+    /// Sphere (from 1).
+    pub sphere: usize,
+    /// Why.
+    pub reason: String,
+}
+
 /// The whole file.
 #[derive(Debug, Clone, Serialize)]
 pub struct ResultsJson {
@@ -58,8 +69,9 @@ pub struct CaseJson {
     pub spheres: Vec<usize>,
     /// Touches used.
     pub touches: usize,
-    /// Planned touches that could not be made.
-    pub misses: Vec<Miss>,
+    /// Planned touches that could not be made (spheres numbered from 1, as everywhere else in
+    /// the outputs).
+    pub misses: Vec<MissJson>,
     /// True values (mm), when known.
     #[serde(rename = "true", skip_serializing_if = "Option::is_none")]
     pub truth: Option<Map<String, Value>>,
@@ -167,7 +179,14 @@ pub fn case_json(input: &CaseInput<'_>) -> CaseJson {
         unknowns: names.clone(),
         spheres: case.spheres.iter().map(|s| s + 1).collect(),
         touches,
-        misses: misses.to_vec(),
+        misses: misses
+            .iter()
+            .map(|m| MissJson {
+                index: m.index,
+                sphere: m.sphere + 1,
+                reason: m.reason.clone(),
+            })
+            .collect(),
         truth: true_vals
             .as_ref()
             .map(|t| mm_map(&names, t.iter().map(|v| Some(*v)), 1e3)),

@@ -184,7 +184,7 @@ fn body(
         let mut notes = Vec::new();
         if !id.converged() {
             notes.push(format!(
-                "NOT CONVERGED: {:?}; the values in its column are where the solver stopped",
+                "NOT CONVERGED: {}; the values in its column are where the solver stopped",
                 id.termination
             ));
         }

@@ -32,6 +32,8 @@ pub struct AttributionCase {
     pub verification_max_um: Option<f64>,
     /// Repeats that converged, of those run.
     pub converged: (usize, usize),
+    /// Planned touches of this case without a touch.
+    pub misses: usize,
 }
 
 /// One run: which imperfections it has.
@@ -43,8 +45,6 @@ pub struct AttributionRow {
     pub magnitude_um: Option<f64>,
     /// Per case.
     pub cases: Vec<AttributionCase>,
-    /// Planned touches without a touch in this run.
-    pub misses: usize,
 }
 
 /// The whole attribution.
@@ -195,6 +195,7 @@ fn summarise(label: &str, magnitude_um: Option<f64>, r: &RunResult) -> Attributi
                 converged: summary.map_or((usize::from(c.identification.converged()), 1), |s| {
                     (s.converged, s.repeats)
                 }),
+                misses: c.misses.len(),
             }
         })
         .collect();
@@ -202,7 +203,6 @@ fn summarise(label: &str, magnitude_um: Option<f64>, r: &RunResult) -> Attributi
         label: label.to_string(),
         magnitude_um,
         cases,
-        misses: r.cases.first().map_or(0, |c| c.misses.len()),
     }
 }
 

@@ -292,7 +292,9 @@ fn run_case(
         Some(o) => solve(&problem, &SolverSettings::default(), o),
         None => solve(&problem, &SolverSettings::default(), &mut ()),
     };
-    let predicted = (keep_details && scenario.sigma_q > 0.0)
+    // σ_q is the analytic simulation's noise; the twin's readings carry their own (encoder
+    // counts, probe scatter), so no prediction from σ_q is made for them.
+    let predicted = (keep_details && scenario.sigma_q > 0.0 && scenario.mode == super::ModeName::Analytic)
         .then(|| {
             predicted_covariance(
                 &problem,
@@ -390,9 +392,19 @@ fn summarize(scenario: &Scenario, case: &Case, runs: &[&CaseOutcome]) -> CaseSum
         converged: ok.len(),
         params,
         verified: verified.len(),
-        verification_max_median: vmax.get(vmax.len() / 2).copied(),
+        verification_max_median: median_of_sorted(&vmax),
         verification_max_max: vmax.last().copied(),
         verification_rms_mean: mean_std(&vrms).0,
+    }
+}
+
+/// The median of sorted values (the mean of the middle two for an even count); `None` for none.
+fn median_of_sorted(v: &[f64]) -> Option<f64> {
+    let n = v.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(v[n / 2]),
+        _ => Some(0.5 * (v[n / 2 - 1] + v[n / 2])),
     }
 }
 
@@ -447,4 +459,14 @@ pub fn run_with(
         cases,
         summaries,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn median_of_an_even_count_is_the_mean_of_the_middle_two() {
+        assert_eq!(super::median_of_sorted(&[]), None);
+        assert_eq!(super::median_of_sorted(&[1.0, 2.0, 7.0]), Some(2.0));
+        assert_eq!(super::median_of_sorted(&[1.0, 2.0, 4.0, 7.0]), Some(3.0));
+    }
 }

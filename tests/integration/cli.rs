@@ -199,7 +199,7 @@ fn identify_exit_code_says_not_converged() {
     let o = identify(&out.join("touches.csv"), &bad, None, &out2);
     assert_eq!(o.status.code(), Some(1), "{}{}", text(&o.stdout), text(&o.stderr));
     assert!(
-        text(&o.stdout).contains("NOT CONVERGED: ModelFailure"),
+        text(&o.stdout).contains("NOT CONVERGED: the model cannot be evaluated"),
         "{}",
         text(&o.stdout)
     );
@@ -352,4 +352,31 @@ fn kin_ik_refuses_overflow_and_the_mirror_root() {
         assert_eq!(o.status.code(), Some(2));
         assert!(text(&o.stderr).contains("non-finite"), "{}", text(&o.stderr));
     }
+}
+
+/// `pcmm check` validates a physics scenario's twin overrides against the URDF, as `run`
+/// would: an unknown joint is named with its key and line (it used to say "ok").
+#[test]
+fn check_validates_the_twin_overrides_of_a_physics_scenario() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file_text = std::fs::read_to_string(shipped("paper_table1_physics.toml")).unwrap();
+    assert!(file_text.contains("axis_0_screw = 10.0"));
+    let bad = tmp.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        file_text.replace("axis_0_screw = 10.0", "axis_3_screw = 10.0"),
+    )
+    .unwrap();
+    let o = pcmm(&["check", bad.to_str().unwrap()], &root());
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("bad.toml:") && err.contains("twin.backlash_um.axis_3_screw"),
+        "{err}"
+    );
+    let o = pcmm(
+        &["check", shipped("paper_table1_physics.toml").to_str().unwrap()],
+        &root(),
+    );
+    assert!(o.status.success() && text(&o.stdout).contains("physics: the twin's overrides"));
 }

@@ -529,3 +529,36 @@ fn attribution_switches_on_one_imperfection_at_a_time() {
         ideal.cases[0]
     );
 }
+
+/// A physics run whose every approach is refused (a 1 m/s probing speed cannot stop within the
+/// stylus's reach) makes no touch: each case says it did not converge, with why, and gives no
+/// verification figure (it used to print "converged yes" and the nominal model's verification).
+#[test]
+fn a_run_without_touches_identifies_nothing_and_says_so() {
+    let file_text = table1(8, "").replace("[probe]\n", "[cycle]\nprobing_speed_mm_s = 1000.0\n\n[probe]\n");
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("none.toml");
+    std::fs::write(&file, &file_text).unwrap();
+    let out = tmp.path().join("out");
+    let o = pcmm(
+        &["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &root(),
+    );
+    let stdout = text(&o.stdout);
+    assert!(
+        stdout.contains("NOT CONVERGED: 0 touch(es) for 3 unknowns"),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("converged                 yes"), "{stdout}");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("verification max error"))
+        .unwrap();
+    assert!(!line.chars().any(|c| c.is_ascii_digit()), "{line}");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    for c in r["cases"].as_array().unwrap() {
+        assert_eq!(c["converged"], false);
+        assert_eq!(c["termination"]["reason"], "too_few_touches");
+    }
+}
