@@ -11,11 +11,11 @@ use crate::identify::{
     Backlash, Problem, SolverSettings, Unknown, observability, predicted_covariance, solve,
 };
 use crate::plan::{Layout, PlannedPoint, reverse_approaches};
-use crate::scenario::{Case, Measured, Scenario, TouchSource};
-use crate::simulate::verify;
+use crate::scenario::{Case, Measured, Scenario, TouchSource, TouchTruth};
+use crate::simulate::{Miss, verify};
 
 use super::SweepError;
-use super::spec::{GridPoint, Method, PlanKind, SweepSpec};
+use super::spec::{GridPoint, Method, Mode, PlanKind, SweepSpec};
 
 /// One fit (case × method) in one repeat. Lengths in µm or mm as the names say.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -231,6 +231,40 @@ fn fit(
     })
 }
 
+/// The slot of the longest plan of `plans` that holds every point of `plans[slot]` (bit for
+/// bit; `slot` itself when none is longer).
+fn superset(plans: &[Vec<PlannedPoint>], slot: usize) -> usize {
+    let part = &plans[slot];
+    plans
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| w.len() > part.len() && part.iter().all(|p| w.contains(p)))
+        .max_by_key(|(k, w)| (w.len(), std::cmp::Reverse(*k)))
+        .map_or(slot, |(k, _)| k)
+}
+
+/// The touches and misses of `m` (measured on plan `whole`) at the points of `part`, indexed
+/// in `part`.
+fn restrict(m: &Measured, whole: &[PlannedPoint], part: &[PlannedPoint]) -> Measured {
+    let at = |i: usize| part.iter().position(|p| *p == whole[i]);
+    let mut out = Measured::default();
+    for (t, truth) in m.touches.iter().zip(&m.truth) {
+        if let Some(k) = at(truth.index) {
+            out.touches.push(*t);
+            out.truth.push(TouchTruth { index: k, ..*truth });
+        }
+    }
+    for miss in &m.misses {
+        if let Some(k) = at(miss.index) {
+            out.misses.push(Miss {
+                index: k,
+                ..miss.clone()
+            });
+        }
+    }
+    out
+}
+
 /// Run repeat `repeat` of the prepared point.
 pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<TaskRecord, SweepError> {
     let t0 = std::time::Instant::now();
@@ -239,18 +273,30 @@ pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<Ta
     for (slot, &ci) in spec.cases.iter().enumerate() {
         let case = &p.scenario.cases[ci];
         let planned = &p.plans[slot];
-        // Cases on the same spheres have the same plan: one measurement serves them all.
-        let same = measured.iter().find(|(s, _)| p.plans[*s] == *planned);
+        // Cases on the same spheres have the same plan: one measurement serves them all. On
+        // the physics twin a plan that is part of another case's (the same points on fewer
+        // spheres) takes its touches from that plan's run: one program on the machine, every
+        // unknown set fitted on its share of the touches.
+        let whole = match p.point.mode {
+            Mode::Physics => superset(&p.plans, slot),
+            Mode::Analytic => slot,
+        };
+        let same = measured.iter().find(|(s, _)| p.plans[*s] == p.plans[whole]);
         let m = match same {
             Some((_, m)) => m.clone(),
             None => {
                 let m = p
                     .source
-                    .measure(&p.scenario, planned, repeat as u64)
+                    .measure(&p.scenario, &p.plans[whole], repeat as u64)
                     .map_err(|e| SweepError::Source(e.0))?;
-                measured.push((slot, m.clone()));
+                measured.push((whole, m.clone()));
                 m
             }
+        };
+        let m = if whole == slot {
+            m
+        } else {
+            restrict(&m, &p.plans[whole], planned)
         };
         for &method in &spec.methods {
             fits.push(fit(p, spec, case, method, planned, &m)?);

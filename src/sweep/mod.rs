@@ -2,8 +2,8 @@
 //! run in parallel, resumable, shardable over a cluster, summarised as tables and plots.
 //!
 //! - [`spec`]: the `[sweep]` table and its grid points (pure);
-//! - [`source`]: the scenario at a grid point and its touch source (the analytic machine with
-//!   backlash now; the physics twin plugs into [`source_for`]);
+//! - [`source`]: the scenario at a grid point and its touch source ([`source_for`]: the
+//!   analytic machine with backlash, or the physics twin's probing cycle);
 //! - [`exec`]: one task (grid point × repeat): measure once per plan, fit every case with every
 //!   flank model on the same touches (pure);
 //! - [`summary`]: statistics over the repeats (pure);

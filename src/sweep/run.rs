@@ -9,7 +9,7 @@ use super::SweepError;
 use super::exec::{PreparedPoint, plan_points, run_task};
 use super::output::write_outputs;
 use super::source::{machine_physics, point_scenario, source_for};
-use super::spec::{GridPoint, SweepSpec, parse_sweep};
+use super::spec::{GridPoint, Mode, SweepSpec, parse_sweep};
 use super::store::{
     Manifest, Provenance, RecordWriter, read_manifest, read_record_lines, read_records, records_path,
     write_manifest,
@@ -156,6 +156,29 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
         for axes in [&mut spec.full, &mut spec.quick] {
             for f in &mut axes.friction {
                 f.get_or_insert(guides[0]);
+            }
+        }
+    }
+    // The twin's probe (the URDF's, with the scenario's [probe] values), written out for an
+    // all-physics grid that does not sweep its repeatability or lobing: the grid point keys
+    // then say what the probe is, and the physics source keeps it.
+    if let Some(e) = machine.probe.as_ref() {
+        let probe = scenario.probe.apply(e.model);
+        let sweep = toml::from_str::<toml::Table>(&text)
+            .ok()
+            .and_then(|t| t.get("sweep").and_then(|s| s.as_table()).cloned())
+            .unwrap_or_default();
+        let given = |k: &str| sweep.contains_key(k);
+        let (rep, lob) = (given("probe_repeatability_um"), given("probe_lobing_um"));
+        for axes in [&mut spec.full, &mut spec.quick] {
+            if !axes.mode.iter().all(|m| *m == Mode::Physics) {
+                continue;
+            }
+            if !rep && axes.probe_repeatability == [0.0] {
+                axes.probe_repeatability = vec![probe.repeatability];
+            }
+            if !lob && axes.probe_lobing == [0.0] {
+                axes.probe_lobing = vec![probe.lobing];
             }
         }
     }

@@ -12,7 +12,8 @@ use super::SweepError;
 use super::spec::{GridPoint, Mode, SweepSpec};
 
 /// The scenario at grid point `point`: `base` with the point's backlash, guide friction and
-/// clearance appended to its `[twin]` overrides (on every drive, guide and clearance site of
+/// clearance appended to its `[twin]` overrides (and, in physics mode, its probe repeatability
+/// and lobing as `[probe]` values) (on every drive, guide and clearance site of
 /// `machine`, the URDF as read), so that the analytic source and the physics twin build the
 /// same machine.
 pub fn point_scenario(
@@ -42,6 +43,12 @@ pub fn point_scenario(
             let guide = &machine.joints[vl.guide_joint[axis]].name;
             push(guide, Override::Friction(f), "sweep.friction_n");
         }
+    }
+    // The probe of the twin: the point's repeatability and lobing (the analytic machine has
+    // no probe model; its grid refuses values other than 0).
+    if point.mode == Mode::Physics {
+        s.probe.repeatability = Some(point.probe_repeatability);
+        s.probe.lobing = Some(point.probe_lobing);
     }
     if point.clearance > 0.0 {
         for site in machine.clearance_sites() {
@@ -151,7 +158,8 @@ impl TouchSource for AnalyticBacklashSource {
 }
 
 /// The touch source of a grid point whose scenario is `scenario` ([`point_scenario`]). The one
-/// place where a mode becomes a source: physics mode (the twin's probing cycle) plugs in here.
+/// place where a mode becomes a source: the analytic machine with backlash, or the physics
+/// twin's probing cycle ([`crate::scenario::PhysicsSource`]).
 pub fn source_for(
     mode: Mode,
     scenario: &Scenario,

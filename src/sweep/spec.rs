@@ -15,7 +15,9 @@ pub enum Mode {
     /// The analytic machine: inverse kinematics, encoder noise and the flank offsets of the
     /// backlash decided by the true machine's statics ([`super::AnalyticBacklashSource`]).
     Analytic,
-    /// The physics twin's probing cycle (not available yet).
+    /// The physics twin's probing cycle ([`crate::scenario::PhysicsSource`]): the twin built
+    /// to `[machine.true]`, its TP20-class probe, the grid point's backlash, friction and
+    /// clearance.
     Physics,
 }
 
