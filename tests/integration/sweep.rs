@@ -79,7 +79,10 @@ fn without_backlash_the_analytic_machine_is_the_papers_simulation() {
 #[test]
 fn backlash_aware_identification_recovers_the_widths_and_the_rods() {
     let sweep = "[sweep]\ncases = [\"4 spheres\"]\nflank_models = [\"none\", \"load\", \"direction\"]\n";
-    let (s, spec) = parsed(&study_with(sweep, 0.05));
+    // The analytic machine reaches past the twin's 60° cap: the 80° cap conditions the rods
+    // better (on 60° the aware rods are within 1.6 µm at σ 0.05 µm).
+    let text = study_with(sweep, 0.05).replace("max_polar_deg = 60.0", "max_polar_deg = 80.0");
+    let (s, spec) = parsed(&text);
     let p = prepare_point(&s, &spec, &machine(), point(&spec, PlanKind::Bidirectional, 10.0)).unwrap();
     let (mut worst_b, mut worst_rod, mut best_paper) = (0.0f64, 0.0f64, f64::INFINITY);
     for r in 0..5 {
