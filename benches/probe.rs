@@ -6,7 +6,8 @@
 //!
 //! - `table1_plan/prehit_0.5mm`: the machine of `scenarios/paper_table1_physics.toml` (true rods,
 //!   10 µm backlash, 8/4 µm clearance, TP20-class probe) with its sphere where the controller
-//!   expects it to within the default 0.5 mm pre-hit distance (no zero-offset error);
+//!   expects it (no zero-offset error, the sphere located), so the default 0.5 mm pre-hit
+//!   distance serves;
 //! - `table1_plan/scenario`: the scenario as shipped, whose ~1 mm zero-offset errors need the
 //!   approaches to start 3 mm out and search 3 mm past the expected contact.
 //!
@@ -40,6 +41,7 @@ fn bench(c: &mut Criterion) {
     let m = load_urdf(&root("urdf/pcmm.urdf")).expect("shipped URDF");
     let near = scenario(|t| {
         t.replace("carriage_offset_error_mm = [-0.9, 0.7, 1.1]\n", "")
+            .replace("nominal_center_mm = [-4.2, -26.6, 114.0]\n", "")
             .replace("prehit_mm = 3.0\nsearch_mm = 3.0\n", "")
     });
     let shipped = scenario(|t| t);

@@ -222,7 +222,7 @@ fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
 /// on the drive's motion there. The machine is the rigid one with the URDF's probe: with play in the
 /// joints the reading itself depends on the step (measured: backlash 10 µm alone changes counts
 /// by up to 4, clearance 8/4 µm alone by up to 31), because the nut's passage across its gap and
-/// the effector's place inside the sockets' play are not fixed by the statics there (docs/twin.md).
+/// the effector's place inside the sockets' play are not at rest there (docs/twin.md, known limits).
 #[test]
 fn halving_the_step_changes_no_count_by_more_than_one() {
     let s = scenario(&table1(12, ""));
