@@ -481,7 +481,8 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
     let result = match a.viz.target() {
         None => scenario::run_with(&s, source, &mut ())?,
         Some(target) => {
-            let mut rec = pcmm::viz::Recorder::open(&target, &s.name)?;
+            let layout = pcmm::viz::ViewerLayout::of(&s, physics.is_some());
+            let mut rec = pcmm::viz::Recorder::open(&target, &s.name, &layout)?;
             let machine = match &physics {
                 Some(p) => Ok(p.machine().clone()),
                 None => pcmm::urdf::load_urdf(Path::new(&s.twin.urdf)),
@@ -637,7 +638,8 @@ fn twin_check(a: &TwinCheckArgs) -> Result<ExitCode> {
     let report = match a.viz.target() {
         None => fidelity_report(&mech, &name, cfg, &opts, &mut ())?,
         Some(target) => {
-            let mut rec = pcmm::viz::Recorder::open(&target, "twin check")?;
+            let mut rec =
+                pcmm::viz::Recorder::open(&target, "twin check", &pcmm::viz::ViewerLayout::default())?;
             rec.log_machine(&mech)?;
             let r = fidelity_report(&mech, &name, cfg, &opts, &mut rec)?;
             rec.finish()?;

@@ -2,16 +2,20 @@
 //! verification, as observers of the runner, the solver and the twin. The math modules never
 //! import rerun; this module implements their observer traits.
 //!
-//! Entity paths: `machine/<URDF link>` (shapes static, poses as `Transform3D`),
-//! `artifacts/sphere<k>` (+ `/stem`, `/base`), `cases/<case>/…` (touch path, triggers,
-//! identification scalars, verification), `events` (`TextLog`). Timelines: `touch` (analytic
-//! runs), `iteration` (identification), `sim_time` (twin). 3-D positions are f32 in rerun (a
-//! step of ~30 nm at 0.3 m), so micrometre errors are logged as f64 scalars and as error
-//! vectors magnified by a stated power of ten ([`magnification`]).
+//! Entity paths: `machine/<URDF link>` (shapes static, poses as `Transform3D`; the probe's
+//! `probe_body`, `stylus` and `ball` links move with the `effector`), `artifacts/sphere<k>`
+//! (the ball, `/stem` a cylinder, `/base` a box, where the twin's obstacles are),
+//! `cases/<case>/…` (touch path, triggers, identification scalars, verification), `probe/…`
+//! (physics runs: `deflection_um`, and at each touch `contact`, `contacts` (all so far),
+//! `trigger`, `trigger_normal`), `events` (`TextLog`). Timelines: `touch` (analytic runs),
+//! `iteration` (identification), `sim_time` (twin). 3-D positions are f32 in rerun (a step of
+//! ~30 nm at 0.3 m), so micrometre errors are logged as f64 scalars and as error vectors
+//! magnified by a stated power of ten ([`magnification`]). The default layout
+//! ([`ViewerLayout`]) gives each unit its own plot ([`plot_views`]).
 
 use std::path::Path;
 
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use rerun::RecordingStream;
 use thiserror::Error;
 
@@ -68,6 +72,54 @@ fn transform(p: &Isometry3<f64>) -> rerun::Transform3D {
     )
 }
 
+fn quat(r: &UnitQuaternion<f64>) -> rerun::Quaternion {
+    let q = r.quaternion();
+    rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32])
+}
+
+/// A stand's stem and base as rerun draws them: the stem from half the sphere's radius inside
+/// it to the base, along the stem direction; the base beyond it (as the twin's obstacles).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StandShapes {
+    /// Centre of the stem (m).
+    pub stem_center: Vector3<f64>,
+    /// Length of the drawn stem (m).
+    pub stem_length: f64,
+    /// Its radius (m).
+    pub stem_radius: f64,
+    /// From rerun's cylinder axis (z) to the stem direction.
+    pub stem_rotation: UnitQuaternion<f64>,
+    /// Centre of the base box (m).
+    pub base_center: Vector3<f64>,
+    /// Its half sizes (m).
+    pub base_half: Vector3<f64>,
+    /// From the box's z to the direction away from the sphere.
+    pub base_rotation: UnitQuaternion<f64>,
+}
+
+fn rotation_z_to(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::rotation_between(&Vector3::z(), axis)
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI))
+}
+
+/// The drawn shapes of `stand`.
+#[must_use]
+pub fn stand_shapes(stand: &crate::probe::ArtifactStand) -> StandShapes {
+    let d = stand.stem_direction.normalize();
+    let start = stand.center + d * (0.5 * stand.radius);
+    let end = stand.center + d * (stand.radius + stand.stem_length);
+    let [bx, by, bz] = stand.base_size;
+    StandShapes {
+        stem_center: (start + end) / 2.0,
+        stem_length: (end - start).norm(),
+        stem_radius: stand.stem_diameter / 2.0,
+        stem_rotation: rotation_z_to(&d),
+        base_center: end + d * (bz / 2.0),
+        base_half: Vector3::new(bx / 2.0, by / 2.0, bz / 2.0),
+        base_rotation: rotation_z_to(&(-d)),
+    }
+}
+
 fn color(rgba: Option<[f64; 4]>) -> rerun::Color {
     let c = rgba.unwrap_or([0.6, 0.6, 0.6, 1.0]);
     rerun::Color::from_unmultiplied_rgba(
@@ -95,17 +147,189 @@ fn slug(s: &str) -> String {
         .collect()
 }
 
-/// The default layout: the 3-D view, the time series and the event log.
-fn blueprint() -> rerun::blueprint::Blueprint {
-    use rerun::blueprint::{Blueprint, Horizontal, Spatial3DView, TextLogView, TimeSeriesView, Vertical};
-    Blueprint::new(Horizontal::new([
-        Spatial3DView::new("Machine and touches").with_origin("/").into(),
-        Vertical::new([
-            TimeSeriesView::new("Identification").with_origin("/cases").into(),
-            TextLogView::new("Events").with_origin("/events").into(),
+/// What the default layout of a run shows: each case's identification scalars, the twin's
+/// stylus deflection (physics runs), and where the 3-D view looks.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ViewerLayout {
+    /// The cases' names (their scalars are under `cases/<slug>/identify/`).
+    pub cases: Vec<String>,
+    /// Whether the touches come from the physics twin (a `sim_time` timeline, a deflection
+    /// plot).
+    pub physics: bool,
+    /// What the 3-D view is aimed at (m): the first sphere; `None` for the whole machine.
+    pub focus: Option<Vector3<f64>>,
+}
+
+impl ViewerLayout {
+    /// The layout of a run of `scenario` (from the physics twin when `physics`).
+    #[must_use]
+    pub fn of(scenario: &Scenario, physics: bool) -> Self {
+        Self {
+            cases: scenario.cases.iter().map(|c| c.name.clone()).collect(),
+            physics,
+            focus: scenario.artifacts.first().map(|a| a.center),
+        }
+    }
+}
+
+/// The eye of the 3-D view: from the front right, above, looking at `focus` (the sphere) from
+/// far enough to see the effector, its rods and the carriages (m).
+fn eye(focus: Option<Vector3<f64>>) -> (Vector3<f64>, Vector3<f64>) {
+    let target = focus.map_or(Vector3::new(0.0, 0.0, 0.05), |f| {
+        f + Vector3::new(0.0, 0.0, -0.02)
+    });
+    (target + Vector3::new(0.30, -0.52, 0.26), target)
+}
+
+/// A time-series view of the default layout.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PlotView {
+    /// Its title (with the unit).
+    pub name: String,
+    /// The unit of every series it shows: `µm`, `mm` or `mm²`.
+    pub unit: &'static str,
+    /// Its space origin.
+    pub origin: String,
+    /// Its entity queries (`+ /path`).
+    pub contents: Vec<String>,
+}
+
+/// The plots of the default layout, one unit each: the stylus deflection (physics runs, on
+/// `sim_time`), the identification errors (µm), the identified values (mm) and the residual
+/// RMS (mm²), each on `iteration`.
+#[must_use]
+pub fn plot_views(layout: &ViewerLayout) -> Vec<PlotView> {
+    let slugs: Vec<String> = layout.cases.iter().map(|c| slug(c)).collect();
+    let per_case = |leaf: &str| -> Vec<String> {
+        slugs
+            .iter()
+            .map(|s| format!("+ /cases/{s}/identify/{leaf}"))
+            .collect()
+    };
+    let mut v = Vec::new();
+    if layout.physics {
+        v.push(PlotView {
+            name: "Stylus deflection (µm, sim_time)".into(),
+            unit: "µm",
+            origin: "/probe".into(),
+            contents: vec!["+ /probe/deflection_um".into()],
+        });
+    }
+    v.push(PlotView {
+        name: "Identification errors (µm, iteration)".into(),
+        unit: "µm",
+        origin: "/cases".into(),
+        contents: per_case("error_um/**"),
+    });
+    v.push(PlotView {
+        name: "Identified values (mm, iteration)".into(),
+        unit: "mm",
+        origin: "/cases".into(),
+        contents: per_case("value_mm/**"),
+    });
+    v.push(PlotView {
+        name: "Residual RMS (mm², iteration)".into(),
+        unit: "mm²",
+        origin: "/cases".into(),
+        contents: per_case("residual_rms_mm2"),
+    });
+    v
+}
+
+/// The default layout: the 3-D view beside the plots, one view per unit (µm, mm, mm²: no
+/// view mixes them), and the event log; the 3-D view's eye (its blueprint path and position).
+fn blueprint(layout: &ViewerLayout) -> (rerun::blueprint::Blueprint, String) {
+    use rerun::blueprint::components::{PanelState, PlayState};
+    use rerun::blueprint::{
+        Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView, Tabs,
+        TextLogView, TimePanel, TimeSeriesView, Vertical,
+    };
+    let spatial: ContainerLike = Spatial3DView::new("Machine, sphere and touches")
+        .with_origin("/")
+        .into();
+    let eye_path = match &spatial {
+        ContainerLike::View(v) => v.blueprint_path().to_string(),
+        _ => String::new(),
+    };
+    let plots: Vec<ContainerLike> = plot_views(layout)
+        .into_iter()
+        .map(|v| {
+            TimeSeriesView::new(v.name)
+                .with_origin(v.origin)
+                .with_contents(v.contents)
+                .into()
+        })
+        .collect();
+    let mut time = TimePanel::new().with_play_state(PlayState::Following);
+    if layout.physics {
+        time = time.with_timeline("sim_time");
+    }
+    let bp = Blueprint::new(
+        Horizontal::new([
+            spatial,
+            Vertical::new([
+                Tabs::new(plots).into(),
+                TextLogView::new("Events").with_origin("/events").into(),
+            ])
+            .with_row_shares([3.0, 2.0])
+            .into(),
         ])
-        .into(),
-    ]))
+        .with_column_shares([3.0, 2.0]),
+    )
+    .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+    .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+    .with_time_panel(time);
+    (bp, eye_path)
+}
+
+/// Send the default layout of `layout` on `rec`, with the 3-D view's eye: the SDK's blueprint
+/// has no eye for a 3-D view, so its messages are taken from a memory stream and the eye is
+/// added to the same blueprint store before the activation.
+fn send_blueprint(rec: &RecordingStream, layout: &ViewerLayout) -> Result<(), VizError> {
+    use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
+    use rerun::log::LogMsg;
+    let (bp, eye_path) = blueprint(layout);
+    let (tmp, storage) = rerun::RecordingStreamBuilder::new("pcmm").memory().map_err(rr)?;
+    bp.send(&tmp, rerun::blueprint::BlueprintActivation::default())
+        .map_err(rr)?;
+    tmp.flush_blocking().map_err(rr)?;
+    let mut msgs = Vec::new();
+    let mut activation = None;
+    for m in storage.take() {
+        match m {
+            LogMsg::BlueprintActivationCommand(c) => activation = Some(c),
+            m if m.store_id().kind() == rerun::StoreKind::Blueprint => msgs.push(m),
+            _ => {}
+        }
+    }
+    let activation = activation.ok_or_else(|| VizError::Rerun("the blueprint has no activation".into()))?;
+    if !eye_path.is_empty() {
+        let (bp_rec, bp_storage) = rerun::RecordingStreamBuilder::new("pcmm")
+            .recording_id(activation.blueprint_id.recording_id().clone())
+            .blueprint()
+            .memory()
+            .map_err(rr)?;
+        bp_rec.set_time_sequence("blueprint", 0);
+        let (pos, target) = eye(layout.focus);
+        bp_rec
+            .log(
+                format!("{eye_path}/EyeControls3D"),
+                &EyeControls3D::new()
+                    .with_position(v3(&pos))
+                    .with_look_target(v3(&target))
+                    .with_eye_up([0.0f32, 0.0, 1.0]),
+            )
+            .map_err(rr)?;
+        bp_rec.flush_blocking().map_err(rr)?;
+        msgs.extend(
+            bp_storage
+                .take()
+                .into_iter()
+                .filter(|m| matches!(m, LogMsg::ArrowMsg(..))),
+        );
+    }
+    rec.send_blueprint(msgs, activation);
+    Ok(())
 }
 
 /// Where a recording goes.
@@ -128,6 +352,7 @@ pub struct Recorder {
     truth: Option<Model>,
     twin_rows: Vec<(f64, Vec<Isometry3<f64>>)>,
     twin_every: u64,
+    contacts: Vec<[f32; 3]>,
 }
 
 impl std::fmt::Debug for Recorder {
@@ -139,11 +364,9 @@ impl std::fmt::Debug for Recorder {
 }
 
 impl Recorder {
-    /// Start a recording to `target`.
-    pub fn open(target: &Target, name: &str) -> Result<Self, VizError> {
-        let builder = rerun::RecordingStreamBuilder::new("pcmm")
-            .recording_name(name)
-            .with_blueprint(blueprint());
+    /// Start a recording to `target` with the default layout of `layout`.
+    pub fn open(target: &Target, name: &str, layout: &ViewerLayout) -> Result<Self, VizError> {
+        let builder = rerun::RecordingStreamBuilder::new("pcmm").recording_name(name);
         let rec = match target {
             Target::File(path) => {
                 check_path(path)?;
@@ -155,6 +378,9 @@ impl Recorder {
             Target::Spawn => builder.spawn().map_err(rr)?,
             Target::Connect(url) => builder.connect_grpc_opts(url.clone()).map_err(rr)?,
         };
+        send_blueprint(&rec, layout)?;
+        rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
+            .map_err(rr)?;
         Ok(Self::with_stream(rec))
     }
 
@@ -176,6 +402,7 @@ impl Recorder {
             truth: None,
             twin_rows: Vec::new(),
             twin_every: 10,
+            contacts: Vec::new(),
         }
     }
 
@@ -238,7 +465,9 @@ impl Recorder {
         Ok(())
     }
 
-    /// Log the sphere artifacts with their stems and bases (static).
+    /// Log the sphere artifacts on their stands (static): `artifacts/sphere<k>` the ball,
+    /// `…/stem` its stem (a cylinder), `…/base` its magnetic base (a box), where the twin's
+    /// obstacles are ([`crate::probe::obstacles`]).
     pub fn log_artifacts(&self, scenario: &Scenario) -> Result<(), VizError> {
         for (k, a) in scenario.artifacts.iter().enumerate() {
             let p = format!("artifacts/sphere{}", k + 1);
@@ -251,26 +480,27 @@ impl Recorder {
                         .with_labels([format!("sphere {} (⌀ {:.1} mm)", k + 1, a.radius * 2e3)]),
                 )
                 .map_err(rr)?;
-            // Stem from the base plate (z = −0.06 m) up to the sphere, and a magnetic base.
-            let z0 = -0.06;
-            let top = a.center.z - a.radius * 0.8;
-            let len = (top - z0).max(0.001);
+            let s = stand_shapes(&a.stand);
             self.rec
                 .log_static(
                     format!("{p}/stem"),
-                    &rerun::Cylinders3D::from_lengths_and_radii([len as f32], [0.003f32])
-                        .with_centers([[a.center.x as f32, a.center.y as f32, (z0 + len / 2.0) as f32]])
-                        .with_colors([rerun::Color::from_rgb(120, 120, 130)]),
+                    &rerun::Cylinders3D::from_lengths_and_radii(
+                        [s.stem_length as f32],
+                        [s.stem_radius as f32],
+                    )
+                    .with_centers([v3(&s.stem_center)])
+                    .with_quaternions([quat(&s.stem_rotation)])
+                    .with_colors([rerun::Color::from_rgb(150, 150, 160)])
+                    .with_fill_mode(rerun::FillMode::Solid),
                 )
                 .map_err(rr)?;
             self.rec
                 .log_static(
                     format!("{p}/base"),
-                    &rerun::Boxes3D::from_centers_and_half_sizes(
-                        [[a.center.x as f32, a.center.y as f32, (z0 + 0.015) as f32]],
-                        [[0.025f32, 0.025, 0.015]],
-                    )
-                    .with_colors([rerun::Color::from_rgb(60, 60, 70)]),
+                    &rerun::Boxes3D::from_centers_and_half_sizes([v3(&s.base_center)], [v3(&s.base_half)])
+                        .with_quaternions([quat(&s.base_rotation)])
+                        .with_colors([rerun::Color::from_rgb(40, 40, 48)])
+                        .with_fill_mode(rerun::FillMode::Solid),
                 )
                 .map_err(rr)?;
         }
@@ -541,6 +771,7 @@ impl Recorder {
             truth: None,
             twin_rows: Vec::new(),
             twin_every: self.twin_every,
+            contacts: Vec::new(),
         }
     }
 }
@@ -562,37 +793,77 @@ impl crate::probe::CycleObserver for Recorder {
 
     fn triggered(&mut self, trace: &crate::probe::TouchTrace, twin: &Twin) {
         let Some(last) = trace.samples.last() else { return };
-        self.rec.set_duration_secs("sim_time", last.time);
-        let tip = Vector3::from(last.tip);
-        let contact = Vector3::from(last.contact);
+        // The deflection over the contact phase: the overlap of the undeflected ball with
+        // the artifact, zero before the contact.
+        for s in &trace.samples {
+            self.rec.set_duration_secs("sim_time", s.time);
+            let _ = self.rec.log(
+                "probe/deflection_um",
+                &rerun::Scalars::single(s.overlap.max(0.0) * 1e6),
+            );
+        }
+        // The trigger at the mean pre-travel (each repeat's latch draws the repeatability
+        // around it), interpolated in the contact phase, and its contact point.
+        let near = trace
+            .samples
+            .iter()
+            .find(|s| s.overlap >= trace.pretravel)
+            .unwrap_or(last);
+        let (time, deflection, tip, contact) = match trace.latch(trace.pretravel, 0.0) {
+            Ok(l) => (
+                l.time,
+                l.deflection,
+                Vector3::from(l.tip),
+                Vector3::from(l.contact),
+            ),
+            Err(_) => (
+                near.time,
+                near.overlap,
+                Vector3::from(near.tip),
+                Vector3::from(near.contact),
+            ),
+        };
+        let at = near;
+        self.rec.set_duration_secs("sim_time", time);
+        self.contacts.push(v3(&contact));
         let _ = self.rec.log(
             "probe/contact",
             &rerun::Points3D::new([v3(&contact)])
-                .with_radii([0.0004f32])
+                .with_radii([0.0005f32])
                 .with_colors([rerun::Color::from_rgb(255, 200, 0)])
                 .with_labels([format!("#{} contact", trace.index)]),
         );
         let _ = self.rec.log(
+            "probe/contacts",
+            &rerun::Points3D::new(self.contacts.clone())
+                .with_radii([0.0003f32])
+                .with_colors([rerun::Color::from_rgb(255, 140, 0)]),
+        );
+        let _ = self.rec.log(
             "probe/trigger",
             &rerun::Points3D::new([v3(&tip)])
-                .with_radii([0.0006f32])
-                .with_labels([format!("#{} trigger", trace.index)]),
+                .with_radii([0.0012f32])
+                .with_colors([rerun::Color::from_rgb(255, 40, 40)])
+                .with_labels([format!("trigger #{}", trace.index)]),
         );
-        for s in &trace.samples {
-            self.rec.set_duration_secs("sim_time", s.time);
-            let _ = self
-                .rec
-                .log("probe/deflection_um", &rerun::Scalars::single(s.overlap * 1e6));
-        }
+        let _ = self.rec.log(
+            "probe/trigger_normal",
+            &rerun::Arrows3D::from_vectors([v3(&(Vector3::from(at.normal) * 0.005))])
+                .with_origins([v3(&contact)])
+                .with_colors([rerun::Color::from_rgb(255, 40, 40)]),
+        );
         self.event(
             "INFO",
             format!(
-                "trigger #{} on sphere {} at t = {:.4} s: pre-travel {:.3} µm, overtravel {:.1} µm",
+                "trigger #{} on sphere {} at t = {:.4} s: deflection {:.3} µm (pre-travel), overtravel {:.1} µm; contact at {:.3}, {:.3}, {:.3} mm",
                 trace.index,
                 trace.sphere + 1,
-                last.time,
-                trace.pretravel * 1e6,
-                trace.max_overtravel * 1e6
+                time,
+                deflection * 1e6,
+                trace.max_overtravel * 1e6,
+                contact.x * 1e3,
+                contact.y * 1e3,
+                contact.z * 1e3
             ),
         );
         let _ = twin;

@@ -213,3 +213,217 @@ fn bad_rrd_path_is_named() {
     assert!(!o.status.success());
     assert!(text(&o.stderr).contains("/proc/nope/x.rrd"));
 }
+
+/// A small physics scenario: Table 1's machine and sphere, 8 touches, one repeat, no
+/// attribution (a few seconds of twin).
+fn small_physics_scenario(dir: &std::path::Path) -> std::path::PathBuf {
+    let mut text = std::fs::read_to_string(shipped("paper_table1_physics.toml")).unwrap();
+    for (from, to) in [
+        ("name = \"paper_table1_physics\"", "name = \"viz_physics\""),
+        ("repeats = 20", "repeats = 1"),
+        ("attribution = true", "attribution = false"),
+        ("points_total = 36", "points_total = 8"),
+    ] {
+        assert!(text.contains(from), "paper_table1_physics.toml has no `{from}`");
+        text = text.replace(from, to);
+    }
+    let p = dir.join("viz_physics.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Rows per entity on the `sim_time` timeline (and static or on any timeline).
+fn sim_time_rows(msgs: &[LogMsg]) -> BTreeMap<String, usize> {
+    let mut rows = BTreeMap::new();
+    for m in msgs {
+        if let LogMsg::ArrowMsg(_, a) = m {
+            let c = Chunk::from_arrow_msg(a).unwrap();
+            if c.timelines().keys().any(|t| t.as_str() == "sim_time") {
+                *rows.entry(c.entity_path().to_string()).or_insert(0) += c.num_rows();
+            }
+        }
+    }
+    rows
+}
+
+/// A physics run logged to a memory recording holds, on the twin's `sim_time`: the probe
+/// body, stylus and ball moving with the effector, the stylus deflection, a contact point and
+/// a trigger per touch with its event; and the artifact with its stem and base.
+#[test]
+fn memory_recording_of_a_physics_run_holds_the_twin() {
+    use pcmm::scenario::{PhysicsSource, run_with};
+    let tmp = tempfile::tempdir().unwrap();
+    let s = load_scenario(&small_physics_scenario(tmp.path())).unwrap();
+    let p = PhysicsSource::new(&s).unwrap();
+    let (mut rec, storage) = Recorder::memory("physics").unwrap();
+    rec.log_machine(p.machine()).unwrap();
+    rec.log_artifacts(&s).unwrap();
+    p.set_observer(Box::new(rec.twin_recorder()));
+    let r = run_with(&s, &p, &mut rec).unwrap();
+    drop(p.take_observer());
+    rec.finish().unwrap();
+    let msgs = storage.take();
+    let all = rows_by_entity(&msgs);
+    let sim = sim_time_rows(&msgs);
+    let touches = r.cases[0].touches.len();
+    assert!(touches >= 6, "{touches} touches");
+    for e in [
+        "/artifacts/sphere1",
+        "/artifacts/sphere1/stem",
+        "/artifacts/sphere1/base",
+        "/machine/probe_body/visual_0",
+        "/machine/stylus/visual_0",
+        "/machine/ball/visual_0",
+    ] {
+        assert!(
+            all.contains_key(e),
+            "missing {e}: {:?}",
+            all.keys().collect::<Vec<_>>()
+        );
+    }
+    // The probe's links move on sim_time, with the effector: as many poses.
+    let effector = sim.get("/machine/effector").copied().unwrap_or(0);
+    assert!(effector > 10 * touches, "{effector} effector poses");
+    for link in ["probe_body", "stylus", "ball"] {
+        assert_eq!(
+            sim.get(&format!("/machine/{link}")).copied(),
+            Some(effector),
+            "{sim:?}"
+        );
+    }
+    assert_eq!(sim.get("/probe/contact").copied(), Some(touches), "{sim:?}");
+    assert_eq!(sim.get("/probe/contacts").copied(), Some(touches), "{sim:?}");
+    assert_eq!(sim.get("/probe/trigger").copied(), Some(touches), "{sim:?}");
+    assert!(
+        sim.get("/probe/deflection_um").copied().unwrap_or(0) > 3 * touches,
+        "{sim:?}"
+    );
+    assert!(sim.get("/events").copied().unwrap_or(0) >= 2 * touches, "{sim:?}");
+}
+
+/// `pcmm run --rrd` on a physics scenario writes, as the rerun CLI reads it: the artifact's
+/// ball, stem and base, the probe body, stylus and ball, the deflection, the contact and the
+/// trigger of each touch on `sim_time`, and a blueprint whose plots each hold one unit.
+#[test]
+fn physics_rrd_passes_the_rerun_cli() {
+    let Some(cli) = rerun_cli() else {
+        assert!(
+            std::env::var("PCMM_REQUIRE_RERUN_CLI").is_err(),
+            "PCMM_REQUIRE_RERUN_CLI is set but no rerun CLI was found"
+        );
+        eprintln!("rerun CLI not found (pip install rerun-sdk==0.36.3, or set RERUN_CLI): skipping");
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = small_physics_scenario(tmp.path());
+    let rrd = tmp.path().join("physics.rrd");
+    let out = tmp.path().join("out");
+    let o = pcmm(
+        &[
+            "run",
+            scen.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--rrd",
+            rrd.to_str().unwrap(),
+        ],
+        &root(),
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let v = Command::new(&cli)
+        .args(["rrd", "verify", rrd.to_str().unwrap()])
+        .env("RERUN_ANALYTICS", "0")
+        .output()
+        .unwrap();
+    assert!(v.status.success(), "verify: {}", text(&v.stderr));
+    let p = Command::new(&cli)
+        .args(["rrd", "print", rrd.to_str().unwrap()])
+        .env("RERUN_ANALYTICS", "0")
+        .output()
+        .unwrap();
+    assert!(p.status.success(), "{}", text(&p.stderr));
+    let printed = text(&p.stdout);
+    let entities: std::collections::BTreeSet<String> = printed
+        .lines()
+        .filter(|l| l.starts_with("Chunk("))
+        .filter_map(|l| l.split(" - ").nth(1).map(|e| e.trim().to_string()))
+        .collect();
+    for e in [
+        "/artifacts/sphere1",
+        "/artifacts/sphere1/stem",
+        "/artifacts/sphere1/base",
+        "/machine/effector",
+        "/machine/probe_body",
+        "/machine/stylus",
+        "/machine/ball",
+        "/probe/deflection_um",
+        "/probe/contact",
+        "/probe/contacts",
+        "/probe/trigger",
+        "/events",
+    ] {
+        assert!(entities.contains(e), "missing {e}: {entities:?}");
+    }
+    let headers = Command::new(&cli)
+        .args(["rrd", "print", "-vv", rrd.to_str().unwrap()])
+        .env("RERUN_ANALYTICS", "0")
+        .output()
+        .unwrap();
+    assert!(text(&headers.stdout).contains("sim_time"), "no sim_time timeline");
+    assert!(
+        printed.contains("Cylinders3D:lengths") && printed.contains("Boxes3D:half_sizes"),
+        "no stem or base shapes"
+    );
+}
+
+/// No plot of the default layout mixes units: each series' entity names its unit (`_um`,
+/// `_mm`, `_mm2`), and every query of a view names the view's unit; the deflection (µm) has
+/// its own view in a physics run, the mm values and µm errors never share one.
+#[test]
+fn each_plot_holds_one_unit() {
+    let s = load_scenario(&shipped("paper_table1_physics.toml")).unwrap();
+    let unit_of = |q: &str| -> &'static str {
+        if q.contains("_mm2") {
+            "mm²"
+        } else if q.contains("_um") {
+            "µm"
+        } else if q.contains("_mm") {
+            "mm"
+        } else {
+            panic!("query {q} names no unit")
+        }
+    };
+    for physics in [false, true] {
+        let views = pcmm::viz::plot_views(&pcmm::viz::ViewerLayout::of(&s, physics));
+        let names: Vec<&str> = views.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(
+            views
+                .iter()
+                .any(|v| v.contents.iter().any(|q| q.contains("deflection_um"))),
+            physics,
+            "{names:?}"
+        );
+        for v in &views {
+            assert!(!v.contents.is_empty(), "{} is empty", v.name);
+            assert!(v.name.contains(v.unit), "{} does not name {}", v.name, v.unit);
+            for q in &v.contents {
+                assert_eq!(unit_of(q), v.unit, "{q} in {}", v.name);
+            }
+        }
+        for c in &s.cases {
+            let slug: String = c
+                .name
+                .chars()
+                .map(|ch| if ch.is_ascii_alphanumeric() { ch } else { '_' })
+                .collect();
+            for leaf in ["error_um/**", "value_mm/**", "residual_rms_mm2"] {
+                let q = format!("+ /cases/{slug}/identify/{leaf}");
+                assert_eq!(
+                    views.iter().filter(|v| v.contents.contains(&q)).count(),
+                    1,
+                    "{q}: {views:?}"
+                );
+            }
+        }
+    }
+}
