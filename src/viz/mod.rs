@@ -178,7 +178,7 @@ fn eye(focus: Option<Vector3<f64>>) -> (Vector3<f64>, Vector3<f64>) {
     let target = focus.map_or(Vector3::new(0.0, 0.0, 0.05), |f| {
         f + Vector3::new(0.0, 0.0, -0.02)
     });
-    (target + Vector3::new(0.30, -0.52, 0.26), target)
+    (target + Vector3::new(0.26, -0.46, 0.10), target)
 }
 
 /// A time-series view of the default layout.
@@ -779,6 +779,8 @@ impl Recorder {
 impl crate::probe::CycleObserver for Recorder {
     fn point_started(&mut self, index: usize, point: &PlannedPoint, twin: &Twin) {
         self.rec.set_duration_secs("sim_time", twin.time());
+        // Free of the artifacts between touches: no deflection.
+        let _ = self.rec.log("probe/deflection_um", &rerun::Scalars::single(0.0));
         self.event(
             "DEBUG",
             format!(
