@@ -74,8 +74,7 @@ pub enum TerminationReason {
     NoDescent,
     /// The iteration limit was reached.
     MaxIterations,
-    /// Fewer touches than unknowns: nothing to solve (a probing run that made no touch, or a
-    /// plan too small for its unknowns).
+    /// No touch to identify from (a probing run whose every point was refused or missed).
     TooFewTouches {
         /// Touches given.
         touches: usize,
@@ -244,7 +243,9 @@ pub fn solve(
         observer.observe_final(&result);
         return result;
     }
-    if m < n {
+    // With no touch there is nothing to solve (with some, but fewer than the unknowns, the
+    // solve runs and its statistics name what the touches cannot see).
+    if m == 0 && n > 0 {
         let result = Identification {
             unknowns: unknowns.clone(),
             initial: problem.initial(),
