@@ -591,6 +591,16 @@ fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
     };
     let file = a.touches.display().to_string();
     let touches: Vec<Touch> = report::load_touches(&a.touches, Some(&case.name), s.artifacts.len())?;
+    if let Ok(text) = fs::read_to_string(&a.touches) {
+        for name in report::case_names(&text) {
+            if !s.cases.iter().any(|c| c.name == name) {
+                eprintln!(
+                    "note: {}: the rows of case `{name}` are not used: the scenario has no case of that name",
+                    a.touches.display()
+                );
+            }
+        }
+    }
     for (j, t) in touches.iter().enumerate() {
         if !case.spheres.contains(&t.sphere) {
             bail!(

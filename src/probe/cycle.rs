@@ -517,7 +517,20 @@ impl Cycle<'_> {
             s.approach_margin,
             Some(p.sphere),
         ) {
-            return Some(say(part, o, s.approach_margin));
+            let mut why = say(part, o, s.approach_margin);
+            let run = self.overrun();
+            if run > s.prehit {
+                // Say what makes the stop so long when it is the cycle's settings, not the layout.
+                why.push_str(&format!(
+                    " (the stop after a trigger runs {:.3} mm past the contact: pre-travel, {:.1} mm/s × {:.0} µs of latency and v²/2a = {:.3} mm at {:.0} mm/s²)",
+                    run * 1e3,
+                    s.probing_speed * 1e3,
+                    self.probe.latency * 1e6,
+                    s.probing_speed * s.probing_speed / (2.0 * self.stop_accel()) * 1e3,
+                    self.stop_accel() * 1e3
+                ));
+            }
+            return Some(why);
         }
         let search_end = p.tip + d * s.search;
         first_collision(self.parts, &others, prehit, &search_end, s.margin, None)

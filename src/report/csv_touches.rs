@@ -183,6 +183,32 @@ pub fn load_touches(
     read_touches(&text, &file, case, spheres)
 }
 
+/// The distinct values of the `case` column of touches CSV text, in file order (none without
+/// that column or when the text is not CSV).
+#[must_use]
+pub fn case_names(text: &str) -> Vec<String> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let Some(k) = rdr
+        .headers()
+        .ok()
+        .and_then(|h| h.iter().position(|c| c == "case"))
+    else {
+        return Vec::new();
+    };
+    let mut out: Vec<String> = Vec::new();
+    for r in rdr.records().flatten() {
+        if let Some(c) = r.get(k)
+            && !out.iter().any(|o| o == c)
+        {
+            out.push(c.to_string());
+        }
+    }
+    out
+}
+
 /// Read touches from CSV text. With a `case` column, only rows of `case` are kept (all rows
 /// when `case` is `None` and the file holds one case). `spheres` is the number of artifacts.
 pub fn read_touches(

@@ -27,7 +27,7 @@ pub enum ScenarioError {
         offset: usize,
     },
     /// Not valid TOML, or not of the expected shape (wrong type, unknown or missing key).
-    #[error("{file}:{line}: {}{message}", key_prefix(.key.as_deref()))]
+    #[error("{file}{}: {}{message}", line_part(*.line), key_prefix(.key.as_deref()))]
     Syntax {
         /// The file.
         file: String,
@@ -39,7 +39,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// Well-formed but not meaningful (negative radius, unreachable sphere, bad unknown …).
-    #[error("{file}:{line}: key `{key}`: {message}")]
+    #[error("{file}{}: key `{key}`: {message}", line_part(*.line))]
     Invalid {
         /// The file.
         file: String,
@@ -50,4 +50,13 @@ pub enum ScenarioError {
         /// What is wrong and what was expected.
         message: String,
     },
+}
+
+/// `:N` for a known line, nothing for 0 (a key the file does not contain, or no position).
+fn line_part(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}")
+    }
 }

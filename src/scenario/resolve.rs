@@ -8,8 +8,9 @@ use nalgebra::Vector3;
 use super::ScenarioError;
 use super::file::{LayoutName, ModeName, ParamsFile, ScenarioFile};
 use super::limits::{
-    MAX_ARTIFACTS, MAX_CASES, MAX_FORCE_N, MAX_LENGTH_MM, MAX_NAME_CHARS, MAX_POINTS_PER_CASE,
+    MAX_ARTIFACTS, MAX_CASES, MAX_FORCE_N, MAX_LENGTH_MM, MAX_NAME_CHARS, MAX_PLAY_UM, MAX_POINTS_PER_CASE,
     MAX_Q_SIGMA_UM, MAX_REPEATS, MAX_TOUCHES_PER_RUN, MAX_VERIFICATION_EVALUATIONS, MAX_VERIFICATION_POINTS,
+    MAX_ZERO_OFFSET_UM,
 };
 use super::spans::{Seg, line_of, line_of_offset, path_at};
 use crate::identify::{Model, Unknown};
@@ -275,14 +276,13 @@ pub fn parse_params_file(text: &str, file: &str) -> Result<Params, ScenarioError
 }
 
 fn nonneg_um(v: &Validator<'_>, table: &str, name: &str, x: f64) -> Result<f64, ScenarioError> {
-    if x.is_finite() && (0.0..=MAX_LENGTH_MM * 1e3).contains(&x) {
+    if x.is_finite() && (0.0..=MAX_PLAY_UM).contains(&x) {
         Ok(x * 1e-6)
     } else {
         Err(v.err(
             &[Seg::Key("twin"), Seg::Key(table), Seg::Key(name)],
             format!(
-                "expected a non-negative number of µm, at most {}, found {}",
-                MAX_LENGTH_MM * 1e3,
+                "expected a non-negative number of µm, at most {MAX_PLAY_UM}, found {}",
                 shown(x)
             ),
         ))
@@ -519,6 +519,41 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
                 v.positive_mm(&[&at("base_size_mm")[..], &[Seg::Index(c)]].concat(), *x)?;
             }
             stand.base_size = b.map(|x| x * MM);
+        }
+        if stand.stem_diameter >= 2.0 * radius {
+            return Err(v.err(
+                &at("stem_diameter_mm"),
+                format!(
+                    "expected a stem thinner than its sphere ({} mm), found {} mm",
+                    2.0 * radius / MM,
+                    stand.stem_diameter / MM
+                ),
+            ));
+        }
+        // A sphere may not stand inside another one or its stem (where they really are).
+        for (j, b) in artifacts.iter().enumerate() {
+            let b: &Artifact = b;
+            let gap = (center - b.center).norm() - radius - b.radius;
+            let near_stem = |from: &ArtifactStand, c: &Vector3<f64>, r: f64| {
+                let d = from.stem_direction;
+                let t = (c - from.center).dot(&d).clamp(0.0, from.stem_length);
+                (c - (from.center + d * t)).norm() - r - from.stem_diameter / 2.0
+            };
+            let what = if gap < 0.0 {
+                Some(format!("sphere {}", j + 1))
+            } else if near_stem(&b.stand, &center, radius) < 0.0 {
+                Some(format!("the stem of sphere {}", j + 1))
+            } else if near_stem(&stand, &b.center, b.radius) < 0.0 {
+                Some(format!("sphere {}, which its stem passes through", j + 1))
+            } else {
+                None
+            };
+            if let Some(w) = what {
+                return Err(v.err(
+                    &at("center_mm"),
+                    format!("sphere {} would intersect {w}: expected artifacts apart", i + 1),
+                ));
+            }
         }
         artifacts.push(Artifact {
             center,
@@ -867,12 +902,11 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
             push("friction_n", name, Override::Friction(f));
         }
         for (name, &e) in &t.zero_offset_error_um {
-            if !(e.is_finite() && e.abs() <= MAX_LENGTH_MM * 1e3) {
+            if !(e.is_finite() && e.abs() <= MAX_ZERO_OFFSET_UM) {
                 return Err(v.err(
                     &[k("twin"), k("zero_offset_error_um"), k(name)],
                     format!(
-                        "expected a number of µm within ±{}, found {}",
-                        MAX_LENGTH_MM * 1e3,
+                        "expected a number of µm within ±{MAX_ZERO_OFFSET_UM}, found {}",
                         shown(e)
                     ),
                 ));

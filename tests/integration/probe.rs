@@ -550,6 +550,9 @@ fn a_run_without_touches_identifies_nothing_and_says_so() {
         "{stdout}"
     );
     assert!(!stdout.contains("converged                 yes"), "{stdout}");
+    // The refusals say that it is the stop that does not fit (1 m/s at 0.5 m/s²: ~1 m).
+    let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
+    assert!(csv.contains("the stop after a trigger runs 10"), "{csv}");
     let line = stdout
         .lines()
         .find(|l| l.starts_with("verification max error"))
@@ -561,4 +564,72 @@ fn a_run_without_touches_identifies_nothing_and_says_so() {
         assert_eq!(c["converged"], false);
         assert_eq!(c["termination"]["reason"], "too_few_touches");
     }
+}
+
+/// The `[twin]` play overrides have the URDF's bounds (backlash and clearance ≤ 10 000 µm,
+/// zero-offset errors ±100 mm): 1e7 µm of backlash, which gave misleading misses on every
+/// point, is refused naming the key and its line.
+#[test]
+fn twin_play_overrides_are_bounded_like_the_urdf() {
+    let ok = table1(
+        4,
+        &IMPERFECT.replace("axis_0_screw = 10.0", "axis_0_screw = 10000.0"),
+    );
+    assert!(parse_scenario(&ok, "ok.toml").is_ok());
+    for (from, to, key) in [
+        (
+            "axis_0_screw = 10.0",
+            "axis_0_screw = 10000.5",
+            "twin.backlash_um.axis_0_screw",
+        ),
+        (
+            "rod_0_a_effector = { radial = 8.0, axial = 4.0 }",
+            "rod_0_a_effector = { radial = 1e7, axial = 4.0 }",
+            "twin.clearance_um.rod_0_a_effector",
+        ),
+    ] {
+        let bad = table1(4, &IMPERFECT.replace(from, to));
+        let e = parse_scenario(&bad, "bad.toml").unwrap_err().to_string();
+        assert!(e.contains(key) && e.contains("at most 10000"), "{e}");
+        let line = bad
+            .lines()
+            .position(|l| l.starts_with(to.split(' ').next().unwrap()))
+            .unwrap()
+            + 1;
+        assert!(e.starts_with(&format!("bad.toml:{line}:")), "{e} (line {line})");
+    }
+}
+
+/// Artifacts that cannot stand where the scenario puts them are refused naming the entry: two
+/// spheres that intersect, a sphere inside another's stem, a stem as thick as its sphere.
+#[test]
+fn impossible_artifact_layouts_are_refused() {
+    let second = |entry: &str| {
+        table1(4, "").replace(
+            "[plan]\n",
+            &format!("[[artifact]]\n{entry}\ndiameter_mm = 25.4\n\n[plan]\n"),
+        )
+    };
+    for (text, says) in [
+        (
+            second("center_mm = [-4.7, -17.0, 114.0]"),
+            "would intersect sphere 1",
+        ),
+        (
+            second("center_mm = [-4.7, -27.0, 60.0]"),
+            "would intersect the stem of sphere 1",
+        ),
+        (
+            table1(4, "").replace(
+                "diameter_mm = 25.4\n",
+                "diameter_mm = 25.4\nstem_diameter_mm = 30.0\n",
+            ),
+            "expected a stem thinner than its sphere",
+        ),
+    ] {
+        let e = parse_scenario(&text, "layout.toml").unwrap_err().to_string();
+        assert!(e.contains(says) && e.contains("artifact["), "{e}");
+    }
+    // Apart, they are accepted.
+    assert!(parse_scenario(&second("center_mm = [60.0, 0.0, 114.0]"), "ok.toml").is_ok());
 }
