@@ -225,15 +225,15 @@ pub fn solve(
 ) -> Identification {
     let unknowns = problem.unknowns.clone();
     let (m, n) = (problem.touches.len(), unknowns.len());
-    if let Err(message) = problem.check_start(&problem.base) {
-        // Not even the starting values can be read: nothing to keep but the reason.
+    // A solve that stops before its first iteration keeps `theta` and the reason only.
+    let stopped = |theta: DVector<f64>, termination, observer: &mut dyn IdentifyObserver| {
         let result = Identification {
             unknowns: unknowns.clone(),
-            initial: DVector::zeros(n),
-            estimate: DVector::zeros(n),
+            initial: theta.clone(),
+            estimate: theta,
             model: problem.base.clone(),
             iterations: 0,
-            termination: TerminationReason::ModelFailure { message },
+            termination,
             residual_rms: None,
             history: Vec::new(),
             statistics: None,
@@ -241,29 +241,24 @@ pub fn solve(
             jacobian: None,
         };
         observer.observe_final(&result);
-        return result;
+        result
+    };
+    if let Err(message) = problem.check_start(&problem.base) {
+        // Not even the starting values can be read: nothing to keep but the reason.
+        return stopped(
+            DVector::zeros(n),
+            TerminationReason::ModelFailure { message },
+            observer,
+        );
     }
     // With no touch there is nothing to solve (with some, but fewer than the unknowns, the
     // solve runs and its statistics name what the touches cannot see).
     if m == 0 && n > 0 {
-        let result = Identification {
-            unknowns: unknowns.clone(),
-            initial: problem.initial(),
-            estimate: problem.initial(),
-            model: problem.base.clone(),
-            iterations: 0,
-            termination: TerminationReason::TooFewTouches {
-                touches: m,
-                unknowns: n,
-            },
-            residual_rms: None,
-            history: Vec::new(),
-            statistics: None,
-            residuals: None,
-            jacobian: None,
+        let termination = TerminationReason::TooFewTouches {
+            touches: m,
+            unknowns: n,
         };
-        observer.observe_final(&result);
-        return result;
+        return stopped(problem.initial(), termination, observer);
     }
     let initial = problem.initial();
     let mut theta = initial.clone();
