@@ -130,9 +130,7 @@ fn play_limits(
 }
 
 /// Insert the mechanism into `world` at its home pose. Returns the handles.
-/// `lag` (s) is the longest step the twin will take: the clearance joints are re-aimed once per
-/// step.
-pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld, lag: f64) -> Built {
+pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld) -> Built {
     let n = mech.links.len();
     let home = mech.home_poses();
     // Body groups: a link joins its parent's body through a fixed joint.
@@ -270,7 +268,6 @@ pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld, lag: f64) -> Bu
                 angular,
                 region,
                 load,
-                lag,
             ));
             continue;
         }
@@ -332,7 +329,6 @@ pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld, lag: f64) -> Bu
             JointAxesMask::empty(),
             region,
             -axis,
-            lag,
         ));
     }
     // rapier gives every free angular degree of freedom of a multibody a viscous damping of

@@ -1,15 +1,21 @@
 //! Bearing free play as rapier joints.
 //!
-//! A joint with clearance lets the joint point of one body wander inside a small region fixed
-//! in the other ("the socket"): for a ball joint an ellipsoid (semi-axis `axial/2` along the
-//! socket axis, `radial/2` across it); for a revolute journal a disc of radius `radial/2` across
-//! the axis times a slab of half-width `axial/2` along it. rapier limits a joint's linear axes
-//! independently, which would make a box; a smooth region is realised instead as a frictionless
-//! contact with its tangent plane: one joint whose first frame has its x axis along the outward
-//! normal at the point where the current offset meets the boundary, limited to `±h` (`h` the
-//! region's support distance along that normal), re-aimed before every step from the bodies'
-//! positions ([`ClearanceJoint::update`]). Flat faces (the journal's slab) and zero play are
-//! ordinary limits or locks of a second, fixed joint.
+//! A joint with clearance lets the joint point of one body (the "ball") sit anywhere inside a
+//! small region fixed in the other (the "socket"): for a ball joint an ellipsoid (semi-axis
+//! `axial/2` along the socket axis, `radial/2` across it); for a revolute journal a disc of
+//! radius `radial/2` across the axis times a slab of half-width `axial/2` along it.
+//!
+//! The play is modelled by where the load puts the joint point, not by a contact inside the
+//! socket: one locked rapier joint (the joint's own rotations as declared, all three
+//! translations locked) whose socket-side anchor is moved, before every rapier step, toward
+//! the region's support point in the direction of the load the joint carried over the last
+//! substep, at the speed the load drives it against a lubricant film
+//! ([`ClearanceJoint::update`]). At rest under a load the point is exactly at the support
+//! point (the frictionless equilibrium of a ball pressed into a convex socket); when the load
+//! turns, it follows along the boundary; when it reverses, it crosses the play in a time set
+//! by the film. A contact model with rigid socket walls (a re-aimed tangent-plane limit, which
+//! this replaces) let the effector rattle inside its play while moving, with impulses of tens
+//! to hundreds of newtons and readings that changed with the step (docs/twin.md).
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
@@ -76,93 +82,15 @@ impl PlayRegion {
         }
     }
 
-    /// The curved boundary's outward normal for offset `x` and the support distance along it:
-    /// the tangent plane to keep the point behind. `None` when the region has no curved part
-    /// or `x` gives no direction.
-    fn tangent_plane(&self, x: &Vector3<f64>) -> Option<(Vector3<f64>, f64)> {
-        let (e, a, r) = self.parts();
-        if r <= 0.0 {
-            return None;
-        }
-        let xa = x.dot(&e);
-        let xr = x - e * xa;
-        let n = match self {
-            // Normal at the boundary point nearest to x (the contact normal of a ball pressed
-            // slightly past the boundary), found in the meridian plane of x.
-            Self::Ellipsoid { .. } if a > 0.0 => {
-                let rho = xr.norm();
-                let radial = if rho > 0.0 {
-                    xr / rho
-                } else {
-                    any_perpendicular(&e)
-                };
-                let phi = nearest_normal_angle(a, r, xa.abs(), rho);
-                e * (phi.cos() * xa.signum()) + radial * phi.sin()
-            }
-            // A disc (a = 0) or a journal: the curved part is the circle across the axis.
-            _ => xr,
-        };
-        let norm = n.norm();
-        if norm.is_nan() || norm <= 0.0 {
-            return None;
-        }
-        let n = n / norm;
-        let na = n.dot(&e);
-        let h = match self {
-            Self::Ellipsoid { .. } => (a * a * na * na + r * r * (1.0 - na * na)).max(0.0).sqrt(),
-            Self::Cylinder { .. } => r,
-        };
-        Some((n, h))
+    /// No play at all: the joint is a plain locked joint.
+    pub(crate) fn is_point(&self) -> bool {
+        let (_, a, r) = self.parts();
+        a <= 0.0 && r <= 0.0
     }
 }
 
-/// A unit vector perpendicular to `e`.
-fn any_perpendicular(e: &Vector3<f64>) -> Vector3<f64> {
-    let t = if e.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    (t - e * t.dot(e)).normalize()
-}
-
-/// For the ellipse `(u/a)² + (v/r)² = 1` and a point `(pu, pv)` with `pu, pv ≥ 0`, the angle φ
-/// from the u axis of the outward normal at the ellipse point nearest to it. The normal at the
-/// point of normal angle φ is `(cos φ, sin φ)` and the point `(a² cos φ, r² sin φ)/h(φ)`; the
-/// nearest point is where `p` minus it is along the normal, found by bisection (the cross
-/// product changes sign once on [0, π/2] for points outside; for points inside, the nearest
-/// boundary point is the same construction).
-fn nearest_normal_angle(a: f64, r: f64, pu: f64, pv: f64) -> f64 {
-    let f = |phi: f64| {
-        let (c, s) = (phi.cos(), phi.sin());
-        let h = (a * a * c * c + r * r * s * s).sqrt();
-        let (yu, yv) = (a * a * c / h, r * r * s / h);
-        (pu - yu) * s - (pv - yv) * c
-    };
-    let (mut lo, mut hi) = (0.0f64, std::f64::consts::FRAC_PI_2);
-    if pu == 0.0 && pv == 0.0 {
-        return 0.0;
-    }
-    let (flo, fhi) = (f(lo), f(hi));
-    if flo == 0.0 {
-        return lo;
-    }
-    if fhi == 0.0 || flo.signum() == fhi.signum() {
-        // Not bracketed (a point deep inside near an axis): the ray's normal is as good.
-        return (pv / (r * r)).atan2(pu / (a * a));
-    }
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid).signum() == flo.signum() {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
-/// The rapier joints of one joint with clearance, and how to re-aim them.
+/// One joint with clearance: a locked joint whose socket-side anchor sits where the load has
+/// carried the joint point inside its play region, and how to move it.
 #[derive(Debug, Clone)]
 pub(crate) struct ClearanceJoint {
     /// The socket body and the joint point's body.
@@ -175,21 +103,22 @@ pub(crate) struct ClearanceJoint {
     pub ball_anchor: Vector3<f64>,
     /// The free region, in the socket body's frame.
     pub region: PlayRegion,
-    /// The joint of the joint's own rotations and the box around the play.
-    pub fixed: ImpulseJointHandle,
-    /// The re-aimed tangent-plane joint, when the region has a curved part.
-    pub plane: Option<ImpulseJointHandle>,
-    /// Last normal used (socket frame), kept when the offset gives no direction.
-    pub normal: Vector3<f64>,
+    /// The joint: the joint's own locked rotations and all three translations locked, its
+    /// first frame at `socket_anchor + place`.
+    pub joint: ImpulseJointHandle,
+    /// Rotation of the joint's first frame in the socket body (x along the region's axis).
+    rotation: UnitQuaternion<f64>,
+    /// Where the joint point is in its play (socket frame, from the socket centre; m).
+    pub place: Vector3<f64>,
 }
 
-/// Least viscous damping of the joint point's motion in its play (N·s/m).
-const FILM_DAMPING_MIN: f64 = 200.0;
-/// The largest joint load the damping is sized for (N): the heaviest-loaded rod carries ~2 N.
-const FILM_LOAD: f64 = 4.0;
+/// The lubricant film between ball and socket (N·s/m): the joint point moves through its play
+/// at the speed its load drives it against the film, `v = |F| / c`. A 1 N load carries it across
+/// 8 µm of play in 8 ms; at rest it sits at the support point of its load.
+pub(crate) const FILM_DAMPING: f64 = 1000.0;
 
-/// The safety box around a curved play region, relative to its extent.
-const SAFETY: f64 = 1.5;
+/// Below this load (N) the joint point stays where it is: no direction to move in.
+const LOAD_FLOOR: f64 = 1e-6;
 
 /// A rotation taking the x axis onto `n`.
 pub(crate) fn x_onto(n: &Vector3<f64>) -> UnitQuaternion<f64> {
@@ -197,35 +126,12 @@ pub(crate) fn x_onto(n: &Vector3<f64>) -> UnitQuaternion<f64> {
         .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI))
 }
 
-/// The viscous damping (N·s/m) of the joint point's motion in its play, for a region whose
-/// tangent plane is re-aimed every `lag` seconds.
-///
-/// A load `F` holds the point on a curved boundary of radius `ρ` like a pendulum of stiffness
-/// `F/ρ`; a plane re-aimed once per step acts with up to a step's delay, which feeds the motion
-/// along the boundary with about `(F/ρ)·lag/2` of negative damping. Twice that, for the
-/// largest load, keeps every joint damped; the motion then settles within about `lag`. The
-/// film carries no load at rest.
-#[must_use]
-pub(crate) fn film_damping(region: &PlayRegion, lag: f64) -> f64 {
-    let (_, a, r) = region.parts();
-    // Smallest radius of curvature of the curved part.
-    let rho = match region {
-        PlayRegion::Ellipsoid { .. } if a > 0.0 && r > 0.0 => (a.min(r) * a.min(r)) / a.max(r),
-        _ => r,
-    };
-    if rho > 0.0 {
-        (FILM_LOAD * lag / rho).max(FILM_DAMPING_MIN)
-    } else {
-        FILM_DAMPING_MIN
-    }
-}
-
-/// Insert the joints of a clearance between `socket` and `ball`. `fixed_frame1`/`fixed_frame2`
+/// Insert the joint of a clearance between `socket` and `ball`. `fixed_frame1`/`fixed_frame2`
 /// are the frames of the joint's own rotational behaviour (x along the joint axis for a
-/// journal); `angular_locked` the rotations it locks (empty for a ball joint). The region is
-/// given in the socket body's frame; `initial_normal` aims the plane joint before the first
-/// step (e.g. the expected load direction); the plane is re-aimed every `lag` seconds at most
-/// (the longest step), which sizes the film damping ([`film_damping`]).
+/// journal; their translations are ignored: the anchors are `socket_anchor` and `ball_anchor`);
+/// `angular_locked` the rotations it locks (empty for a ball joint). The region is given in
+/// the socket body's frame; the joint point starts at its support point along
+/// `initial_load` (the expected load, socket frame).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn insert_clearance(
     joints: &mut ImpulseJointSet,
@@ -237,84 +143,33 @@ pub(crate) fn insert_clearance(
     fixed_frame2: Isometry3<f64>,
     angular_locked: JointAxesMask,
     region: PlayRegion,
-    initial_normal: Vector3<f64>,
-    lag: f64,
+    initial_load: Vector3<f64>,
 ) -> ClearanceJoint {
-    let damping = film_damping(&region, lag);
-    let (e, a, r) = region.parts();
-    let journal = matches!(region, PlayRegion::Cylinder { .. });
-    // The fixed joint: the joint's rotations and the box around the play. Its linear axes are
-    // in `fixed_frame1`, whose x axis must be the region's axis.
-    let fixed =     // The box around the region: exact on the flat parts (a journal's slab, zero play); around
-    // the curved ones a looser bound ([`SAFETY`] times the extent, never touched at rest), which
-    // only catches the joint point between two re-aimings of the plane.
-    {
-        let mut locked = angular_locked;
-        let mut builder = GenericJointBuilder::new(JointAxesMask::empty());
-        let curved = r > 0.0;
-        if a <= 0.0 {
-            locked |= JointAxesMask::LIN_X;
-        } else {
-            let ax = if journal || !curved { a } else { SAFETY * a };
-            builder = builder.limits(JointAxis::LinX, [-ax, ax]);
-        }
-        if r <= 0.0 {
-            locked |= JointAxesMask::LIN_Y | JointAxesMask::LIN_Z;
-        } else {
-            builder = builder
-                .limits(JointAxis::LinY, [-SAFETY * r, SAFETY * r])
-                .limits(JointAxis::LinZ, [-SAFETY * r, SAFETY * r]);
-        }
-        // A viscous film on every free translation: it carries no load at rest and damps the
-        // rattle of the joint point in its play.
-        for (axis, mask) in [
-            (JointAxis::LinX, JointAxesMask::LIN_X),
-            (JointAxis::LinY, JointAxesMask::LIN_Y),
-            (JointAxis::LinZ, JointAxesMask::LIN_Z),
-        ] {
-            if !locked.contains(mask) {
-                builder = builder
-                    .motor_model(axis, MotorModel::ForceBased)
-                    .motor_velocity(axis, 0.0, damping);
-            }
-        }
-        debug_assert!((fixed_frame1.rotation * Vector3::x() - e).norm() < 1e-9);
-        let joint = builder
-            .locked_axes(locked)
-            .local_frame1(to_pose(&fixed_frame1))
-            .local_frame2(to_pose(&fixed_frame2))
-            .contacts_enabled(false)
-            .build();
-        joints.insert(socket, ball, joint, true)
-    };
-    let normal = region
-        .tangent_plane(&initial_normal)
-        .map_or(initial_normal, |(n, _)| n);
-    let plane = region.tangent_plane(&normal).map(|(n, h)| {
-        let f1 = Isometry3::from_parts(Translation3::from(socket_anchor), x_onto(&n));
-        let f2 = Isometry3::from_parts(Translation3::from(ball_anchor), UnitQuaternion::identity());
-        let joint = GenericJointBuilder::new(JointAxesMask::empty())
-            .limits(JointAxis::LinX, [-h, h])
-            .local_frame1(to_pose(&f1))
-            .local_frame2(to_pose(&f2))
-            .contacts_enabled(false)
-            .build();
-        joints.insert(socket, ball, joint, true)
-    });
+    let place = region.support(&initial_load);
+    let rotation = fixed_frame1.rotation;
+    let f1 = Isometry3::from_parts(Translation3::from(socket_anchor + place), rotation);
+    let f2 = Isometry3::from_parts(Translation3::from(ball_anchor), fixed_frame2.rotation);
+    let joint = GenericJointBuilder::new(angular_locked | JointAxesMask::LIN_AXES)
+        .local_frame1(to_pose(&f1))
+        .local_frame2(to_pose(&f2))
+        .contacts_enabled(false)
+        .build();
+    let joint = joints.insert(socket, ball, joint, true);
     ClearanceJoint {
         socket,
         ball,
         socket_anchor,
         ball_anchor,
         region,
-        fixed,
-        plane,
-        normal,
+        joint,
+        rotation,
+        place,
     }
 }
 
 impl ClearanceJoint {
-    /// The joint point's offset from the socket centre, in the socket body's frame (m).
+    /// The joint point's offset from the socket centre, in the socket body's frame (m): where
+    /// the bodies are (equal to [`ClearanceJoint::place`] within the solver's error).
     pub(crate) fn offset(&self, bodies: &RigidBodySet) -> Vector3<f64> {
         let s = to_iso(bodies[self.socket].position());
         let b = to_iso(bodies[self.ball].position());
@@ -322,39 +177,43 @@ impl ClearanceJoint {
         s.inverse_transform_point(&p).coords - self.socket_anchor
     }
 
-    /// The joint point's velocity relative to the socket, in the socket body's frame (m/s).
-    fn relative_velocity(&self, bodies: &RigidBodySet) -> Vector3<f64> {
-        let vel = |h: RigidBodyHandle, local: &Vector3<f64>| {
-            let b = &bodies[h];
-            let pose = to_iso(b.position());
-            let p = pose * nalgebra::Point3::from(*local);
-            let v = b.velocity_at_point(rapier3d_f64::math::Vector::new(p.x, p.y, p.z));
-            (Vector3::new(v.x, v.y, v.z), pose)
-        };
-        let (vb, _) = vel(self.ball, &self.ball_anchor);
-        let (vs, sp) = vel(self.socket, &self.socket_anchor);
-        sp.rotation.inverse() * (vb - vs)
+    /// The load the joint point presses on its socket with (N, socket frame), from the
+    /// joint's impulses over the last substep of length `h` (s).
+    pub(crate) fn load(&self, joints: &ImpulseJointSet, h: f64) -> Vector3<f64> {
+        joints.get(self.joint).map_or(Vector3::zeros(), |j| {
+            // rapier's impulses of a joint act on its first body (the socket) along the axes
+            // of its first frame: that is the load the ball presses the socket with (sign
+            // checked by `free_displacement_under_1n_is_the_declared_play`).
+            let on_socket = Vector3::new(j.impulses[0], j.impulses[1], j.impulses[2]) / h;
+            self.rotation * on_socket
+        })
     }
 
-    /// Re-aim the tangent plane for the coming step of `dt` (s): at the boundary point nearest
-    /// to where the joint point will be at the step's end (its offset plus its relative
-    /// velocity times `dt`). Aiming at the offset of the step's start would act with a step's
-    /// delay, and a delayed restoring force pumps energy into the motion along the boundary.
-    pub(crate) fn update(&mut self, bodies: &RigidBodySet, joints: &mut ImpulseJointSet, dt: f64) {
-        let Some(h) = self.plane else { return };
-        let x = self.offset(bodies) + self.relative_velocity(bodies) * dt;
-        // Below a nanometre the offset's direction is noise: keep the plane.
-        if x.norm() < 1e-9 {
+    /// Move the joint point for the coming step of `dt` (s) under `load` (N, socket frame: the
+    /// force the ball presses its socket with): toward the support point of that load, at the
+    /// film's speed ([`FILM_DAMPING`]). Where the load keeps its direction the point rests at
+    /// the support point (the frictionless equilibrium of a ball pressed into a convex
+    /// socket); where it turns, the point follows; where it reverses, the point crosses the
+    /// play.
+    pub(crate) fn update(&mut self, joints: &mut ImpulseJointSet, load: &Vector3<f64>, dt: f64) {
+        let f = load.norm();
+        // Also a NaN load: no direction.
+        if f.is_nan() || f <= LOAD_FLOOR || self.region.is_point() {
             return;
         }
-        let Some((n, d)) = self.region.tangent_plane(&x) else {
-            return;
+        let target = self.region.support(load);
+        let to = target - self.place;
+        let reach = f / FILM_DAMPING * dt;
+        let d = to.norm();
+        self.place = if d <= reach {
+            target
+        } else {
+            self.place + to * (reach / d)
         };
-        self.normal = n;
-        if let Some(j) = joints.get_mut(h, false) {
-            let f1 = Isometry3::from_parts(Translation3::from(self.socket_anchor), x_onto(&n));
+        if let Some(j) = joints.get_mut(self.joint, false) {
+            let f1 =
+                Isometry3::from_parts(Translation3::from(self.socket_anchor + self.place), self.rotation);
             j.data.set_local_frame1(to_pose(&f1));
-            j.data.set_limits(JointAxis::LinX, [-d, d]);
         }
     }
 }
@@ -406,7 +265,9 @@ mod tests {
                         break v.normalize();
                     }
                 };
-                let x = settle_under(region, d);
+                let (x, load) = settle_under(region, d);
+                // The lock carries the push: the load read from its impulses is the 1 N.
+                assert!((load - d).norm() < 0.02, "{region:?} d {d:?}: load {load:?}");
                 let s = region.support(&d);
                 let err = (x - s).norm() / s.norm();
                 worst = worst.max(err);
@@ -420,7 +281,9 @@ mod tests {
         }
     }
 
-    fn settle_under(region: PlayRegion, d: Vector3<f64>) -> Vector3<f64> {
+    /// Where the joint point comes to rest under a push `d` (N) on the ball body, and the load
+    /// the joint reads.
+    fn settle_under(region: PlayRegion, d: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
         let mut world = PhysicsWorld::new();
         world.gravity = rapier3d_f64::math::Vector::ZERO;
         // The twin's fine settings (where readings are taken).
@@ -458,20 +321,17 @@ mod tests {
             region,
             // Aimed at an arbitrary direction, not at the answer: the point must find its way.
             Vector3::new(0.6, 0.0, -0.8),
-            world.integration_parameters.dt,
         );
         let f = rapier3d_f64::math::Vector::new(d.x, d.y, d.z);
+        let ip = world.integration_parameters;
         for _ in 0..4000 {
-            cj.update(
-                &world.bodies,
-                &mut world.impulse_joints,
-                world.integration_parameters.dt,
-            );
+            cj.update(&mut world.impulse_joints, &d, ip.dt);
             let b = &mut world.bodies[ball];
             b.reset_forces(false);
             b.add_force(f, true);
             world.step();
         }
-        cj.offset(&world.bodies)
+        let h = ip.dt / ip.num_solver_iterations as f64;
+        (cj.offset(&world.bodies), cj.load(&world.impulse_joints, h))
     }
 }

@@ -8,6 +8,7 @@ use thiserror::Error;
 use super::build::{Built, insert, to_iso, to_na, to_vec};
 use super::drive::Trapezoid;
 use crate::kinematics::{KinematicsError, Params, forward, inverse, joint_jacobian};
+use crate::statics::{MassModel, rod_end_forces};
 use crate::urdf::{Mechanism, UrdfError, VirtualLink};
 
 /// One stepping regime: step length and rapier's solver effort per step.
@@ -66,7 +67,7 @@ impl Default for TwinConfig {
             transit: Phase {
                 dt: 0.25e-3,
                 substeps: 2,
-                iterations: 8,
+                iterations: 24,
                 split: false,
             },
             fine: Phase {
@@ -304,6 +305,10 @@ pub struct Twin {
     last_phase: Phase,
     /// Nut loads over the last step (N).
     screw: [f64; 3],
+    /// The machine's masses, when some joint has play: the statics that load the play.
+    mass: Option<MassModel>,
+    /// For each joint with clearance, the rod ([`VirtualLink::rods`]) whose effector end it is.
+    rod_of_clearance: Vec<Option<usize>>,
 }
 
 impl std::fmt::Debug for Twin {
@@ -331,7 +336,7 @@ impl Twin {
         let mut world = PhysicsWorld::new();
         world.gravity = rapier3d_f64::math::Vector::new(0.0, 0.0, -cfg.gravity);
         world.integration_parameters.dt = cfg.transit.dt;
-        let built = insert(&mech, &mut world, cfg.transit.dt.max(cfg.fine.dt));
+        let built = insert(&mech, &mut world);
         let home = mech.home_poses();
         let mut axes = Vec::new();
         for axis in 0..3 {
@@ -370,7 +375,13 @@ impl Twin {
             steps: 0,
             last_phase: cfg.transit,
             screw: [0.0; 3],
+            mass: None,
+            rod_of_clearance: Vec::new(),
         };
+        twin.rod_of_clearance = twin.rods_of_clearances();
+        if twin.built.clearance.iter().any(|c| !c.region.is_point()) {
+            twin.mass = Some(twin.mech.mass_model(cfg.gravity)?);
+        }
         twin.home(&mut ())?;
         Ok(twin)
     }
@@ -582,8 +593,18 @@ impl Twin {
                 b.set_next_kinematic_translation(to_vec(&target));
             }
         }
-        for c in &mut self.built.clearance {
-            c.update(&self.world.bodies, &mut self.world.impulse_joints, phase.dt);
+        // The joint points with play move under the rods' loads of the statics at the current
+        // pose and tip force (quasi-static: the rods' and effector's inertia is left out).
+        if let Some(mass) = &self.mass {
+            let tip = self.tip();
+            if let Ok(loads) = rod_end_forces(mass, &self.vl.params, &tip, &self.tip_force) {
+                for (c, k) in self.built.clearance.iter_mut().zip(&self.rod_of_clearance) {
+                    if let Some(f) = k.and_then(|k| loads.get(k)) {
+                        let socket = to_iso(self.world.bodies[c.socket].position()).rotation;
+                        c.update(&mut self.world.impulse_joints, &(socket.inverse() * f), phase.dt);
+                    }
+                }
+            }
         }
         let tip_world = self.tip();
         let eff = self.built.body_of_link[self.vl.effector];
@@ -869,6 +890,24 @@ impl Twin {
             .collect()
     }
 
+    /// For each joint with clearance, the rod ([`VirtualLink::rods`]) whose effector end its
+    /// socket centre is at (`None`: not a rod end, e.g. a journal of the tree).
+    fn rods_of_clearances(&self) -> Vec<Option<usize>> {
+        let p = self.link_pose(self.vl.effector).translation.vector;
+        self.built
+            .clearance
+            .iter()
+            .map(|c| {
+                let pose = to_iso(self.world.bodies[c.socket].position());
+                let centre = (pose * Point3::from(c.socket_anchor)).coords;
+                self.vl
+                    .rods
+                    .iter()
+                    .position(|(_, anchor)| (centre - (p + anchor)).norm() <= 1e-4)
+            })
+            .collect()
+    }
+
     /// The play region of each rod's effector-end joint, in world axes, in the order of
     /// [`VirtualLink::rods`] (`None`: no clearance there). Matched by position: the joint whose
     /// socket centre is at the rod's effector end.
@@ -904,8 +943,9 @@ impl Twin {
             .collect()
     }
 
-    /// Force (N, world) that each joint with clearance transmits to its ball body over the
-    /// last substep, in the order of the joints (for checks).
+    /// Load (N, world) each joint with clearance carried over the last substep, read from its
+    /// impulses: the force its ball presses the socket with, in the order of the joints (for
+    /// checks and logging).
     #[must_use]
     pub fn clearance_forces(&self) -> Vec<Vector3<f64>> {
         let ip = &self.world.integration_parameters;
@@ -914,22 +954,24 @@ impl Twin {
             .clearance
             .iter()
             .map(|c| {
-                let mut f = Vector3::zeros();
-                for handle in std::iter::once(c.fixed).chain(c.plane) {
-                    if let Some(j) = self.world.impulse_joints.get(handle) {
-                        let socket = to_iso(self.world.bodies[c.socket].position());
-                        let frame = socket * to_iso(&j.data.local_frame1);
-                        let mut local = Vector3::new(j.impulses[0], j.impulses[1], j.impulses[2]);
-                        for (i, axis) in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ]
-                            .into_iter()
-                            .enumerate()
-                        {
-                            local[i] += j.data.limits(axis).map_or(0.0, |l| l.impulse);
-                        }
-                        f += frame.rotation * local / h;
-                    }
-                }
-                f
+                let socket = to_iso(self.world.bodies[c.socket].position());
+                socket.rotation * c.load(&self.world.impulse_joints, h)
+            })
+            .collect()
+    }
+
+    /// Load (N, world) the joint at each rod's effector end carried over the last substep, read
+    /// from its impulses, in the order of [`VirtualLink::rods`] (`None`: that end has no joint
+    /// with clearance).
+    #[must_use]
+    pub fn rod_end_loads(&self) -> Vec<Option<Vector3<f64>>> {
+        let loads = self.clearance_forces();
+        (0..self.vl.rods.len())
+            .map(|k| {
+                self.rod_of_clearance
+                    .iter()
+                    .position(|r| *r == Some(k))
+                    .map(|c| loads[c])
             })
             .collect()
     }

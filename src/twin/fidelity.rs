@@ -30,11 +30,16 @@ pub const BACKLASH_TIP_TOLERANCE: f64 = 0.03;
 /// this (N); closer, the statics cannot say which flank wins.
 pub const PRELOAD_MARGIN: f64 = 0.2;
 /// Check (c): measured and predicted tip error may differ by this fraction of the prediction …
-pub const CLEARANCE_RELATIVE_BAND: f64 = 0.05;
-/// … plus this (m): the solver's resolution with play. A joint's play limit is enforced only
-/// once crossed, so under load each joint point sits ~10-30 nm past its boundary, and the
-/// mechanism turns such differences into ~0.1-0.2 µm at the tip whatever the clearance.
-pub const CLEARANCE_ABSOLUTE_BAND: f64 = 0.25e-6;
+pub const CLEARANCE_RELATIVE_BAND: f64 = 1e-4;
+/// … plus this (m): the settled solver's resolution (measured differences 0.1-0.3 nm on tip
+/// errors of 7-9 µm with 10 µm of play).
+pub const CLEARANCE_ABSOLUTE_BAND: f64 = 1e-9;
+/// Check (c): the load each joint with play carries in the physics (read from its impulses)
+/// may differ from the statics' load that places its joint point by this fraction of it …
+/// (measured 0.06-0.24 mN on loads of 0.6-1.5 N) …
+pub const CLEARANCE_LOAD_RELATIVE_BAND: f64 = 1e-3;
+/// … plus this (N).
+pub const CLEARANCE_LOAD_ABSOLUTE_BAND: f64 = 1e-4;
 /// Check (b): path speed (m/s) and acceleration (m/s²) of the last approach to each pose.
 const SLOW_SPEED: f64 = 5e-3;
 /// See [`SLOW_SPEED`].
@@ -201,6 +206,23 @@ impl TwinObserver for FlankWatch {
     }
 }
 
+/// Fine steps over which a nut's load at rest on a flank is averaged.
+const FLANK_LOAD_STEPS: usize = 12;
+
+/// The axial load of nut `axis` at rest (N), averaged over [`FLANK_LOAD_STEPS`] fine steps: a
+/// carriage resting on its flank is held by a joint limit, which rapier switches on and off
+/// from substep to substep, so one step's mean cycles about the load (at (81, −42, 210) mm
+/// through 0.489, 0.561 and 0.630 N about the statics' 0.560 N, with a period of 3 steps).
+fn mean_screw_force(twin: &mut Twin, axis: usize) -> Result<f64, TwinError> {
+    let fine = twin.config().fine;
+    let mut sum = 0.0;
+    for _ in 0..FLANK_LOAD_STEPS {
+        twin.step(fine, &mut ())?;
+        sum += twin.screw_force(axis);
+    }
+    Ok(sum / FLANK_LOAD_STEPS as f64)
+}
+
 /// The pose `at` (m) approached once with q_axis rising and once falling (moves of `stroke`
 /// of tip travel along u_axis), on a twin of `mech` whose axis has backlash `b` (m).
 fn backlash_pose(
@@ -233,7 +255,7 @@ fn backlash_pose(
             twin.settle(watch)
         };
     let r1 = approach(&mut twin, at - u * stroke, &mut ())?;
-    let preload_twin = twin.screw_force(axis);
+    let preload_twin = mean_screw_force(&mut twin, axis)?;
     twin.move_to(&(at + u * stroke), &mut ())?;
     let r_b = twin.reading();
     let mut watch = FlankWatch {
@@ -375,6 +397,12 @@ pub struct ClearancePose {
     pub predicted: [f64; 3],
     /// Allowed |measured − predicted| (m).
     pub band: f64,
+    /// Largest difference, over the rods, between the load the rod's end joint carries in the
+    /// physics and the statics' load there (N): the load that places the joint point is the
+    /// one the mechanism carries.
+    pub load_error: f64,
+    /// Allowed `load_error` (N), for the most loaded rod.
+    pub load_band: f64,
     /// Within the band.
     pub passed: bool,
 }
@@ -475,6 +503,7 @@ pub fn clearance_check(
         }
     }
     let any_play = sites.iter().any(|(_, r, a)| *r > 0.0 || *a > 0.0);
+    let mass = mech.mass_model(cfg.gravity)?;
     let mut clean = Twin::new(mech.without_imperfections(), cfg)?;
     let mut twin = Twin::new(with, cfg)?;
     let mut out = Vec::new();
@@ -486,6 +515,18 @@ pub fn clearance_check(
         let band = CLEARANCE_RELATIVE_BAND * predicted.norm() + CLEARANCE_ABSOLUTE_BAND;
         let min_axial = min_axial_force(mech, &vl.params, cfg.gravity, at)?;
         let judged = min_axial >= CLEARANCE_MIN_AXIAL_FORCE;
+        let statics = rod_end_forces(&mass, &vl.params, at, &Vector3::zeros())?;
+        let (mut load_error, mut load_band) = (0.0f64, 0.0f64);
+        let mut loads_ok = true;
+        for (physics, f) in twin.rod_end_loads().iter().zip(&statics) {
+            if let Some(p) = physics {
+                let e = (p - f).norm();
+                let allowed = CLEARANCE_LOAD_RELATIVE_BAND * f.norm() + CLEARANCE_LOAD_ABSOLUTE_BAND;
+                loads_ok &= e <= allowed;
+                load_error = load_error.max(e);
+                load_band = load_band.max(allowed);
+            }
+        }
         out.push(ClearancePose {
             at: (*at).into(),
             min_axial_force: min_axial,
@@ -493,7 +534,9 @@ pub fn clearance_check(
             measured: measured.into(),
             predicted: predicted.into(),
             band,
-            passed: !judged || (measured - predicted).norm() <= band,
+            load_error,
+            load_band,
+            passed: !judged || ((measured - predicted).norm() <= band && loads_ok),
         });
     }
     Ok(ClearanceCheck {

@@ -306,6 +306,62 @@ fn ext_children<'a, 'i>(node: roxmltree::Node<'a, 'i>) -> impl Iterator<Item = r
         .filter(|c| c.is_element() && c.tag_name().namespace() == Some(PCMM_NS))
 }
 
+/// The element `node` and what it holds as XML text, keeping only text (escaped) and the
+/// elements in the root's namespace and attributes in none whose names are plain XML names;
+/// comments, processing instructions and other namespaces (the `pcmm:` extension, read from the
+/// tree directly) are left out.
+fn plain_xml(node: roxmltree::Node<'_, '_>) -> String {
+    fn plain(name: &str) -> bool {
+        let mut chars = name.chars();
+        chars.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+            && chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+    }
+    fn escape(s: &str, out: &mut String) {
+        for c in s.chars() {
+            match c {
+                '&' => out.push_str("&amp;"),
+                '<' => out.push_str("&lt;"),
+                '>' => out.push_str("&gt;"),
+                '"' => out.push_str("&quot;"),
+                '\'' => out.push_str("&apos;"),
+                _ => out.push(c),
+            }
+        }
+    }
+    fn write(node: roxmltree::Node<'_, '_>, ns: Option<&str>, out: &mut String) {
+        if node.is_text() {
+            escape(node.text().unwrap_or(""), out);
+            return;
+        }
+        let name = node.tag_name().name();
+        if !node.is_element() || node.tag_name().namespace() != ns || !plain(name) {
+            return;
+        }
+        out.push('<');
+        out.push_str(name);
+        for a in node
+            .attributes()
+            .filter(|a| a.namespace().is_none() && plain(a.name()))
+        {
+            out.push(' ');
+            out.push_str(a.name());
+            out.push_str("=\"");
+            escape(a.value(), out);
+            out.push('"');
+        }
+        out.push('>');
+        for c in node.children() {
+            write(c, ns, out);
+        }
+        out.push_str("</");
+        out.push_str(name);
+        out.push('>');
+    }
+    let mut out = String::new();
+    write(node, node.tag_name().namespace(), &mut out);
+    out
+}
+
 /// Parse and validate URDF text; `file` names it in messages.
 pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
     let parse_err = |message: String| UrdfError::Parse {
@@ -318,7 +374,11 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
     // Our checks first, with element and line: what urdf-rs then refuses is rare.
     standard::check(&doc, file)?;
     check_extension_places(&ctx, root_el)?;
-    let robot = urdf_rs::read_from_string(text)
+    // urdf-rs reads the document as roxmltree understood it, re-written with only the elements
+    // and attributes outside any namespace: its own XML reader panics on some inputs that
+    // roxmltree reads or refuses cleanly (a fuzzed file with a stray prefix in an attribute name
+    // made it panic while formatting its error message).
+    let robot = urdf_rs::read_from_string(&plain_xml(root_el))
         .map_err(|e| parse_err(format!("{e} (reported by urdf-rs, which gives no line)")))?;
     let mech_err = |message: String| UrdfError::Mechanism {
         file: file.to_string(),

@@ -217,21 +217,14 @@ fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
     }
 }
 
-/// Halving the step of both phases (transit and fine) changes no latched encoder count by more
-/// than one (0.625 µm): the trigger instant is found inside the step and the encoders are read
-/// on the drive's motion there. The machine is the rigid one with the URDF's probe: with play in the
-/// joints the reading itself depends on the step (measured: backlash 10 µm alone changes counts
-/// by up to 4, clearance 8/4 µm alone by up to 31), because the nut's passage across its gap and
-/// the effector's place inside the sockets' play are not at rest there (docs/twin.md, known limits).
-#[test]
-fn halving_the_step_changes_no_count_by_more_than_one() {
-    let s = scenario(&table1(12, ""));
-    let m = urdf();
+/// The largest change of a latched encoder count (counts of 0.625 µm) when the step of both
+/// phases (transit and fine) is halved, over the touches of `s` on `m`.
+fn count_change_on_halving(s: &Scenario, m: &Mechanism) -> i64 {
     let base = TwinConfig::default();
     let mut half = base;
     half.transit.dt /= 2.0;
     half.fine.dt /= 2.0;
-    let (a, b) = (physics(&s, &m, base), physics(&s, &m, half));
+    let (a, b) = (physics(s, m, base), physics(s, m, half));
     let counts = |r: &RunResult| -> Vec<(usize, [i64; 3])> {
         r.cases[0]
             .truth
@@ -240,22 +233,51 @@ fn halving_the_step_changes_no_count_by_more_than_one() {
             .collect()
     };
     let (ca, cb) = (counts(&a), counts(&b));
-    assert_eq!(ca.len(), 12);
+    assert_eq!(ca.len(), s.plan_for(&s.cases[0]).len(), "{:?}", a.cases[0].misses);
     assert_eq!(
         ca.iter().map(|c| c.0).collect::<Vec<_>>(),
         cb.iter().map(|c| c.0).collect::<Vec<_>>()
     );
-    let mut worst = 0;
-    for ((i, x), (_, y)) in ca.iter().zip(&cb) {
-        for k in 0..3 {
-            let d = (x[k] - y[k]).abs();
-            worst = worst.max(d);
-            assert!(d <= 1, "touch {i} axis {k}: {} vs {} counts", x[k], y[k]);
-        }
-    }
     // The counts are real readings, not all zero or equal.
     assert!(ca.windows(2).all(|w| w[0].1 != w[1].1));
+    ca.iter()
+        .zip(&cb)
+        .flat_map(|((_, x), (_, y))| (0..3).map(move |k| (x[k] - y[k]).abs()))
+        .max()
+        .unwrap_or(0)
+}
+
+/// Halving the step of both phases changes no latched encoder count by more than one
+/// (0.625 µm) on the rigid machine with the URDF's probe: the trigger instant is found inside
+/// the step and the encoders are read on the drive's motion there.
+#[test]
+fn halving_the_step_changes_no_count_by_more_than_one() {
+    let worst = count_change_on_halving(&scenario(&table1(12, "")), &urdf());
+    assert!(worst <= 1, "{worst} counts");
     eprintln!("largest count change on halving the step: {worst}");
+}
+
+/// With play the reading must be converged in the step too. Clearance alone (8/4 µm in the six
+/// effector joints): at most one count over 36 touches (measured 1). Clearance and 10 µm of
+/// backlash on every screw: at most 3 (measured 2-3): the remainder is the guide friction's
+/// hold on a carriage inside its dead band, which rapier's iterative solver lets creep by a
+/// fraction of a micrometre in a way that depends on the step (docs/twin.md, known limits).
+/// Before the clearance model of docs/twin.md the same comparisons gave 26 and 16 counts.
+#[test]
+fn halving_the_step_with_play_changes_counts_little() {
+    let clearance: String = (0..3)
+        .flat_map(|a| {
+            ["a", "b"].map(move |k| format!("rod_{a}_{k}_effector = {{ radial = 8.0, axial = 4.0 }}\n"))
+        })
+        .collect();
+    let clearance = format!("[twin.clearance_um]\n{clearance}");
+    let backlash = "[twin.backlash_um]\naxis_0_screw = 10.0\naxis_1_screw = 10.0\naxis_2_screw = 10.0\n";
+    let m = urdf();
+    let c = count_change_on_halving(&scenario(&table1(36, &clearance)), &m);
+    assert!(c <= 1, "clearance alone: {c} counts");
+    let bc = count_change_on_halving(&scenario(&table1(36, &format!("{backlash}{clearance}"))), &m);
+    assert!(bc <= 3, "backlash and clearance: {bc} counts");
+    eprintln!("largest count change on halving the step: clearance {c}, backlash and clearance {bc}");
 }
 
 /// A sphere 1.5 mm from where the scenario says: the points that do not trigger are reported

@@ -122,7 +122,9 @@ fn backlash_shows_exactly_where_friction_beats_the_preload() {
 
 /// (c) Clearance 10 µm on every effector joint: at loaded poses the tip error equals the
 /// linearised prediction (the statics' joint forces pressing each joint point to its support
-/// point) within 5 % + 0.25 µm; measured differences 0.03-0.2 µm on errors of ~9 µm.
+/// point) within 0.01 % + 1 nm (measured differences 0.1-0.3 nm on errors of ~9 µm), and the
+/// load each joint carries in the physics is the statics' load that placed it, within 0.1 % +
+/// 0.1 mN (measured ≤ 0.24 mN).
 #[test]
 fn clearance_moves_the_tip_as_the_linearised_statics_predict() {
     let m = with_clearance(&machine(), 10e-6).unwrap();
@@ -139,7 +141,11 @@ fn clearance_moves_the_tip_as_the_linearised_statics_predict() {
         // A real effect: the effector sinks by about the play (all rods shortened by 5 µm,
         // seen along the rods' elevation).
         assert!(measured.z < -5e-6 && predicted.z < -5e-6, "{p:?}");
-        assert!((measured - predicted).norm() <= 0.05 * predicted.norm() + 0.25e-6);
+        assert!(
+            (measured - predicted).norm() <= 1e-4 * predicted.norm() + 1e-9,
+            "{p:?}"
+        );
+        assert!(p.load_error <= p.load_band && p.load_band < 2e-3, "{p:?}");
     }
 }
 

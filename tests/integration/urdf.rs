@@ -311,3 +311,14 @@ fn non_utf8_urdf_is_named() {
     assert!(matches!(e, UrdfError::NotUtf8 { line: 6, .. }), "{e:?}");
     assert!(e.to_string().contains("latin1.urdf:6: not UTF-8"), "{e}");
 }
+
+/// A file the URDF fuzz target found (1.4 M inputs into a long run): a stray prefix in an
+/// attribute name made urdf-rs's XML reader panic while it formatted its error. The loader
+/// hands urdf-rs only what roxmltree read, so the file is refused with a message instead.
+#[test]
+fn a_fuzzed_file_that_panicked_urdf_rs_is_refused() {
+    let bytes = std::fs::read(root().join("tests/data/urdf_fuzz_unbound_prefix.urdf")).unwrap();
+    let text = String::from_utf8(bytes).unwrap();
+    let e = err(&text);
+    assert!(e.contains("m.urdf"), "{e}");
+}
