@@ -570,7 +570,24 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
         dir.join("results.json").display(),
         dir.join("touches.csv").display()
     );
-    Ok(ExitCode::SUCCESS)
+    // As `identify`: exit 1 when the identification a case reports (its first repeat, the one
+    // in the tables) did not converge. Monte-Carlo repeats are counted in "converged k/N".
+    let failed: Vec<String> = result
+        .cases
+        .iter()
+        .filter(|c| !c.identification.converged())
+        .map(|c| format!("`{}`", c.case.name))
+        .collect();
+    if failed.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!(
+            "{}: the identification of case(s) {} did not converge (see NOT CONVERGED above): exit status 1",
+            a.scenario.display(),
+            failed.join(", ")
+        );
+        Ok(ExitCode::from(1))
+    }
 }
 
 fn identify(a: &IdentifyArgs) -> Result<ExitCode> {

@@ -22,6 +22,14 @@ fn identify(touches: &Path, scenario: &Path, case: Option<&str>, out: &Path) -> 
     pcmm(&args, &root())
 }
 
+/// `pcmm run SCENARIO --out OUT`.
+fn run_into(scenario: &Path, out: &Path) -> std::process::Output {
+    pcmm(
+        &["run", scenario.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &root(),
+    )
+}
+
 fn json(path: &std::path::Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -379,4 +387,43 @@ fn check_validates_the_twin_overrides_of_a_physics_scenario() {
         &root(),
     );
     assert!(o.status.success() && text(&o.stdout).contains("physics: the twin's overrides"));
+}
+
+/// `run` exits 1 (as `identify` does) when the identification reported for a case did not
+/// converge, after printing the tables and writing every output; it used to exit 0.
+#[test]
+fn run_exit_code_says_a_case_did_not_converge() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Believed rods of 100 mm: no touch assembles at the start, so no case can converge.
+    let bad = scenario_with(
+        tmp.path(),
+        "short.toml",
+        &[
+            (
+                "rod_length_mm = [290.0, 290.0, 290.0]",
+                "rod_length_mm = [100.0, 100.0, 100.0]",
+            ),
+            ("repeats = 30", "repeats = 2"),
+        ],
+    );
+    let out = tmp.path().join("run");
+    let o = run_into(&bad, &out);
+    let (stdout, stderr) = (text(&o.stdout), text(&o.stderr));
+    assert_eq!(o.status.code(), Some(1), "{stdout}{stderr}");
+    assert!(
+        stdout.contains("Set values") && stdout.contains("NOT CONVERGED: the model cannot be evaluated"),
+        "{stdout}"
+    );
+    assert!(
+        stderr.contains("did not converge")
+            && stderr.contains("`3 parameters`")
+            && stderr.contains("`6 parameters`"),
+        "{stderr}"
+    );
+    let r = json(&out.join("results.json"));
+    for c in r["cases"].as_array().unwrap() {
+        assert_eq!(c["converged"], false);
+    }
+    let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 72, "{csv}");
 }

@@ -532,7 +532,8 @@ fn attribution_switches_on_one_imperfection_at_a_time() {
 
 /// A physics run whose every approach is refused (a 1 m/s probing speed cannot stop within the
 /// stylus's reach) makes no touch: each case says it did not converge, with why, and gives no
-/// verification figure (it used to print "converged yes" and the nominal model's verification).
+/// verification figure (it used to print "converged yes" and the nominal model's verification);
+/// `run` exits 1.
 #[test]
 fn a_run_without_touches_identifies_nothing_and_says_so() {
     let file_text = table1(8, "").replace("[probe]\n", "[cycle]\nprobing_speed_mm_s = 1000.0\n\n[probe]\n");
@@ -545,6 +546,7 @@ fn a_run_without_touches_identifies_nothing_and_says_so() {
         &root(),
     );
     let stdout = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{stdout}{}", text(&o.stderr));
     assert!(
         stdout.contains("NOT CONVERGED: 0 touch(es) for 3 unknowns"),
         "{stdout}"
