@@ -466,8 +466,10 @@ fn out_dir(explicit: Option<&Path>, default: String) -> Result<PathBuf> {
     Ok(dir)
 }
 
+/// Write an output file atomically: a reader (or another run into the same folder) sees the
+/// old file or the new one, never a partial one.
 fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+    report::write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// What an analytic run of `s` leaves out that the file asks for (physics-mode settings).

@@ -1,6 +1,8 @@
 //! Writers of results: the paper-style text tables, `results.json` and `touches.csv`.
-//! These are the I/O edge for results; the math modules never format or write.
+//! These are the I/O edge for results; the math modules never format or write. Every output
+//! file is written whole or not at all ([`write_atomic`]).
 
+mod atomic;
 mod attribution;
 mod csv_touches;
 mod json;
@@ -8,6 +10,7 @@ mod physics;
 mod table;
 mod twin;
 
+pub use atomic::write_atomic;
 pub use attribution::attribution_text;
 pub use csv_touches::{TRUTH_COLUMNS, TouchRow, case_names, load_touches, read_touches, write_touches};
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};

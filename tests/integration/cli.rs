@@ -427,3 +427,53 @@ fn run_exit_code_says_a_case_did_not_converge() {
     let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 72, "{csv}");
 }
+
+/// Runs into one output folder at the same time, with a reader polling it: every
+/// `results.json` the reader finds is whole JSON; afterwards both files are those of a run
+/// alone, to the bit, and no temporary file is left (outputs go through a temporary file in the
+/// folder, renamed into place).
+#[test]
+fn concurrent_runs_into_one_folder_leave_complete_outputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table3.toml");
+    let alone = tmp.path().join("alone");
+    assert!(run_into(&scen, &alone).status.success());
+    let shared = tmp.path().join("shared");
+    let mut runs: Vec<std::process::Child> = (0..4)
+        .map(|_| {
+            std::process::Command::new(env!("CARGO_BIN_EXE_pcmm"))
+                .args(["run", scen.to_str().unwrap(), "--out", shared.to_str().unwrap()])
+                .current_dir(root())
+                .stdout(std::process::Stdio::null())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let mut status = vec![None; runs.len()];
+    while status.iter().any(Option::is_none) {
+        for (r, s) in runs.iter_mut().zip(&mut status) {
+            if s.is_none() {
+                *s = r.try_wait().unwrap();
+            }
+        }
+        if let Ok(t) = std::fs::read_to_string(shared.join("results.json")) {
+            serde_json::from_str::<Value>(&t).expect("a whole results.json");
+        }
+    }
+    assert!(
+        status.iter().all(|s| s.is_some_and(|s| s.success())),
+        "{status:?}"
+    );
+    for f in ["results.json", "touches.csv"] {
+        assert!(
+            std::fs::read(shared.join(f)).unwrap() == std::fs::read(alone.join(f)).unwrap(),
+            "{f} differs from a run alone"
+        );
+    }
+    let mut names: Vec<String> = std::fs::read_dir(&shared)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["results.json", "touches.csv"]);
+}
