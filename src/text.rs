@@ -1,5 +1,6 @@
 //! Reading the text files the loaders parse (scenarios, parameter files, URDF, touches):
-//! every one must be UTF-8, and a file that is not is told apart from one that cannot be read.
+//! every one must be UTF-8, and a file that is not is told apart from one that cannot be read;
+//! and numbers as their messages show them.
 
 use std::path::Path;
 
@@ -29,6 +30,15 @@ impl ReadError {
             Self::Io(_) => 0,
             Self::NotUtf8 { line, .. } => *line,
         }
+    }
+}
+
+/// A number as written in a message: plain, or in exponent form when huge or tiny.
+pub(crate) fn shown(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-6..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

@@ -25,6 +25,11 @@ use super::model::ProbeModel;
 use crate::plan::PlannedPoint;
 use crate::twin::{CommandedPath, Phase, Twin, TwinError, TwinObserver};
 
+/// Probing speeds of a touch-trigger probe (mm/s): TP20-class probes are specified for
+/// 0.1 … 50 mm/s or so; above, the stop after a trigger outruns the stylus's overtravel and
+/// the pre-travel's speed dependence grows (the `[cycle] probing_speed_mm_s` key's range).
+pub const PROBING_SPEED_RANGE_MM_S: (f64, f64) = (0.1, 50.0);
+
 /// Settings of the probing cycle (SI).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CycleSettings {

@@ -11,5 +11,8 @@ pub mod cycle;
 pub mod model;
 
 pub use artifact::{ArtifactStand, Obstacle, Part, ProbePart, obstacles, probe_parts};
-pub use cycle::{Cycle, CycleMiss, CycleObserver, CycleRun, CycleSettings, Latched, Sample, TouchTrace};
-pub use model::ProbeModel;
+pub use cycle::{
+    Cycle, CycleMiss, CycleObserver, CycleRun, CycleSettings, Latched, PROBING_SPEED_RANGE_MM_S, Sample,
+    TouchTrace,
+};
+pub use model::{ProbeModel, STIFFNESS_RANGE_N_PER_MM, TRIGGER_FORCE_RANGE_N};

@@ -18,6 +18,15 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+/// Trigger forces of a TP20-class probe, either direction (N): its force modules go from
+/// 0.055 N sideways (low force) to a few newtons along the stylus (extended force); the range
+/// leaves room on both sides. The `[probe]` keys and the URDF's `<pcmm:probe>` are held to it.
+pub const TRIGGER_FORCE_RANGE_N: (f64, f64) = (0.01, 10.0);
+/// Stiffnesses of the seated stylus, either direction (N/mm): from a long thin stylus across
+/// its axis (a 1 mm × 50 mm steel stem bends at ≈ 0.2 N/mm) to a short stiff one along its
+/// axis (≈ 10⁴ N/mm), with room on both sides.
+pub const STIFFNESS_RANGE_N_PER_MM: (f64, f64) = (0.1, 100_000.0);
+
 /// Parameters of the probe.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ProbeModel {

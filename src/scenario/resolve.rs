@@ -16,9 +16,12 @@ use super::spans::{Seg, line_of, line_of_offset, path_at};
 use crate::identify::{Model, Unknown};
 use crate::kinematics::{Params, SingularityLimits, Stroke, inverse, singularity_measures};
 use crate::plan::{Layout, PlannedPoint, plan, split_evenly};
-use crate::probe::{ArtifactStand, CycleSettings, ProbeModel};
+use crate::probe::{
+    ArtifactStand, CycleSettings, PROBING_SPEED_RANGE_MM_S, ProbeModel, STIFFNESS_RANGE_N_PER_MM,
+    TRIGGER_FORCE_RANGE_N,
+};
 use crate::simulate::{VerificationVolume, rng_for, sample_volume};
-use crate::text::ReadError;
+use crate::text::{ReadError, shown};
 use crate::urdf::{Clearance, Mechanism, Override};
 
 const MM: f64 = 1e-3;
@@ -289,15 +292,6 @@ fn nonneg_um(v: &Validator<'_>, table: &str, name: &str, x: f64) -> Result<f64, 
     }
 }
 
-/// A number as written in a message: plain, or in exponent form when huge or tiny.
-fn shown(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && !(1e-6..1e9).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
-
 struct Validator<'a> {
     file: &'a str,
     text: &'a str,
@@ -385,6 +379,24 @@ impl Validator<'_> {
                     "expected a positive number of {unit}, at most {max}, found {}",
                     shown(v)
                 ),
+            ))
+        }
+    }
+
+    /// A number in `unit` in `[min, max]` (a physical range); returned as given.
+    fn within(
+        &self,
+        path: &[Seg<'_>],
+        v: f64,
+        (min, max): (f64, f64),
+        unit: &str,
+    ) -> Result<f64, ScenarioError> {
+        if v.is_finite() && (min..=max).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.err(
+                path,
+                format!("expected a value in [{min}, {max}] {unit}, found {}", shown(v)),
             ))
         }
     }
@@ -564,7 +576,12 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
     }
     let pf = &raw.probe;
     let probe_key = |key: &'static str| [k("probe"), k(key)];
-    // Forces up to MAX_FORCE_N, stiffnesses up to 1e6 N/mm, lengths and times as stated.
+    // Forces and stiffnesses in the physical ranges of a TP20-class probe (as in the URDF),
+    // lengths and times as stated.
+    let opt_in = |key: &'static str, x: Option<f64>, range: (f64, f64), unit: &str, scale: f64| {
+        x.map(|x| v.within(&probe_key(key), x, range, unit).map(|x| x * scale))
+            .transpose()
+    };
     let opt_pos = |key: &'static str, x: Option<f64>, max: f64, unit: &str, scale: f64| {
         x.map(|x| v.positive_upto(&probe_key(key), x, max, unit).map(|x| x * scale))
             .transpose()
@@ -577,31 +594,31 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
         .transpose()
     };
     let probe = ProbeOverrides {
-        trigger_force_lateral: opt_pos(
+        trigger_force_lateral: opt_in(
             "trigger_force_lateral_n",
             pf.trigger_force_lateral_n,
-            MAX_FORCE_N,
+            TRIGGER_FORCE_RANGE_N,
             "N",
             1.0,
         )?,
-        trigger_force_axial: opt_pos(
+        trigger_force_axial: opt_in(
             "trigger_force_axial_n",
             pf.trigger_force_axial_n,
-            MAX_FORCE_N,
+            TRIGGER_FORCE_RANGE_N,
             "N",
             1.0,
         )?,
-        stiffness_lateral: opt_pos(
+        stiffness_lateral: opt_in(
             "stiffness_lateral_n_per_mm",
             pf.stiffness_lateral_n_per_mm,
-            1e6,
+            STIFFNESS_RANGE_N_PER_MM,
             "N/mm",
             1e3,
         )?,
-        stiffness_axial: opt_pos(
+        stiffness_axial: opt_in(
             "stiffness_axial_n_per_mm",
             pf.stiffness_axial_n_per_mm,
-            1e6,
+            STIFFNESS_RANGE_N_PER_MM,
             "N/mm",
             1e3,
         )?,
@@ -633,14 +650,15 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
     };
     let d = CycleSettings::default();
     let cycle = CycleSettings {
-        probing_speed: get(
-            "probing_speed_mm_s",
-            cf.probing_speed_mm_s,
-            1000.0,
-            "mm/s",
-            MM,
-            d.probing_speed,
-        )?,
+        probing_speed: cf.probing_speed_mm_s.map_or(Ok(d.probing_speed), |x| {
+            v.within(
+                &cycle_key("probing_speed_mm_s"),
+                x,
+                PROBING_SPEED_RANGE_MM_S,
+                "mm/s",
+            )
+            .map(|x| x * MM)
+        })?,
         probing_accel: get(
             "probing_accel_mm_s2",
             cf.probing_accel_mm_s2,

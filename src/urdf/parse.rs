@@ -118,7 +118,10 @@ impl Ctx<'_> {
             Err(self.elem_err(
                 node,
                 Self::ext_name(node),
-                format!("attribute `{attr}` = {v}: expected a value ≥ {min} and ≤ {max} {unit}"),
+                format!(
+                    "attribute `{attr}` = {}: expected a value ≥ {min} and ≤ {max} {unit}",
+                    crate::text::shown(v)
+                ),
             ))
         }
     }
@@ -206,24 +209,35 @@ impl Ctx<'_> {
                 Err(err(format!("attribute `{attr}` = 0: expected a value > 0")))
             }
         };
+        // Forces and stiffnesses in the physical ranges of a TP20-class probe (as `[probe]`).
+        let (force, stiffness) = (
+            crate::probe::TRIGGER_FORCE_RANGE_N,
+            crate::probe::STIFFNESS_RANGE_N_PER_MM,
+        );
         let model = crate::probe::ProbeModel {
             ball_radius: radius,
-            trigger_force_lateral: pos(
+            trigger_force_lateral: get(
                 "trigger_force_lateral_n",
                 d.trigger_force_lateral,
                 1.0,
-                100.0,
+                force,
                 "N",
             )?,
-            trigger_force_axial: pos("trigger_force_axial_n", d.trigger_force_axial, 1.0, 100.0, "N")?,
-            stiffness_lateral: pos(
+            trigger_force_axial: get("trigger_force_axial_n", d.trigger_force_axial, 1.0, force, "N")?,
+            stiffness_lateral: get(
                 "stiffness_lateral_n_per_mm",
                 d.stiffness_lateral,
                 1e3,
-                1e6,
+                stiffness,
                 "N/mm",
             )?,
-            stiffness_axial: pos("stiffness_axial_n_per_mm", d.stiffness_axial, 1e3, 1e6, "N/mm")?,
+            stiffness_axial: get(
+                "stiffness_axial_n_per_mm",
+                d.stiffness_axial,
+                1e3,
+                stiffness,
+                "N/mm",
+            )?,
             lobing: get("lobing_um", d.lobing, 1e-6, (0.0, 1000.0), "µm")?,
             lobing_phase: get("lobing_phase_deg", 0.0, 1.0, (-360.0, 360.0), "degrees")?.to_radians(),
             repeatability: get(

@@ -530,13 +530,16 @@ fn attribution_switches_on_one_imperfection_at_a_time() {
     );
 }
 
-/// A physics run whose every approach is refused (a 1 m/s probing speed cannot stop within the
-/// stylus's reach) makes no touch: each case says it did not converge, with why, and gives no
+/// A physics run whose every approach is refused (50 mm/s with a stop at 10 mm/s² cannot stop
+/// within the stylus's reach) makes no touch: each case says it did not converge, with why, and gives no
 /// verification figure (it used to print "converged yes" and the nominal model's verification);
 /// `run` exits 1.
 #[test]
 fn a_run_without_touches_identifies_nothing_and_says_so() {
-    let file_text = table1(8, "").replace("[probe]\n", "[cycle]\nprobing_speed_mm_s = 1000.0\n\n[probe]\n");
+    let file_text = table1(8, "").replace(
+        "[probe]\n",
+        "[cycle]\nprobing_speed_mm_s = 50.0\nprobing_accel_mm_s2 = 10.0\n\n[probe]\n",
+    );
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("none.toml");
     std::fs::write(&file, &file_text).unwrap();
@@ -552,9 +555,9 @@ fn a_run_without_touches_identifies_nothing_and_says_so() {
         "{stdout}"
     );
     assert!(!stdout.contains("converged                 yes"), "{stdout}");
-    // The refusals say that it is the stop that does not fit (1 m/s at 0.5 m/s²: ~1 m).
+    // The refusals say that it is the stop that does not fit (50 mm/s at 10 mm/s²: 125 mm).
     let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
-    assert!(csv.contains("the stop after a trigger runs 10"), "{csv}");
+    assert!(csv.contains("the stop after a trigger runs 125."), "{csv}");
     let line = stdout
         .lines()
         .find(|l| l.starts_with("verification max error"))
@@ -634,4 +637,113 @@ fn impossible_artifact_layouts_are_refused() {
     }
     // Apart, they are accepted.
     assert!(parse_scenario(&second("center_mm = [60.0, 0.0, 114.0]"), "ok.toml").is_ok());
+}
+
+/// Probe and cycle values outside the physical range of a TP20-class probe are refused by
+/// `check` and `run`, naming the file, the line, the key and the range: a probing speed of
+/// 1 m/s and a stiffness of 1e-300 N/mm used to pass. The URDF's `<pcmm:probe>` has the same
+/// ranges.
+#[test]
+fn probe_and_cycle_values_outside_their_physical_ranges_are_refused() {
+    let cases = [
+        ("probing_speed_mm_s", "1000.0", "1000", "cycle", "[0.1, 50] mm/s"),
+        ("probing_speed_mm_s", "0.05", "0.05", "cycle", "[0.1, 50] mm/s"),
+        (
+            "stiffness_lateral_n_per_mm",
+            "1e-300",
+            "1e-300",
+            "probe",
+            "[0.1, 100000] N/mm",
+        ),
+        (
+            "stiffness_axial_n_per_mm",
+            "2e5",
+            "200000",
+            "probe",
+            "[0.1, 100000] N/mm",
+        ),
+        (
+            "trigger_force_lateral_n",
+            "0.001",
+            "0.001",
+            "probe",
+            "[0.01, 10] N",
+        ),
+        ("trigger_force_axial_n", "50.0", "50", "probe", "[0.01, 10] N"),
+    ];
+    for (key, value, found, table, range) in cases {
+        let setting = format!("{key} = {value}\n");
+        let file_text = table1(4, "").replace(
+            "[probe]\nball_diameter_mm = 2.0\n",
+            &if table == "cycle" {
+                format!("[cycle]\n{setting}\n[probe]\nball_diameter_mm = 2.0\n")
+            } else {
+                format!("[probe]\nball_diameter_mm = 2.0\n{setting}")
+            },
+        );
+        let line = file_text
+            .lines()
+            .position(|l| l.starts_with(&format!("{key} =")))
+            .unwrap()
+            + 1;
+        let e = parse_scenario(&file_text, "range.toml").unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("range.toml:{line}: key `{table}.{key}`:")) && e.contains(range),
+            "{e}"
+        );
+        assert!(e.ends_with(&format!("found {found}")), "{e}");
+    }
+    // The bounds themselves are accepted.
+    let edges = table1(4, "").replace(
+        "[probe]\nball_diameter_mm = 2.0\n",
+        "[cycle]\nprobing_speed_mm_s = 50.0\n\n[probe]\nball_diameter_mm = 2.0\ntrigger_force_lateral_n = 0.01\n\
+         trigger_force_axial_n = 10.0\nstiffness_lateral_n_per_mm = 0.1\nstiffness_axial_n_per_mm = 100000.0\n",
+    );
+    parse_scenario(&edges, "edges.toml").unwrap_or_else(|e| panic!("{e}"));
+    // Through the command line: `check` and `run` exit 2 with the same message.
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("fast.toml");
+    std::fs::write(
+        &file,
+        table1(4, "").replace("[probe]\n", "[cycle]\nprobing_speed_mm_s = 1000.0\n\n[probe]\n"),
+    )
+    .unwrap();
+    for cmd in ["check", "run"] {
+        let o = pcmm(&[cmd, file.to_str().unwrap()], tmp.path());
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {err}");
+        assert!(
+            err.contains(&format!("{}:", file.display()))
+                && err.contains("key `cycle.probing_speed_mm_s`")
+                && err.contains("[0.1, 50] mm/s"),
+            "{cmd}: {err}"
+        );
+    }
+    // The URDF's probe element: the attribute, the element's line and the range.
+    let urdf_text = std::fs::read_to_string(root().join("urdf/pcmm.urdf")).unwrap();
+    for (from, to, says) in [
+        (
+            "stiffness_lateral_n_per_mm=\"30\"",
+            "stiffness_lateral_n_per_mm=\"1e-300\"",
+            "stiffness_lateral_n_per_mm",
+        ),
+        (
+            "trigger_force_axial_n=\"0.65\"",
+            "trigger_force_axial_n=\"50\"",
+            "trigger_force_axial_n",
+        ),
+    ] {
+        let bad = urdf_text.replace(from, to);
+        let line = bad.lines().position(|l| l.contains(to)).unwrap() + 1;
+        let e = pcmm::urdf::parse_urdf(&bad, "p.urdf").unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("p.urdf:{line}: <pcmm:probe>: attribute `{says}`")),
+            "{e}"
+        );
+        assert!(
+            e.ends_with("= 1e-300: expected a value ≥ 0.1 and ≤ 100000 N/mm")
+                || e.ends_with("= 50: expected a value ≥ 0.01 and ≤ 10 N"),
+            "{e}"
+        );
+    }
 }
