@@ -609,7 +609,7 @@ fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
         },
     };
     let file = a.touches.display().to_string();
-    let touches: Vec<Touch> = report::load_touches(&a.touches, Some(&case.name), s.artifacts.len())?;
+    let rows = report::load_touch_lines(&a.touches, Some(&case.name), s.artifacts.len())?;
     if let Ok(text) = fs::read_to_string(&a.touches) {
         for name in report::case_names(&text) {
             if !s.cases.iter().any(|c| c.name == name) {
@@ -620,16 +620,17 @@ fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
             }
         }
     }
-    for (j, t) in touches.iter().enumerate() {
+    for (line, t) in &rows {
         if !case.spheres.contains(&t.sphere) {
             bail!(
-                "{file}: touch {} is on sphere {}, which case `{}` does not use",
-                j + 1,
+                "{file}:{line}: the touch is on sphere {}, which case `{}` does not use",
                 t.sphere + 1,
                 case.name
             );
         }
     }
+    report::check_readings(&rows, &file, &s.nominal, &s.stroke)?;
+    let touches: Vec<Touch> = rows.into_iter().map(|(_, t)| t).collect();
     let n = touches.len();
     let problem = pcmm::identify::Problem {
         touches,

@@ -14,6 +14,7 @@ use std::io::Write;
 use thiserror::Error;
 
 use crate::identify::Touch;
+use crate::kinematics::{KinematicsError, Params, Stroke};
 use crate::plan::PlannedPoint;
 use crate::scenario::TouchTruth;
 
@@ -174,13 +175,93 @@ pub fn load_touches(
     case: Option<&str>,
     spheres: usize,
 ) -> Result<Vec<Touch>, TouchCsvError> {
+    Ok(without_lines(load_touch_lines(path, case, spheres)?))
+}
+
+/// [`load_touches`] with the line of each touch in the file.
+pub fn load_touch_lines(
+    path: &std::path::Path,
+    case: Option<&str>,
+    spheres: usize,
+) -> Result<Vec<(usize, Touch)>, TouchCsvError> {
     let file = path.display().to_string();
     let text = crate::text::read_utf8(path).map_err(|e| TouchCsvError {
         file: file.clone(),
         line: e.line(),
         message: e.message(),
     })?;
-    read_touches(&text, &file, case, spheres)
+    read_touch_lines(&text, &file, case, spheres)
+}
+
+fn without_lines(rows: Vec<(usize, Touch)>) -> Vec<Touch> {
+    rows.into_iter().map(|(_, t)| t).collect()
+}
+
+/// Refuse a reading the machine cannot give, naming the line, the value in mm and why: a
+/// carriage outside its travel (`q + Δq` beyond `stroke`, with the nominal Δq), or three
+/// readings that no tip position of the `nominal` machine joins (no real forward kinematics)
+/// while other rows of the file have one. When no row has one, the nominal machine, not the
+/// file, is what is wrong: the fit reports it.
+pub fn check_readings(
+    rows: &[(usize, Touch)],
+    file: &str,
+    nominal: &Params,
+    stroke: &Stroke,
+) -> Result<(), TouchCsvError> {
+    use crate::text::shown;
+    let mm = |v: f64| shown(v * 1e3);
+    let err = |line: usize, message: String| TouchCsvError {
+        file: file.to_string(),
+        line,
+        message,
+    };
+    for (line, t) in rows {
+        for i in 0..3 {
+            let q = t.q[i] + nominal.dq[i];
+            if !(stroke.min..=stroke.max).contains(&q) {
+                return Err(err(
+                    *line,
+                    format!(
+                        "column `q{i}_mm` = {} mm is outside the carriage travel: with the nominal Δq{i} = {} mm the carriage would stand at {} mm, beyond the stroke [{}, {}] mm (`[machine] stroke_mm`): no reading of this machine can be there",
+                        mm(t.q[i]),
+                        mm(nominal.dq[i]),
+                        mm(q),
+                        mm(stroke.min),
+                        mm(stroke.max)
+                    ),
+                ));
+            }
+        }
+    }
+    let joins = |t: &Touch| crate::kinematics::forward(nominal, &t.q);
+    if rows.iter().any(|(_, t)| joins(t).is_ok()) {
+        for (line, t) in rows {
+            if let Err(e) = joins(t) {
+                let why = match e {
+                    KinematicsError::NoAssembly { .. } => format!(
+                        "no tip position joins them on the nominal machine (rods {} / {} / {} mm: the carriages are too far apart for them, no real forward kinematics)",
+                        mm(nominal.rod[0]),
+                        mm(nominal.rod[1]),
+                        mm(nominal.rod[2])
+                    ),
+                    KinematicsError::IllPosed { .. } => {
+                        "the forward kinematics is ill-posed there (every carriage near 0 mm)".to_string()
+                    }
+                    other => format!("no tip position on the nominal machine ({other})"),
+                };
+                return Err(err(
+                    *line,
+                    format!(
+                        "readings q = ({}, {}, {}) mm: {why}: a misread encoder, or a row of another machine?",
+                        mm(t.q[0]),
+                        mm(t.q[1]),
+                        mm(t.q[2])
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The distinct values of the `case` column of touches CSV text, in file order (none without
@@ -217,6 +298,16 @@ pub fn read_touches(
     case: Option<&str>,
     spheres: usize,
 ) -> Result<Vec<Touch>, TouchCsvError> {
+    Ok(without_lines(read_touch_lines(text, file, case, spheres)?))
+}
+
+/// [`read_touches`] with the line of each touch in the text.
+pub fn read_touch_lines(
+    text: &str,
+    file: &str,
+    case: Option<&str>,
+    spheres: usize,
+) -> Result<Vec<(usize, Touch)>, TouchCsvError> {
     let err = |line: usize, message: String| TouchCsvError {
         file: file.to_string(),
         line,
@@ -314,11 +405,14 @@ pub fn read_touches(
             }
             _ => None,
         };
-        out.push(Touch {
-            q,
-            sphere: sphere - 1,
-            approach,
-        });
+        out.push((
+            line,
+            Touch {
+                q,
+                sphere: sphere - 1,
+                approach,
+            },
+        ));
     }
     if case.is_none() && cases_seen.len() > 1 {
         return Err(err(

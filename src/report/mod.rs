@@ -12,7 +12,10 @@ mod twin;
 
 pub use atomic::write_atomic;
 pub use attribution::attribution_text;
-pub use csv_touches::{TRUTH_COLUMNS, TouchRow, case_names, load_touches, read_touches, write_touches};
+pub use csv_touches::{
+    TRUTH_COLUMNS, TouchRow, case_names, check_readings, load_touch_lines, load_touches, read_touch_lines,
+    read_touches, write_touches,
+};
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
 pub use physics::{physics_touch_lines, touch_rows};
 pub use table::{identify_table, run_table};

@@ -477,3 +477,51 @@ fn concurrent_runs_into_one_folder_leave_complete_outputs() {
     names.sort();
     assert_eq!(names, ["results.json", "touches.csv"]);
 }
+
+/// An impossible encoder reading in a touches file is refused by `identify` naming the file,
+/// the line, the column and the value in mm, and why: a carriage outside its travel, or three
+/// readings that no tip position of the nominal machine joins. (It used to print the solver's
+/// "carriage positions (9.999000, …) m admit no tip position" as a fit that did not converge.)
+#[test]
+fn identify_names_an_impossible_reading_in_mm() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table2.toml");
+    let out = tmp.path().join("run");
+    assert!(run_into(&scen, &out).status.success());
+    let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
+    // Row 4 of case `3 parameters` (line 5 of the file) with other readings: refused (exit 2),
+    // with the file and line.
+    let refused = |name: &str, q: [&str; 3]| {
+        let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+        let mut cols: Vec<String> = lines[4].split(',').map(str::to_string).collect();
+        assert_eq!(cols[0], "3 parameters");
+        for (i, v) in q.iter().enumerate() {
+            if !v.is_empty() {
+                cols[2 + i] = (*v).to_string();
+            }
+        }
+        lines[4] = cols.join(",");
+        let p = tmp.path().join(name);
+        std::fs::write(&p, lines.join("\n") + "\n").unwrap();
+        let o = identify(&p, &scen, Some("3 parameters"), &tmp.path().join("id"));
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{}{err}", text(&o.stdout));
+        let at = format!("{}:5: ", p.display());
+        assert!(err.contains(&at), "{err}");
+        err.split_once(&at).unwrap().1.to_string()
+    };
+    let err = refused("far.csv", ["", "9999", ""]);
+    assert!(
+        err.starts_with("column `q1_mm` = 9999 mm is outside the carriage travel")
+            && err.contains("stroke [0, 360] mm"),
+        "{err}"
+    );
+    assert!(!err.contains(" m)") && !err.contains("9.999"), "{err}");
+    // In the stroke, but the carriages are too far apart for the nominal rods.
+    let err = refused("apart.csv", ["0", "360", "360"]);
+    assert!(
+        err.starts_with("readings q = (0, 360, 360) mm: no tip position") && err.contains("290 mm"),
+        "{err}"
+    );
+    assert!(!err.contains(" m²"), "{err}");
+}
