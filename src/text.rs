@@ -33,6 +33,16 @@ impl ReadError {
     }
 }
 
+/// `:N` after a file name for a known line, nothing for 0 (no line: a key the file does not
+/// contain, or no position).
+pub(crate) fn line_part(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}")
+    }
+}
+
 /// A number as written in a message: plain, or in exponent form when huge or tiny.
 pub(crate) fn shown(v: f64) -> String {
     if v != 0.0 && v.is_finite() && !(1e-6..1e9).contains(&v.abs()) {

@@ -76,12 +76,7 @@ impl Imperfection {
 
 /// A URDF that the twin loaded but whose virtual links fail, as an error of the scenario.
 fn urdf_error(s: &Scenario, e: impl std::fmt::Display) -> ScenarioError {
-    ScenarioError::Invalid {
-        file: s.twin.file.clone(),
-        line: 0,
-        key: "twin.urdf".into(),
-        message: e.to_string(),
-    }
+    s.twin.invalid(super::physics::URDF_KEY, e.to_string())
 }
 
 /// `s` with only the imperfections in `on` (the rest as on an ideal machine): zero Δq, no
@@ -96,12 +91,13 @@ fn variant(s: &Scenario, machine: &Mechanism, on: &[Imperfection]) -> Result<Sce
     };
     let vl = machine.virtual_link().map_err(|e| urdf_error(s, e))?;
     let mut off = Vec::new();
+    let line = s.twin.line(&[super::spans::Seg::Key("attribution")]);
     let mut push = |name: &str, what: Override| {
         off.push(TwinOverride {
             name: name.to_string(),
             what,
             key: "attribution".into(),
-            line: 0,
+            line,
         });
     };
     if !on.contains(&Imperfection::Backlash) {

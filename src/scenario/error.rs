@@ -1,5 +1,7 @@
 use thiserror::Error;
 
+use crate::text::line_part;
+
 fn key_prefix(key: Option<&str>) -> String {
     key.map_or_else(String::new, |k| format!("key `{k}`: "))
 }
@@ -50,13 +52,4 @@ pub enum ScenarioError {
         /// What is wrong and what was expected.
         message: String,
     },
-}
-
-/// `:N` for a known line, nothing for 0 (a key the file does not contain, or no position).
-fn line_part(line: usize) -> String {
-    if line == 0 {
-        String::new()
-    } else {
-        format!(":{line}")
-    }
 }

@@ -15,6 +15,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use rand_distr::{Distribution, StandardNormal};
 
 use super::runner::{Measured, SourceError, TouchSource, TouchTruth};
+use super::spans::Seg;
 use super::{Scenario, ScenarioError};
 use crate::identify::Touch;
 use crate::plan::PlannedPoint;
@@ -24,6 +25,9 @@ use crate::probe::{
 use crate::simulate::{Miss, rng_for};
 use crate::twin::{Twin, TwinConfig};
 use crate::urdf::{Mechanism, Override, load_urdf};
+
+/// The scenario's key of the URDF.
+pub(crate) const URDF_KEY: &[Seg<'static>] = &[Seg::Key("twin"), Seg::Key("urdf")];
 
 /// A plan's run, made once (concurrent callers wait for it) and kept for the repeats.
 type Cached = (Vec<u64>, Arc<OnceLock<Result<CycleRun, SourceError>>>);
@@ -51,11 +55,10 @@ impl std::fmt::Debug for PhysicsSource {
 /// The machine of physics mode: `urdf` rebuilt to `scenario`'s true dimensions and ball, its
 /// true Δq as homing errors, then the `[twin]` overrides (which come last and win).
 pub fn true_machine(scenario: &Scenario, urdf: &Mechanism) -> Result<Mechanism, ScenarioError> {
-    let invalid = |message: String| ScenarioError::Invalid {
-        file: scenario.twin.file.clone(),
-        line: 0,
-        key: "machine.true".into(),
-        message,
+    let invalid = |message: String| {
+        scenario
+            .twin
+            .invalid(&[Seg::Key("machine"), Seg::Key("true")], message)
     };
     let t = scenario.truth;
     let mut m = urdf
@@ -109,13 +112,8 @@ pub fn visiting_order(points: &[PlannedPoint]) -> Vec<usize> {
 impl PhysicsSource {
     /// The source of `scenario` (its URDF read from `scenario.twin.urdf`).
     pub fn new(scenario: &Scenario) -> Result<Self, ScenarioError> {
-        let urdf =
-            load_urdf(std::path::Path::new(&scenario.twin.urdf)).map_err(|e| ScenarioError::Invalid {
-                file: scenario.twin.file.clone(),
-                line: 0,
-                key: "twin.urdf".into(),
-                message: e.to_string(),
-            })?;
+        let urdf = load_urdf(std::path::Path::new(&scenario.twin.urdf))
+            .map_err(|e| scenario.twin.invalid(URDF_KEY, e.to_string()))?;
         Self::with_machine(scenario, &urdf, TwinConfig::default())
     }
 
@@ -126,18 +124,12 @@ impl PhysicsSource {
         cfg: TwinConfig,
     ) -> Result<Self, ScenarioError> {
         let mech = true_machine(scenario, urdf)?;
-        let invalid = |key: &str, message: String| ScenarioError::Invalid {
-            file: scenario.twin.file.clone(),
-            line: 0,
-            key: key.into(),
-            message,
-        };
         let vl = mech
             .virtual_link()
-            .map_err(|e| invalid("twin.urdf", e.to_string()))?;
+            .map_err(|e| scenario.twin.invalid(URDF_KEY, e.to_string()))?;
         let element = mech.probe.as_ref().ok_or_else(|| {
-            invalid(
-                "twin.urdf",
+            scenario.twin.invalid(
+                URDF_KEY,
                 format!(
                     "{}: physics mode needs a <pcmm:probe> element (the touch-trigger probe)",
                     mech.source
@@ -146,9 +138,18 @@ impl PhysicsSource {
         })?;
         let probe = scenario.probe.apply(element.model);
         if !probe.is_valid() {
-            return Err(invalid(
-                "probe",
-                "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction".into(),
+            // The scenario's overrides made it so: its `lobing_um` when the file has one (a
+            // sweep sets the lobing too), else its [probe] as a whole.
+            let lobing = [Seg::Key("probe"), Seg::Key("lobing_um")];
+            let twin = &scenario.twin;
+            let key = if twin.line(&lobing) == twin.line(&lobing[..1]) {
+                &lobing[..1]
+            } else {
+                &lobing[..]
+            };
+            return Err(scenario.twin.invalid(
+                key,
+                "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction",
             ));
         }
         let parts = probe_parts(&mech, vl.tip, Some(element.ball));

@@ -165,9 +165,27 @@ pub struct TwinSettings {
     pub overrides: Vec<TwinOverride>,
     /// The scenario file (for messages).
     pub file: String,
+    /// Its text, for the lines of keys in messages.
+    pub(crate) text: std::sync::Arc<str>,
 }
 
 impl TwinSettings {
+    /// Line of the scenario's key at `path` (or of its table, when the key is not in the
+    /// file; 0 when neither is).
+    pub(crate) fn line(&self, path: &[Seg<'_>]) -> usize {
+        line_of(&self.text, path)
+    }
+
+    /// An error of the scenario's key at `path`, with its [line](Self::line).
+    pub(crate) fn invalid(&self, path: &[Seg<'_>], message: impl Into<String>) -> ScenarioError {
+        ScenarioError::Invalid {
+            file: self.file.clone(),
+            line: self.line(path),
+            key: path_name(path),
+            message: message.into(),
+        }
+    }
+
     /// Apply the overrides to `mech`; an unknown joint or a wrong kind names the key and line.
     pub fn apply(&self, mech: &mut Mechanism) -> Result<(), ScenarioError> {
         for o in &self.overrides {
@@ -883,6 +901,7 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
         urdf: "urdf/pcmm.urdf".into(),
         overrides: Vec::new(),
         file: file.to_string(),
+        text: text.into(),
     };
     if let Some(t) = &raw.twin {
         if let Some(u) = &t.urdf {

@@ -1,5 +1,7 @@
 use thiserror::Error;
 
+use crate::text::line_part;
+
 /// A machine description that cannot be used, naming the element and what was expected.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -31,7 +33,7 @@ pub enum UrdfError {
         message: String,
     },
     /// An element or attribute is wrong.
-    #[error("{file}:{line}: <{element}>: {message}")]
+    #[error("{file}{}: <{element}>: {message}", line_part(*.line))]
     Element {
         /// The file.
         file: String,

@@ -96,6 +96,8 @@ pub struct Drive {
     pub max_accel: f64,
     /// Nut–carriage dead band, total width (m).
     pub backlash: f64,
+    /// Line of the `<pcmm:drive>` element (for messages).
+    pub line: usize,
 }
 
 impl Drive {
@@ -148,6 +150,8 @@ pub struct ClosureDesc {
     pub child_anchor: Vector3<f64>,
     /// Free play.
     pub clearance: Option<Clearance>,
+    /// Line of the `<pcmm:loop_closure>` element (for messages).
+    pub line: usize,
 }
 
 /// The machine: links, tree joints (parents before children), closures.
@@ -230,6 +234,22 @@ impl Mechanism {
         }
     }
 
+    /// An error of the element `element` at `line` of the source.
+    fn err_at(&self, line: usize, element: String, message: String) -> super::UrdfError {
+        super::UrdfError::Element {
+            file: self.source.clone(),
+            line,
+            element,
+            message,
+        }
+    }
+
+    /// The drive of joint `j` and its element's name, for [`Self::err_at`].
+    fn drive_site(&self, j: usize) -> (usize, String) {
+        let line = self.joints[j].drive.as_ref().map_or(0, |d| d.line);
+        (line, format!("pcmm:drive in joint {}", self.joints[j].name))
+    }
+
     /// Every closure's two points must coincide at the home pose (≤ 1 nm), or the physics
     /// world would start torn.
     pub fn check_closures(&self) -> Result<(), super::UrdfError> {
@@ -239,11 +259,15 @@ impl Mechanism {
             let b = pose[c.child] * Point3::from(c.child_anchor);
             let d = (a - b).norm();
             if d > 1e-9 {
-                return Err(self.err(format!(
-                    "loop closure `{}`: its frames do not coincide at the home pose ({:.3} µm apart; expected ≤ 1 nm)",
-                    c.name,
-                    d * 1e6
-                )));
+                return Err(self.err_at(
+                    c.line,
+                    format!("pcmm:loop_closure {}", c.name),
+                    format!(
+                        "loop closure `{}`: its frames do not coincide at the home pose ({:.3} µm apart; expected ≤ 1 nm)",
+                        c.name,
+                        d * 1e6
+                    ),
+                ));
             }
         }
         Ok(())
@@ -273,8 +297,16 @@ impl Mechanism {
             .filter(|&j| self.joints[j].drive.is_some())
             .collect();
         if drives.len() != 3 {
+            let mut lines: Vec<usize> = drives.iter().map(|&j| self.drive_site(j).0).collect();
+            lines.sort_unstable();
+            let at = if lines.is_empty() {
+                String::new()
+            } else {
+                let l: Vec<String> = lines.iter().map(ToString::to_string).collect();
+                format!(", at line{} {}", if l.len() > 1 { "s" } else { "" }, l.join(", "))
+            };
             return Err(self.err(format!(
-                "expected 3 ball-screw drives (<pcmm:drive>), found {}",
+                "expected 3 ball-screw drives (<pcmm:drive>), found {}{at}",
                 drives.len()
             )));
         }
@@ -285,8 +317,12 @@ impl Mechanism {
             Some(c) => c.child,
             None => return Err(self.err("no <pcmm:loop_closure>: cannot find the effector".into())),
         };
-        if self.closures.iter().any(|c| c.child != effector) {
-            return Err(self.err("every loop closure must end on the same link (the effector)".into()));
+        if let Some(c) = self.closures.iter().find(|c| c.child != effector) {
+            return Err(self.err_at(
+                c.line,
+                format!("pcmm:loop_closure {}", c.name),
+                "every loop closure must end on the same link (the effector)".into(),
+            ));
         }
         let carriages: Vec<usize> = drives
             .iter()
@@ -338,25 +374,36 @@ impl Mechanism {
                     (u.x - AXES[i][0]).abs() < 1e-9 && (u.y - AXES[i][1]).abs() < 1e-9 && u.z.abs() < 1e-9
                 })
                 .ok_or_else(|| {
-                    self.err(format!(
-                        "drive `{}` is not along one of the paper's axes u_0, u_1, u_2 (its axis is {u:?})",
-                        jd.name
-                    ))
+                    let (line, element) = self.drive_site(dj);
+                    self.err_at(
+                        line,
+                        element,
+                        format!(
+                            "drive `{}` is not along one of the paper's axes u_0, u_1, u_2 (its axis is {u:?})",
+                            jd.name
+                        ),
+                    )
                 })?;
             let pairs = &per_axis[k];
+            let (line, element) = self.drive_site(dj);
             if pairs.len() != 2 {
-                return Err(self.err(format!(
-                    "axis {axis}: expected a pair of rods, found {}",
-                    pairs.len()
-                )));
+                return Err(self.err_at(
+                    line,
+                    element,
+                    format!("axis {axis}: expected a pair of rods, found {}", pairs.len()),
+                ));
             }
             let d0 = pairs[0].1 - pairs[0].0;
             let d1 = pairs[1].1 - pairs[1].0;
             if (d0 - d1).norm() > 1e-9 {
-                return Err(self.err(format!(
-                    "axis {axis}: the two rods are not an equal parallel pair (differ by {:.3} µm)",
-                    (d0 - d1).norm() * 1e6
-                )));
+                return Err(self.err_at(
+                    line,
+                    element,
+                    format!(
+                        "axis {axis}: the two rods are not an equal parallel pair (differ by {:.3} µm)",
+                        (d0 - d1).norm() * 1e6
+                    ),
+                ));
             }
             rod[axis] = 0.5 * (d0.norm() + d1.norm());
             let c_mid = Point3::from((pairs[0].0.coords + pairs[1].0.coords) / 2.0);
@@ -365,10 +412,14 @@ impl Mechanism {
             let along = qv.x * AXES[axis][0] + qv.y * AXES[axis][1];
             let off = (qv - Vector3::new(along * AXES[axis][0], along * AXES[axis][1], 0.0)).norm();
             if off > 1e-9 {
-                return Err(self.err(format!(
-                    "axis {axis}: the virtual carriage point is {:.3} µm off the axis line in the base plane",
-                    off * 1e6
-                )));
+                return Err(self.err_at(
+                    line,
+                    element,
+                    format!(
+                        "axis {axis}: the virtual carriage point is {:.3} µm off the axis line in the base plane",
+                        off * 1e6
+                    ),
+                ));
             }
             q_home[axis] = along;
             let carriage = jd.drive.as_ref().map_or(0, |d| d.carriage);

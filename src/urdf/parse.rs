@@ -558,6 +558,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
                 max_speed: ctx.ranged(e, "max_speed_mm_s", Some(100.0), SPEED_MM_S, "mm/s")? * 1e-3,
                 max_accel: ctx.ranged(e, "max_accel_mm_s2", Some(1000.0), ACCEL_MM_S2, "mm/s²")? * 1e-3,
                 backlash: backlash.map_or(0.0, |(b, _)| b),
+                line: ctx.line(e),
             });
         }
         joints.push(desc);
@@ -679,6 +680,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
             parent_anchor: ctx.vec3(e, "parent_xyz")?,
             child_anchor: ctx.vec3(e, "child_xyz")?,
             clearance,
+            line: ctx.line(e),
         });
     }
     let m = Mechanism {

@@ -747,3 +747,31 @@ fn probe_and_cycle_values_outside_their_physical_ranges_are_refused() {
         );
     }
 }
+
+/// Errors that show when the scenario meets the URDF name the key's line in the scenario: a
+/// `[probe]` lobing as large as the pre-travel, a `[twin] urdf` that cannot be read (both used
+/// to give no line).
+#[test]
+fn twin_and_probe_key_errors_name_their_line() {
+    let file_text = table1(4, "").replace(
+        "[probe]\nball_diameter_mm = 2.0\n",
+        "[probe]\nball_diameter_mm = 2.0\nlobing_um = 5.0\n",
+    );
+    let line = file_text.lines().position(|l| l == "lobing_um = 5.0").unwrap() + 1;
+    let s = parse_scenario(&file_text, "lobes.toml").unwrap();
+    let e = PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with(&format!("lobes.toml:{line}: key `probe.lobing_um`:")) && e.contains("lobing"),
+        "{e} (line {line})"
+    );
+    let file_text = table1(4, "[twin]\nurdf = \"no/such.urdf\"\n");
+    let line = file_text.lines().position(|l| l.starts_with("urdf = ")).unwrap() + 1;
+    let s = parse_scenario(&file_text, "missing.toml").unwrap();
+    let e = PhysicsSource::new(&s).unwrap_err().to_string();
+    assert!(
+        e.starts_with(&format!("missing.toml:{line}: key `twin.urdf`:")) && e.contains("no/such.urdf"),
+        "{e} (line {line})"
+    );
+}

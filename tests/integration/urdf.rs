@@ -71,12 +71,51 @@ fn a_second_parent_is_a_cycle_error() {
     );
 }
 
+/// The error names the closure's element and its line (it used to give no line).
 #[test]
 fn closure_frames_must_coincide() {
     let t = shipped().replace("child_xyz=\"0.02 0.05 0\"", "child_xyz=\"0.02 0.051 0\"");
     let e = err(&t);
     assert!(
         e.contains("rod_0_b_effector") && e.contains("do not coincide") && e.contains("1000.000 µm"),
+        "{e}"
+    );
+    let line = t.lines().position(|l| l.contains("0.02 0.051 0")).unwrap() + 1;
+    assert!(
+        e.starts_with(&format!("m.urdf:{line}: <pcmm:loop_closure rod_0_b_effector>:")),
+        "{e} (line {line})"
+    );
+}
+
+/// Four ball-screw drives: the message gives the line of each (it used to give none).
+#[test]
+fn a_fourth_drive_names_the_lines_of_the_drives() {
+    let drive = "<pcmm:drive carriage=\"carriage_0\" lead_mm=\"5\" encoder_lines=\"2000\" quadrature=\"4\" zero_offset_error_um=\"0\" max_speed_mm_s=\"100\" max_accel_mm_s2=\"1000\"/>";
+    let shipped = shipped();
+    assert!(shipped.contains(drive));
+    // The guide of axis 1 gets a drive too (on carriage 1, a prismatic joint).
+    let guide = "<joint name=\"axis_1_guide\" type=\"prismatic\">";
+    assert!(shipped.contains(guide));
+    let t = shipped.replacen(
+        guide,
+        &format!("{guide}\n    {}", drive.replace("carriage_0", "carriage_1")),
+        1,
+    );
+    let lines: Vec<String> = t
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| l.contains("<pcmm:drive "))
+        .map(|(i, _)| (i + 1).to_string())
+        .collect();
+    assert_eq!(lines.len(), 4);
+    let m = parse_urdf(&t, "m.urdf").unwrap();
+    let e = m.virtual_link().unwrap_err().to_string();
+    assert!(
+        e.starts_with("m.urdf: ")
+            && e.contains(&format!(
+                "expected 3 ball-screw drives (<pcmm:drive>), found 4, at lines {}",
+                lines.join(", ")
+            )),
         "{e}"
     );
 }
