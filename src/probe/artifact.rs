@@ -256,6 +256,82 @@ pub fn time_of_impact(
     .map(|h| h.time_of_impact)
 }
 
+/// A URDF shape as a parry shape, and the pose of the parry shape in the URDF shape's frame.
+fn parry_shape(kind: crate::urdf::ShapeKind) -> (SharedShape, Isometry3<f64>) {
+    use crate::urdf::ShapeKind;
+    match kind {
+        ShapeKind::Box { size } => (
+            SharedShape::new(Cuboid::new(Vector::new(
+                size[0] / 2.0,
+                size[1] / 2.0,
+                size[2] / 2.0,
+            ))),
+            Isometry3::identity(),
+        ),
+        ShapeKind::Sphere { radius } => (SharedShape::new(Ball::new(radius)), Isometry3::identity()),
+        // parry's cylinder runs along y, a URDF cylinder along z.
+        ShapeKind::Cylinder { radius, length } => (
+            SharedShape::new(Cylinder::new(length / 2.0, radius)),
+            Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
+            ),
+        ),
+    }
+}
+
+/// A part of the machine that never moves (the links rigid with the root: the base plate, the
+/// rails), where it is.
+#[derive(Clone)]
+pub struct FixedPart {
+    /// Index of its link (0: the root, the base plate).
+    pub link: usize,
+    /// Name of its link.
+    pub name: String,
+    /// Where it is.
+    pub pose: Pose,
+    /// Its shape.
+    pub shape: SharedShape,
+}
+
+/// The collision shapes of the links rigid with the root (the root's first), at home.
+#[must_use]
+pub fn fixed_parts(mech: &crate::urdf::Mechanism) -> Vec<FixedPart> {
+    let home = mech.home_poses();
+    let mut out = Vec::new();
+    for l in mech.rigid_group(0) {
+        for c in &mech.links[l].collisions {
+            let (shape, extra) = parry_shape(c.kind);
+            out.push(FixedPart {
+                link: l,
+                name: mech.links[l].name.clone(),
+                pose: pose(&(home[l] * c.origin * extra)),
+                shape,
+            });
+        }
+    }
+    out
+}
+
+/// The first fixed part of the machine (in the order of `fixed`) that an artifact's sphere,
+/// stem or base intersects, with that obstacle: a stand that would go through the base plate
+/// or a rail.
+#[must_use]
+pub fn stand_in_machine<'a>(
+    obstacles: &'a [Obstacle],
+    fixed: &'a [FixedPart],
+) -> Option<(&'a Obstacle, &'a FixedPart)> {
+    fixed.iter().find_map(|f| {
+        obstacles
+            .iter()
+            .find(|o| {
+                query::intersection_test(&o.pose, o.shape.as_ref(), &f.pose, f.shape.as_ref())
+                    .is_ok_and(|i| i.intersecting)
+            })
+            .map(|o| (o, f))
+    })
+}
+
 /// The probe's shapes from the machine description: every collision shape of the links rigid
 /// with the effector, relative to the tip (the effector translates); the part of the link of
 /// `ball` (the stylus ball) is marked as the ball.
@@ -267,25 +343,7 @@ pub fn probe_parts(mech: &crate::urdf::Mechanism, tip: usize, ball: Option<usize
     let mut out = Vec::new();
     for l in mech.rigid_group(tip) {
         for c in &mech.links[l].collisions {
-            let (shape, extra) = match c.kind {
-                ShapeKind::Box { size } => (
-                    SharedShape::new(Cuboid::new(Vector::new(
-                        size[0] / 2.0,
-                        size[1] / 2.0,
-                        size[2] / 2.0,
-                    ))),
-                    Isometry3::identity(),
-                ),
-                ShapeKind::Sphere { radius } => (SharedShape::new(Ball::new(radius)), Isometry3::identity()),
-                // parry's cylinder runs along y, a URDF cylinder along z.
-                ShapeKind::Cylinder { radius, length } => (
-                    SharedShape::new(Cylinder::new(length / 2.0, radius)),
-                    Isometry3::from_parts(
-                        Translation3::identity(),
-                        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2),
-                    ),
-                ),
-            };
+            let (shape, extra) = parry_shape(c.kind);
             out.push(ProbePart {
                 link: mech.links[l].name.clone(),
                 offset: at_tip * home[l] * c.origin * extra,

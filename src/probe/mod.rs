@@ -10,7 +10,10 @@ pub mod artifact;
 pub mod cycle;
 pub mod model;
 
-pub use artifact::{ArtifactStand, Obstacle, Part, ProbePart, obstacles, probe_parts};
+pub use artifact::{
+    ArtifactStand, FixedPart, Obstacle, Part, ProbePart, fixed_parts, obstacles, probe_parts,
+    stand_in_machine,
+};
 pub use cycle::{
     Cycle, CycleMiss, CycleObserver, CycleRun, CycleSettings, Latched, PROBING_SPEED_RANGE_MM_S, Sample,
     TouchTrace,

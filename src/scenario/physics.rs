@@ -20,7 +20,8 @@ use super::{Scenario, ScenarioError};
 use crate::identify::Touch;
 use crate::plan::PlannedPoint;
 use crate::probe::{
-    ArtifactStand, Cycle, CycleObserver, CycleRun, Obstacle, ProbeModel, ProbePart, obstacles, probe_parts,
+    ArtifactStand, Cycle, CycleObserver, CycleRun, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts,
+    obstacles, probe_parts, stand_in_machine,
 };
 use crate::simulate::{Miss, rng_for};
 use crate::twin::{Twin, TwinConfig};
@@ -72,6 +73,41 @@ pub fn true_machine(scenario: &Scenario, urdf: &Mechanism) -> Result<Mechanism, 
     }
     scenario.twin.apply(&mut m)?;
     Ok(m)
+}
+
+/// The refusal of an artifact whose stand meets a fixed part of the machine: named by the key
+/// that sets the stand's length when the file has one (`stem_length_mm`, `base_size_mm`), else
+/// its centre.
+fn stand_error(scenario: &Scenario, all: &[Obstacle], hit: &Obstacle, part: &FixedPart) -> ScenarioError {
+    let k = hit.artifact;
+    let lowest = all
+        .iter()
+        .filter(|o| o.artifact == k)
+        .map(|o| o.shape.compute_aabb(&o.pose).mins.z)
+        .fold(f64::INFINITY, f64::min);
+    let top = part.shape.compute_aabb(&part.pose).maxs.z;
+    let what = if part.link == 0 {
+        format!("the machine's base plate (link `{}`)", part.name)
+    } else {
+        format!("the machine's link `{}`", part.name)
+    };
+    let twin = &scenario.twin;
+    let entry = [Seg::Key("artifact"), Seg::Index(k)];
+    let key = ["stem_length_mm", "base_size_mm", "center_mm"]
+        .into_iter()
+        .map(|key| [entry[0], entry[1], Seg::Key(key)])
+        .find(|path| twin.line(path) != twin.line(&entry))
+        .unwrap_or([entry[0], entry[1], Seg::Key("center_mm")]);
+    twin.invalid(
+        &key,
+        format!(
+            "{} would go into {what}: the stand of sphere {} reaches down to z = {:.1} mm, the part's top is at z = {:.1} mm; raise the sphere or shorten its stand (stem_length_mm, base_size_mm)",
+            hit.name(),
+            k + 1,
+            lowest * 1e3,
+            top * 1e3
+        ),
+    )
 }
 
 /// A key of a plan: its points' bits.
@@ -154,6 +190,10 @@ impl PhysicsSource {
         }
         let parts = probe_parts(&mech, vl.tip, Some(element.ball));
         let stands: Vec<_> = scenario.artifacts.iter().map(|a| a.stand).collect();
+        let real = obstacles(&stands);
+        if let Some((o, f)) = stand_in_machine(&real, &fixed_parts(&mech)) {
+            return Err(stand_error(scenario, &real, o, f));
+        }
         let believed: Vec<_> = scenario
             .artifacts
             .iter()
@@ -163,7 +203,7 @@ impl PhysicsSource {
             })
             .collect();
         Ok(Self {
-            obstacles: obstacles(&stands),
+            obstacles: real,
             planned_obstacles: obstacles(&believed),
             parts,
             probe,

@@ -775,3 +775,58 @@ fn twin_and_probe_key_errors_name_their_line() {
         "{e} (line {line})"
     );
 }
+
+/// An artifact whose stand (stem and magnetic base) would go through the machine's base plate
+/// is refused by `check` and `run`, naming `artifact[k]`, the key and its line (it used to
+/// pass, the base box inside the plate). The plate's top is at z = −60 mm; the default stand
+/// reaches 12.7 + 80 + 55 mm below a 1-inch sphere's centre.
+#[test]
+fn a_stand_through_the_base_plate_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (edit, key, lowest) in [
+        // A 150 mm stem under the sphere at z = 114 mm: down to z = −103.7 mm.
+        (
+            "diameter_mm = 25.4\nstem_length_mm = 150.0\n",
+            "artifact[0].stem_length_mm",
+            "-103.7",
+        ),
+        // The sphere at z = 60 mm on the default stand: down to z = −87.7 mm.
+        ("diameter_mm = 25.4\n", "artifact[0].center_mm", "-87.7"),
+    ] {
+        let mut file_text = table1(4, "").replacen("diameter_mm = 25.4\n", edit, 1);
+        if key.ends_with("center_mm") {
+            file_text = file_text.replace(
+                "center_mm = [-4.7, -27.0, 114.0]",
+                "center_mm = [-4.7, -27.0, 60.0]",
+            );
+        }
+        let field = key.rsplit('.').next().unwrap();
+        let line = file_text
+            .lines()
+            .position(|l| l.starts_with(&format!("{field} =")))
+            .unwrap()
+            + 1;
+        let file = tmp.path().join("stand.toml");
+        std::fs::write(&file, &file_text).unwrap();
+        for cmd in ["check", "run"] {
+            let out = tmp.path().join("out");
+            let o = pcmm(
+                &[cmd, file.to_str().unwrap(), "--out", out.to_str().unwrap()]
+                    [..if cmd == "run" { 4 } else { 2 }],
+                &root(),
+            );
+            let err = text(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{cmd}: {}{err}", text(&o.stdout));
+            assert!(
+                err.contains(&format!("{}:{line}: key `{key}`:", file.display()))
+                    && err.contains("base plate")
+                    && err.contains(&format!("z = {lowest} mm"))
+                    && err.contains("z = -60.0 mm"),
+                "{cmd}: {err}"
+            );
+        }
+    }
+    // Standing clear of it (the shipped layout): accepted.
+    let s = parse_scenario(&table1(4, ""), "ok.toml").unwrap();
+    assert!(PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default()).is_ok());
+}
