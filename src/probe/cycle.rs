@@ -419,6 +419,10 @@ impl Cycle<'_> {
                 self.miss(index, p, reason, &mut misses, observer);
                 continue;
             }
+            if let Some(reason) = self.unsensed(&p.normal) {
+                self.miss(index, p, format!("refused: {reason}"), &mut misses, observer);
+                continue;
+            }
             let legs = match self.route(&prehit) {
                 Ok(l) => l,
                 Err(why) => {
@@ -495,6 +499,20 @@ impl Cycle<'_> {
             + s.probing_speed * self.probe.latency
             + s.probing_speed * s.probing_speed / (2.0 * self.stop_accel())
             + 50e-6
+    }
+
+    /// Why a contact along the normal `n` (from the artifact to the ball) makes no touch, if
+    /// it does not: it pulls the stylus out of its seat too close to straight down for the
+    /// seat to open ([`ProbeModel::senses`]).
+    fn unsensed(&self, n: &Vector3<f64>) -> Option<String> {
+        (!self.probe.senses(n)).then(|| {
+            format!(
+                "the contact would pull the stylus out of its seat {:.1}° from straight down (the probe senses no pull within {:.1}° of it: its seat would take more than {} N to open, if at all)",
+                n.angle(&-Vector3::z()).to_degrees(),
+                self.probe.unsensed_half_angle().to_degrees(),
+                self.probe.trigger_force_lateral.max(self.probe.trigger_force_axial)
+            )
+        })
     }
 
     /// Why the approach to `p` from `prehit` along `d` is refused, if it is.
@@ -611,6 +629,13 @@ impl Cycle<'_> {
                     .and_then(|o| time_of_impact(&prev_tip, &tip, self.probe.ball_radius, o))
                     .unwrap_or(1.0);
                 onset = Some(before + frac * (r.time - before));
+                if let Some(reason) = self.unsensed(&c.normal) {
+                    // Met from below where the plan had it sensed (the sphere is elsewhere):
+                    // the seat stays shut; stop and say so.
+                    self.twin.start_stop(self.twin.time(), self.stop_accel());
+                    self.settle_stop(f64::INFINITY, observer)?;
+                    return Ok(Err(format!("miss: {reason}")));
+                }
                 pretravel = self.probe.pretravel(&c.normal);
                 stop_at = pretravel + 6.0 * self.probe.repeatability + 1e-10;
                 if let Some(l) = last {

@@ -181,9 +181,15 @@ rod_2_b_effector = { radial = 8.0, axial = 4.0 }
 fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
     let s = scenario(&table1(18, IMPERFECT).replace("repeats = 1", "repeats = 3"));
     let source = PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default()).unwrap();
-    let (lo, hi) = source.probe().pretravel_band(6.0);
-    // The URDF probe: 1.8-2.2 µm of pre-travel, ±0.5 µm lobing, 6 σ = 1.05 µm of scatter.
-    assert!(lo >= 0.0 && hi > 2.5e-6 && hi < 3.5e-6, "{lo} {hi}");
+    let probe = *source.probe();
+    let (lo, hi) = probe.pretravel_band(6.0);
+    // The URDF probe: 0.72-2.80 µm of pre-travel over the directions it senses (the most at
+    // the edge of the unsensed cone below), 6 σ = 1.05 µm of scatter, a hundredth of the lobing.
+    assert!(
+        (lo - 0.0).abs() < 1e-12 && (hi - 3.856e-6).abs() < 1e-9,
+        "{lo} {hi}"
+    );
+    let six_sigma = 6.0 * probe.repeatability;
     let r = run_with(&s, &source, &mut ()).unwrap();
     let a = &s.artifacts[0];
     let reach = a.radius + s.ball_radius;
@@ -206,6 +212,15 @@ fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
                 overlap * 1e6,
                 lo * 1e6,
                 hi * 1e6
+            );
+            // And within six σ of the mean pre-travel of its own direction.
+            let mean = probe.pretravel(&(Vector3::from(t.tip) - a.center).normalize());
+            assert!(
+                (overlap - mean).abs() <= six_sigma + 2e-9,
+                "touch {}: deflection {:.4} µm, the mean pre-travel of its direction {:.4} µm",
+                t.index,
+                overlap * 1e6,
+                mean * 1e6
             );
             let reported = t.deflection.unwrap();
             assert!(
