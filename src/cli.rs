@@ -466,8 +466,10 @@ fn out_dir(explicit: Option<&Path>, default: String) -> Result<PathBuf> {
     Ok(dir)
 }
 
+/// Write an output file atomically: a reader (or another run into the same folder) sees the
+/// old file or the new one, never a partial one.
 fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    fs::write(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+    report::write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// What an analytic run of `s` leaves out that the file asks for (physics-mode settings).
@@ -570,7 +572,24 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
         dir.join("results.json").display(),
         dir.join("touches.csv").display()
     );
-    Ok(ExitCode::SUCCESS)
+    // As `identify`: exit 1 when the identification a case reports (its first repeat, the one
+    // in the tables) did not converge. Monte-Carlo repeats are counted in "converged k/N".
+    let failed: Vec<String> = result
+        .cases
+        .iter()
+        .filter(|c| !c.identification.converged())
+        .map(|c| format!("`{}`", c.case.name))
+        .collect();
+    if failed.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!(
+            "{}: the identification of case(s) {} did not converge (see NOT CONVERGED above): exit status 1",
+            a.scenario.display(),
+            failed.join(", ")
+        );
+        Ok(ExitCode::from(1))
+    }
 }
 
 fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
@@ -590,7 +609,7 @@ fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
         },
     };
     let file = a.touches.display().to_string();
-    let touches: Vec<Touch> = report::load_touches(&a.touches, Some(&case.name), s.artifacts.len())?;
+    let rows = report::load_touch_lines(&a.touches, Some(&case.name), s.artifacts.len())?;
     if let Ok(text) = fs::read_to_string(&a.touches) {
         for name in report::case_names(&text) {
             if !s.cases.iter().any(|c| c.name == name) {
@@ -601,16 +620,17 @@ fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
             }
         }
     }
-    for (j, t) in touches.iter().enumerate() {
+    for (line, t) in &rows {
         if !case.spheres.contains(&t.sphere) {
             bail!(
-                "{file}: touch {} is on sphere {}, which case `{}` does not use",
-                j + 1,
+                "{file}:{line}: the touch is on sphere {}, which case `{}` does not use",
                 t.sphere + 1,
                 case.name
             );
         }
     }
+    report::check_readings(&rows, &file, &s.nominal, &s.stroke)?;
+    let touches: Vec<Touch> = rows.into_iter().map(|(_, t)| t).collect();
     let n = touches.len();
     let problem = pcmm::identify::Problem {
         touches,

@@ -10,6 +10,12 @@ pub mod artifact;
 pub mod cycle;
 pub mod model;
 
-pub use artifact::{ArtifactStand, Obstacle, Part, ProbePart, obstacles, probe_parts};
-pub use cycle::{Cycle, CycleMiss, CycleObserver, CycleRun, CycleSettings, Latched, Sample, TouchTrace};
-pub use model::ProbeModel;
+pub use artifact::{
+    ArtifactStand, FixedPart, Obstacle, Part, ProbePart, fixed_parts, obstacles, probe_parts,
+    stand_in_machine,
+};
+pub use cycle::{
+    Cycle, CycleMiss, CycleObserver, CycleRun, CycleSettings, Latched, PROBING_SPEED_RANGE_MM_S, Sample,
+    TouchTrace,
+};
+pub use model::{ProbeModel, STIFFNESS_RANGE_N_PER_MM, TRIGGER_FORCE_RANGE_N};

@@ -15,15 +15,20 @@ use std::sync::{Arc, Mutex, OnceLock};
 use rand_distr::{Distribution, StandardNormal};
 
 use super::runner::{Measured, SourceError, TouchSource, TouchTruth};
+use super::spans::Seg;
 use super::{Scenario, ScenarioError};
 use crate::identify::Touch;
 use crate::plan::PlannedPoint;
 use crate::probe::{
-    ArtifactStand, Cycle, CycleObserver, CycleRun, Obstacle, ProbeModel, ProbePart, obstacles, probe_parts,
+    ArtifactStand, Cycle, CycleObserver, CycleRun, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts,
+    obstacles, probe_parts, stand_in_machine,
 };
 use crate::simulate::{Miss, rng_for};
 use crate::twin::{Twin, TwinConfig};
 use crate::urdf::{Mechanism, Override, load_urdf};
+
+/// The scenario's key of the URDF.
+pub(crate) const URDF_KEY: &[Seg<'static>] = &[Seg::Key("twin"), Seg::Key("urdf")];
 
 /// A plan's run, made once (concurrent callers wait for it) and kept for the repeats.
 type Cached = (Vec<u64>, Arc<OnceLock<Result<CycleRun, SourceError>>>);
@@ -51,11 +56,10 @@ impl std::fmt::Debug for PhysicsSource {
 /// The machine of physics mode: `urdf` rebuilt to `scenario`'s true dimensions and ball, its
 /// true Δq as homing errors, then the `[twin]` overrides (which come last and win).
 pub fn true_machine(scenario: &Scenario, urdf: &Mechanism) -> Result<Mechanism, ScenarioError> {
-    let invalid = |message: String| ScenarioError::Invalid {
-        file: scenario.twin.file.clone(),
-        line: 0,
-        key: "machine.true".into(),
-        message,
+    let invalid = |message: String| {
+        scenario
+            .twin
+            .invalid(&[Seg::Key("machine"), Seg::Key("true")], message)
     };
     let t = scenario.truth;
     let mut m = urdf
@@ -69,6 +73,41 @@ pub fn true_machine(scenario: &Scenario, urdf: &Mechanism) -> Result<Mechanism, 
     }
     scenario.twin.apply(&mut m)?;
     Ok(m)
+}
+
+/// The refusal of an artifact whose stand meets a fixed part of the machine: named by the key
+/// that sets the stand's length when the file has one (`stem_length_mm`, `base_size_mm`), else
+/// its centre.
+fn stand_error(scenario: &Scenario, all: &[Obstacle], hit: &Obstacle, part: &FixedPart) -> ScenarioError {
+    let k = hit.artifact;
+    let lowest = all
+        .iter()
+        .filter(|o| o.artifact == k)
+        .map(|o| o.shape.compute_aabb(&o.pose).mins.z)
+        .fold(f64::INFINITY, f64::min);
+    let top = part.shape.compute_aabb(&part.pose).maxs.z;
+    let what = if part.link == 0 {
+        format!("the machine's base plate (link `{}`)", part.name)
+    } else {
+        format!("the machine's link `{}`", part.name)
+    };
+    let twin = &scenario.twin;
+    let entry = [Seg::Key("artifact"), Seg::Index(k)];
+    let key = ["stem_length_mm", "base_size_mm", "center_mm"]
+        .into_iter()
+        .map(|key| [entry[0], entry[1], Seg::Key(key)])
+        .find(|path| twin.line(path) != twin.line(&entry))
+        .unwrap_or([entry[0], entry[1], Seg::Key("center_mm")]);
+    twin.invalid(
+        &key,
+        format!(
+            "{} would go into {what}: the stand of sphere {} reaches down to z = {:.1} mm, the part's top is at z = {:.1} mm; raise the sphere or shorten its stand (stem_length_mm, base_size_mm)",
+            hit.name(),
+            k + 1,
+            lowest * 1e3,
+            top * 1e3
+        ),
+    )
 }
 
 /// A key of a plan: its points' bits.
@@ -109,13 +148,8 @@ pub fn visiting_order(points: &[PlannedPoint]) -> Vec<usize> {
 impl PhysicsSource {
     /// The source of `scenario` (its URDF read from `scenario.twin.urdf`).
     pub fn new(scenario: &Scenario) -> Result<Self, ScenarioError> {
-        let urdf =
-            load_urdf(std::path::Path::new(&scenario.twin.urdf)).map_err(|e| ScenarioError::Invalid {
-                file: scenario.twin.file.clone(),
-                line: 0,
-                key: "twin.urdf".into(),
-                message: e.to_string(),
-            })?;
+        let urdf = load_urdf(std::path::Path::new(&scenario.twin.urdf))
+            .map_err(|e| scenario.twin.invalid(URDF_KEY, e.to_string()))?;
         Self::with_machine(scenario, &urdf, TwinConfig::default())
     }
 
@@ -126,18 +160,12 @@ impl PhysicsSource {
         cfg: TwinConfig,
     ) -> Result<Self, ScenarioError> {
         let mech = true_machine(scenario, urdf)?;
-        let invalid = |key: &str, message: String| ScenarioError::Invalid {
-            file: scenario.twin.file.clone(),
-            line: 0,
-            key: key.into(),
-            message,
-        };
         let vl = mech
             .virtual_link()
-            .map_err(|e| invalid("twin.urdf", e.to_string()))?;
+            .map_err(|e| scenario.twin.invalid(URDF_KEY, e.to_string()))?;
         let element = mech.probe.as_ref().ok_or_else(|| {
-            invalid(
-                "twin.urdf",
+            scenario.twin.invalid(
+                URDF_KEY,
                 format!(
                     "{}: physics mode needs a <pcmm:probe> element (the touch-trigger probe)",
                     mech.source
@@ -146,13 +174,26 @@ impl PhysicsSource {
         })?;
         let probe = scenario.probe.apply(element.model);
         if !probe.is_valid() {
-            return Err(invalid(
-                "probe",
-                "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction".into(),
+            // The scenario's overrides made it so: its `lobing_um` when the file has one (a
+            // sweep sets the lobing too), else its [probe] as a whole.
+            let lobing = [Seg::Key("probe"), Seg::Key("lobing_um")];
+            let twin = &scenario.twin;
+            let key = if twin.line(&lobing) == twin.line(&lobing[..1]) {
+                &lobing[..1]
+            } else {
+                &lobing[..]
+            };
+            return Err(scenario.twin.invalid(
+                key,
+                "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction",
             ));
         }
         let parts = probe_parts(&mech, vl.tip, Some(element.ball));
         let stands: Vec<_> = scenario.artifacts.iter().map(|a| a.stand).collect();
+        let real = obstacles(&stands);
+        if let Some((o, f)) = stand_in_machine(&real, &fixed_parts(&mech)) {
+            return Err(stand_error(scenario, &real, o, f));
+        }
         let believed: Vec<_> = scenario
             .artifacts
             .iter()
@@ -162,7 +203,7 @@ impl PhysicsSource {
             })
             .collect();
         Ok(Self {
-            obstacles: obstacles(&stands),
+            obstacles: real,
             planned_obstacles: obstacles(&believed),
             parts,
             probe,

@@ -118,7 +118,10 @@ impl Ctx<'_> {
             Err(self.elem_err(
                 node,
                 Self::ext_name(node),
-                format!("attribute `{attr}` = {v}: expected a value ≥ {min} and ≤ {max} {unit}"),
+                format!(
+                    "attribute `{attr}` = {}: expected a value ≥ {min} and ≤ {max} {unit}",
+                    crate::text::shown(v)
+                ),
             ))
         }
     }
@@ -206,24 +209,35 @@ impl Ctx<'_> {
                 Err(err(format!("attribute `{attr}` = 0: expected a value > 0")))
             }
         };
+        // Forces and stiffnesses in the physical ranges of a TP20-class probe (as `[probe]`).
+        let (force, stiffness) = (
+            crate::probe::TRIGGER_FORCE_RANGE_N,
+            crate::probe::STIFFNESS_RANGE_N_PER_MM,
+        );
         let model = crate::probe::ProbeModel {
             ball_radius: radius,
-            trigger_force_lateral: pos(
+            trigger_force_lateral: get(
                 "trigger_force_lateral_n",
                 d.trigger_force_lateral,
                 1.0,
-                100.0,
+                force,
                 "N",
             )?,
-            trigger_force_axial: pos("trigger_force_axial_n", d.trigger_force_axial, 1.0, 100.0, "N")?,
-            stiffness_lateral: pos(
+            trigger_force_axial: get("trigger_force_axial_n", d.trigger_force_axial, 1.0, force, "N")?,
+            stiffness_lateral: get(
                 "stiffness_lateral_n_per_mm",
                 d.stiffness_lateral,
                 1e3,
-                1e6,
+                stiffness,
                 "N/mm",
             )?,
-            stiffness_axial: pos("stiffness_axial_n_per_mm", d.stiffness_axial, 1e3, 1e6, "N/mm")?,
+            stiffness_axial: get(
+                "stiffness_axial_n_per_mm",
+                d.stiffness_axial,
+                1e3,
+                stiffness,
+                "N/mm",
+            )?,
             lobing: get("lobing_um", d.lobing, 1e-6, (0.0, 1000.0), "µm")?,
             lobing_phase: get("lobing_phase_deg", 0.0, 1.0, (-360.0, 360.0), "degrees")?.to_radians(),
             repeatability: get(
@@ -604,6 +618,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
                 max_speed: ctx.ranged(e, "max_speed_mm_s", Some(100.0), SPEED_MM_S, "mm/s")? * 1e-3,
                 max_accel: ctx.ranged(e, "max_accel_mm_s2", Some(1000.0), ACCEL_MM_S2, "mm/s²")? * 1e-3,
                 backlash: backlash.map_or(0.0, |(b, _)| b),
+                line: ctx.line(e),
             });
         }
         joints.push(desc);
@@ -725,6 +740,7 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
             parent_anchor: ctx.vec3(e, "parent_xyz")?,
             child_anchor: ctx.vec3(e, "child_xyz")?,
             clearance,
+            line: ctx.line(e),
         });
     }
     let m = Mechanism {

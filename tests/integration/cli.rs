@@ -22,6 +22,14 @@ fn identify(touches: &Path, scenario: &Path, case: Option<&str>, out: &Path) -> 
     pcmm(&args, &root())
 }
 
+/// `pcmm run SCENARIO --out OUT`.
+fn run_into(scenario: &Path, out: &Path) -> std::process::Output {
+    pcmm(
+        &["run", scenario.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &root(),
+    )
+}
+
 fn json(path: &std::path::Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -379,4 +387,141 @@ fn check_validates_the_twin_overrides_of_a_physics_scenario() {
         &root(),
     );
     assert!(o.status.success() && text(&o.stdout).contains("physics: the twin's overrides"));
+}
+
+/// `run` exits 1 (as `identify` does) when the identification reported for a case did not
+/// converge, after printing the tables and writing every output; it used to exit 0.
+#[test]
+fn run_exit_code_says_a_case_did_not_converge() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Believed rods of 100 mm: no touch assembles at the start, so no case can converge.
+    let bad = scenario_with(
+        tmp.path(),
+        "short.toml",
+        &[
+            (
+                "rod_length_mm = [290.0, 290.0, 290.0]",
+                "rod_length_mm = [100.0, 100.0, 100.0]",
+            ),
+            ("repeats = 30", "repeats = 2"),
+        ],
+    );
+    let out = tmp.path().join("run");
+    let o = run_into(&bad, &out);
+    let (stdout, stderr) = (text(&o.stdout), text(&o.stderr));
+    assert_eq!(o.status.code(), Some(1), "{stdout}{stderr}");
+    assert!(
+        stdout.contains("Set values") && stdout.contains("NOT CONVERGED: the model cannot be evaluated"),
+        "{stdout}"
+    );
+    assert!(
+        stderr.contains("did not converge")
+            && stderr.contains("`3 parameters`")
+            && stderr.contains("`6 parameters`"),
+        "{stderr}"
+    );
+    let r = json(&out.join("results.json"));
+    for c in r["cases"].as_array().unwrap() {
+        assert_eq!(c["converged"], false);
+    }
+    let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 72, "{csv}");
+}
+
+/// Runs into one output folder at the same time, with a reader polling it: every
+/// `results.json` the reader finds is whole JSON; afterwards both files are those of a run
+/// alone, to the bit, and no temporary file is left (outputs go through a temporary file in the
+/// folder, renamed into place).
+#[test]
+fn concurrent_runs_into_one_folder_leave_complete_outputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table3.toml");
+    let alone = tmp.path().join("alone");
+    assert!(run_into(&scen, &alone).status.success());
+    let shared = tmp.path().join("shared");
+    let mut runs: Vec<std::process::Child> = (0..4)
+        .map(|_| {
+            std::process::Command::new(env!("CARGO_BIN_EXE_pcmm"))
+                .args(["run", scen.to_str().unwrap(), "--out", shared.to_str().unwrap()])
+                .current_dir(root())
+                .stdout(std::process::Stdio::null())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let mut status = vec![None; runs.len()];
+    while status.iter().any(Option::is_none) {
+        for (r, s) in runs.iter_mut().zip(&mut status) {
+            if s.is_none() {
+                *s = r.try_wait().unwrap();
+            }
+        }
+        if let Ok(t) = std::fs::read_to_string(shared.join("results.json")) {
+            serde_json::from_str::<Value>(&t).expect("a whole results.json");
+        }
+    }
+    assert!(
+        status.iter().all(|s| s.is_some_and(|s| s.success())),
+        "{status:?}"
+    );
+    for f in ["results.json", "touches.csv"] {
+        assert!(
+            std::fs::read(shared.join(f)).unwrap() == std::fs::read(alone.join(f)).unwrap(),
+            "{f} differs from a run alone"
+        );
+    }
+    let mut names: Vec<String> = std::fs::read_dir(&shared)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["results.json", "touches.csv"]);
+}
+
+/// An impossible encoder reading in a touches file is refused by `identify` naming the file,
+/// the line, the column and the value in mm, and why: a carriage outside its travel, or three
+/// readings that no tip position of the nominal machine joins. (It used to print the solver's
+/// "carriage positions (9.999000, …) m admit no tip position" as a fit that did not converge.)
+#[test]
+fn identify_names_an_impossible_reading_in_mm() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table2.toml");
+    let out = tmp.path().join("run");
+    assert!(run_into(&scen, &out).status.success());
+    let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
+    // Row 4 of case `3 parameters` (line 5 of the file) with other readings: refused (exit 2),
+    // with the file and line.
+    let refused = |name: &str, q: [&str; 3]| {
+        let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+        let mut cols: Vec<String> = lines[4].split(',').map(str::to_string).collect();
+        assert_eq!(cols[0], "3 parameters");
+        for (i, v) in q.iter().enumerate() {
+            if !v.is_empty() {
+                cols[2 + i] = (*v).to_string();
+            }
+        }
+        lines[4] = cols.join(",");
+        let p = tmp.path().join(name);
+        std::fs::write(&p, lines.join("\n") + "\n").unwrap();
+        let o = identify(&p, &scen, Some("3 parameters"), &tmp.path().join("id"));
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{}{err}", text(&o.stdout));
+        let at = format!("{}:5: ", p.display());
+        assert!(err.contains(&at), "{err}");
+        err.split_once(&at).unwrap().1.to_string()
+    };
+    let err = refused("far.csv", ["", "9999", ""]);
+    assert!(
+        err.starts_with("column `q1_mm` = 9999 mm is outside the carriage travel")
+            && err.contains("stroke [0, 360] mm"),
+        "{err}"
+    );
+    assert!(!err.contains(" m)") && !err.contains("9.999"), "{err}");
+    // In the stroke, but the carriages are too far apart for the nominal rods.
+    let err = refused("apart.csv", ["0", "360", "360"]);
+    assert!(
+        err.starts_with("readings q = (0, 360, 360) mm: no tip position") && err.contains("290 mm"),
+        "{err}"
+    );
+    assert!(!err.contains(" m²"), "{err}");
 }

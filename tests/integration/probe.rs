@@ -181,9 +181,15 @@ rod_2_b_effector = { radial = 8.0, axial = 4.0 }
 fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
     let s = scenario(&table1(18, IMPERFECT).replace("repeats = 1", "repeats = 3"));
     let source = PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default()).unwrap();
-    let (lo, hi) = source.probe().pretravel_band(6.0);
-    // The URDF probe: 1.8-2.2 µm of pre-travel, ±0.5 µm lobing, 6 σ = 1.05 µm of scatter.
-    assert!(lo >= 0.0 && hi > 2.5e-6 && hi < 3.5e-6, "{lo} {hi}");
+    let probe = *source.probe();
+    let (lo, hi) = probe.pretravel_band(6.0);
+    // The URDF probe: 0.72-2.80 µm of pre-travel over the directions it senses (the most at
+    // the edge of the unsensed cone below), 6 σ = 1.05 µm of scatter, a hundredth of the lobing.
+    assert!(
+        (lo - 0.0).abs() < 1e-12 && (hi - 3.856e-6).abs() < 1e-9,
+        "{lo} {hi}"
+    );
+    let six_sigma = 6.0 * probe.repeatability;
     let r = run_with(&s, &source, &mut ()).unwrap();
     let a = &s.artifacts[0];
     let reach = a.radius + s.ball_radius;
@@ -206,6 +212,15 @@ fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
                 overlap * 1e6,
                 lo * 1e6,
                 hi * 1e6
+            );
+            // And within six σ of the mean pre-travel of its own direction.
+            let mean = probe.pretravel(&(Vector3::from(t.tip) - a.center).normalize());
+            assert!(
+                (overlap - mean).abs() <= six_sigma + 2e-9,
+                "touch {}: deflection {:.4} µm, the mean pre-travel of its direction {:.4} µm",
+                t.index,
+                overlap * 1e6,
+                mean * 1e6
             );
             let reported = t.deflection.unwrap();
             assert!(
@@ -552,12 +567,16 @@ fn attribution_switches_on_one_imperfection_at_a_time() {
     );
 }
 
-/// A physics run whose every approach is refused (a 1 m/s probing speed cannot stop within the
-/// stylus's reach) makes no touch: each case says it did not converge, with why, and gives no
-/// verification figure (it used to print "converged yes" and the nominal model's verification).
+/// A physics run whose every approach is refused (50 mm/s with a stop at 10 mm/s² cannot stop
+/// within the stylus's reach) makes no touch: each case says it did not converge, with why, and gives no
+/// verification figure (it used to print "converged yes" and the nominal model's verification);
+/// `run` exits 1.
 #[test]
 fn a_run_without_touches_identifies_nothing_and_says_so() {
-    let file_text = table1(8, "").replace("[probe]\n", "[cycle]\nprobing_speed_mm_s = 1000.0\n\n[probe]\n");
+    let file_text = table1(8, "").replace(
+        "[probe]\n",
+        "[cycle]\nprobing_speed_mm_s = 50.0\nprobing_accel_mm_s2 = 10.0\n\n[probe]\n",
+    );
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("none.toml");
     std::fs::write(&file, &file_text).unwrap();
@@ -567,14 +586,15 @@ fn a_run_without_touches_identifies_nothing_and_says_so() {
         &root(),
     );
     let stdout = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{stdout}{}", text(&o.stderr));
     assert!(
         stdout.contains("NOT CONVERGED: 0 touch(es) for 3 unknowns"),
         "{stdout}"
     );
     assert!(!stdout.contains("converged                 yes"), "{stdout}");
-    // The refusals say that it is the stop that does not fit (1 m/s at 0.5 m/s²: ~1 m).
+    // The refusals say that it is the stop that does not fit (50 mm/s at 10 mm/s²: 125 mm).
     let csv = std::fs::read_to_string(out.join("touches.csv")).unwrap();
-    assert!(csv.contains("the stop after a trigger runs 10"), "{csv}");
+    assert!(csv.contains("the stop after a trigger runs 125."), "{csv}");
     let line = stdout
         .lines()
         .find(|l| l.starts_with("verification max error"))
@@ -654,4 +674,196 @@ fn impossible_artifact_layouts_are_refused() {
     }
     // Apart, they are accepted.
     assert!(parse_scenario(&second("center_mm = [60.0, 0.0, 114.0]"), "ok.toml").is_ok());
+}
+
+/// Probe and cycle values outside the physical range of a TP20-class probe are refused by
+/// `check` and `run`, naming the file, the line, the key and the range: a probing speed of
+/// 1 m/s and a stiffness of 1e-300 N/mm used to pass. The URDF's `<pcmm:probe>` has the same
+/// ranges.
+#[test]
+fn probe_and_cycle_values_outside_their_physical_ranges_are_refused() {
+    let cases = [
+        ("probing_speed_mm_s", "1000.0", "1000", "cycle", "[0.1, 50] mm/s"),
+        ("probing_speed_mm_s", "0.05", "0.05", "cycle", "[0.1, 50] mm/s"),
+        (
+            "stiffness_lateral_n_per_mm",
+            "1e-300",
+            "1e-300",
+            "probe",
+            "[0.1, 100000] N/mm",
+        ),
+        (
+            "stiffness_axial_n_per_mm",
+            "2e5",
+            "200000",
+            "probe",
+            "[0.1, 100000] N/mm",
+        ),
+        (
+            "trigger_force_lateral_n",
+            "0.001",
+            "0.001",
+            "probe",
+            "[0.01, 10] N",
+        ),
+        ("trigger_force_axial_n", "50.0", "50", "probe", "[0.01, 10] N"),
+    ];
+    for (key, value, found, table, range) in cases {
+        let setting = format!("{key} = {value}\n");
+        let file_text = table1(4, "").replace(
+            "[probe]\nball_diameter_mm = 2.0\n",
+            &if table == "cycle" {
+                format!("[cycle]\n{setting}\n[probe]\nball_diameter_mm = 2.0\n")
+            } else {
+                format!("[probe]\nball_diameter_mm = 2.0\n{setting}")
+            },
+        );
+        let line = file_text
+            .lines()
+            .position(|l| l.starts_with(&format!("{key} =")))
+            .unwrap()
+            + 1;
+        let e = parse_scenario(&file_text, "range.toml").unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("range.toml:{line}: key `{table}.{key}`:")) && e.contains(range),
+            "{e}"
+        );
+        assert!(e.ends_with(&format!("found {found}")), "{e}");
+    }
+    // The bounds themselves are accepted.
+    let edges = table1(4, "").replace(
+        "[probe]\nball_diameter_mm = 2.0\n",
+        "[cycle]\nprobing_speed_mm_s = 50.0\n\n[probe]\nball_diameter_mm = 2.0\ntrigger_force_lateral_n = 0.01\n\
+         trigger_force_axial_n = 10.0\nstiffness_lateral_n_per_mm = 0.1\nstiffness_axial_n_per_mm = 100000.0\n",
+    );
+    parse_scenario(&edges, "edges.toml").unwrap_or_else(|e| panic!("{e}"));
+    // Through the command line: `check` and `run` exit 2 with the same message.
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("fast.toml");
+    std::fs::write(
+        &file,
+        table1(4, "").replace("[probe]\n", "[cycle]\nprobing_speed_mm_s = 1000.0\n\n[probe]\n"),
+    )
+    .unwrap();
+    for cmd in ["check", "run"] {
+        let o = pcmm(&[cmd, file.to_str().unwrap()], tmp.path());
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {err}");
+        assert!(
+            err.contains(&format!("{}:", file.display()))
+                && err.contains("key `cycle.probing_speed_mm_s`")
+                && err.contains("[0.1, 50] mm/s"),
+            "{cmd}: {err}"
+        );
+    }
+    // The URDF's probe element: the attribute, the element's line and the range.
+    let urdf_text = std::fs::read_to_string(root().join("urdf/pcmm.urdf")).unwrap();
+    for (from, to, says) in [
+        (
+            "stiffness_lateral_n_per_mm=\"30\"",
+            "stiffness_lateral_n_per_mm=\"1e-300\"",
+            "stiffness_lateral_n_per_mm",
+        ),
+        (
+            "trigger_force_axial_n=\"0.65\"",
+            "trigger_force_axial_n=\"50\"",
+            "trigger_force_axial_n",
+        ),
+    ] {
+        let bad = urdf_text.replace(from, to);
+        let line = bad.lines().position(|l| l.contains(to)).unwrap() + 1;
+        let e = pcmm::urdf::parse_urdf(&bad, "p.urdf").unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("p.urdf:{line}: <pcmm:probe>: attribute `{says}`")),
+            "{e}"
+        );
+        assert!(
+            e.ends_with("= 1e-300: expected a value ≥ 0.1 and ≤ 100000 N/mm")
+                || e.ends_with("= 50: expected a value ≥ 0.01 and ≤ 10 N"),
+            "{e}"
+        );
+    }
+}
+
+/// Errors that show when the scenario meets the URDF name the key's line in the scenario: a
+/// `[probe]` lobing as large as the pre-travel, a `[twin] urdf` that cannot be read (both used
+/// to give no line).
+#[test]
+fn twin_and_probe_key_errors_name_their_line() {
+    let file_text = table1(4, "").replace(
+        "[probe]\nball_diameter_mm = 2.0\n",
+        "[probe]\nball_diameter_mm = 2.0\nlobing_um = 5.0\n",
+    );
+    let line = file_text.lines().position(|l| l == "lobing_um = 5.0").unwrap() + 1;
+    let s = parse_scenario(&file_text, "lobes.toml").unwrap();
+    let e = PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with(&format!("lobes.toml:{line}: key `probe.lobing_um`:")) && e.contains("lobing"),
+        "{e} (line {line})"
+    );
+    let file_text = table1(4, "[twin]\nurdf = \"no/such.urdf\"\n");
+    let line = file_text.lines().position(|l| l.starts_with("urdf = ")).unwrap() + 1;
+    let s = parse_scenario(&file_text, "missing.toml").unwrap();
+    let e = PhysicsSource::new(&s).unwrap_err().to_string();
+    assert!(
+        e.starts_with(&format!("missing.toml:{line}: key `twin.urdf`:")) && e.contains("no/such.urdf"),
+        "{e} (line {line})"
+    );
+}
+
+/// An artifact whose stand (stem and magnetic base) would go through the machine's base plate
+/// is refused by `check` and `run`, naming `artifact[k]`, the key and its line (it used to
+/// pass, the base box inside the plate). The plate's top is at z = −60 mm; the default stand
+/// reaches 12.7 + 80 + 55 mm below a 1-inch sphere's centre.
+#[test]
+fn a_stand_through_the_base_plate_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (edit, key, lowest) in [
+        // A 150 mm stem under the sphere at z = 114 mm: down to z = −103.7 mm.
+        (
+            "diameter_mm = 25.4\nstem_length_mm = 150.0\n",
+            "artifact[0].stem_length_mm",
+            "-103.7",
+        ),
+        // The sphere at z = 60 mm on the default stand: down to z = −87.7 mm.
+        ("diameter_mm = 25.4\n", "artifact[0].center_mm", "-87.7"),
+    ] {
+        let mut file_text = table1(4, "").replacen("diameter_mm = 25.4\n", edit, 1);
+        if key.ends_with("center_mm") {
+            file_text = file_text.replace(
+                "center_mm = [-4.7, -27.0, 114.0]",
+                "center_mm = [-4.7, -27.0, 60.0]",
+            );
+        }
+        let field = key.rsplit('.').next().unwrap();
+        let line = file_text
+            .lines()
+            .position(|l| l.starts_with(&format!("{field} =")))
+            .unwrap()
+            + 1;
+        let file = tmp.path().join("stand.toml");
+        std::fs::write(&file, &file_text).unwrap();
+        for cmd in ["check", "run"] {
+            let out = tmp.path().join("out");
+            let o = pcmm(
+                &[cmd, file.to_str().unwrap(), "--out", out.to_str().unwrap()]
+                    [..if cmd == "run" { 4 } else { 2 }],
+                &root(),
+            );
+            let err = text(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{cmd}: {}{err}", text(&o.stdout));
+            assert!(
+                err.contains(&format!("{}:{line}: key `{key}`:", file.display()))
+                    && err.contains("base plate")
+                    && err.contains(&format!("z = {lowest} mm"))
+                    && err.contains("z = -60.0 mm"),
+                "{cmd}: {err}"
+            );
+        }
+    }
+    // Standing clear of it (the shipped layout): accepted.
+    let s = parse_scenario(&table1(4, ""), "ok.toml").unwrap();
+    assert!(PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default()).is_ok());
 }
