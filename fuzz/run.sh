@@ -5,10 +5,10 @@
 #   fuzz/run.sh SECONDS [TARGET...]      every target (scenario urdf touches check_run) by default
 #
 # Each target runs SECONDS on a corpus seeded from the shipped files (scenarios/, urdf/,
-# fuzz/seeds/) and grown in $PCMM_FUZZ_CORPUS (default ~/.cache/pcmm/fuzz-corpus, kept between
-# runs). A crash, a hang (10 s on one input), an allocation over 2 GiB or a failed invariant
-# stops the run with libFuzzer's report and the input in fuzz/artifacts/<target>/; the script
-# then fails. PCMM_FUZZ_MIN_EXECS: fail unless the targets ran at least this many inputs in all.
+# fuzz/seeds/; for the URDF target also tests/data/, inputs that once crashed it) and grown in
+# $PCMM_FUZZ_CORPUS (default ~/.cache/pcmm/fuzz-corpus, kept between runs). A crash, a hang
+# (10 s on one input), an allocation over 2 GiB or a failed invariant stops the run with
+# libFuzzer's report and the input in fuzz/artifacts/<target>/; the script then fails. PCMM_FUZZ_MIN_EXECS: fail unless the targets ran at least this many inputs in all.
 # The figures of the run are printed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -38,7 +38,7 @@ seed() { # seed TARGET FILE [PREFIX-BYTE-IN-OCTAL]
   fi
 }
 for f in scenarios/*.toml; do seed scenario "$f"; seed check_run "$f"; done
-for f in urdf/*.urdf; do seed urdf "$f"; done
+for f in urdf/*.urdf tests/data/*.urdf; do seed urdf "$f"; done
 for f in fuzz/seeds/touches*.csv; do
   seed touches "$f" 001 # 2 spheres, all rows
   seed touches "$f" 201 # 2 spheres, rows of case "6 parameters"

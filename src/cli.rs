@@ -573,18 +573,22 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
         dir.join("touches.csv").display()
     );
     // As `identify`: exit 1 when the identification a case reports (its first repeat, the one
-    // in the tables) did not converge. Monte-Carlo repeats are counted in "converged k/N".
+    // in the tables) did not converge, or converged on data that cannot see every unknown (its
+    // numbers are not the machine's). Monte-Carlo repeats are counted in "converged k/N".
     let failed: Vec<String> = result
         .cases
         .iter()
-        .filter(|c| !c.identification.converged())
+        .filter(|c| {
+            let id = &c.identification;
+            !id.converged() || !id.statistics.as_ref().is_some_and(|s| s.identifiable)
+        })
         .map(|c| format!("`{}`", c.case.name))
         .collect();
     if failed.is_empty() {
         Ok(ExitCode::SUCCESS)
     } else {
         eprintln!(
-            "{}: the identification of case(s) {} did not converge (see NOT CONVERGED above): exit status 1",
+            "{}: the identification of case(s) {} did not converge or is not identifiable (see NOT CONVERGED / identifiable no above): exit status 1",
             a.scenario.display(),
             failed.join(", ")
         );

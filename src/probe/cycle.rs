@@ -49,7 +49,11 @@ pub struct CycleSettings {
     pub approach_margin: f64,
     /// Height of the tip for re-routed moves (m); default 10 mm over the highest sphere.
     pub safe_height: Option<f64>,
-    /// The fine phase begins when the ball is this close to an artifact (m).
+    /// The fine phase begins when the ball is this close to an artifact (m). 300 µm: the switch
+    /// of solver settings disturbs a carriage held by its guide friction inside its backlash
+    /// dead band, which must be over (1 ms is not enough) before the contact; 25 µm moved the
+    /// Table 1 rods with backlash by 53 µm against 300 µm, and 300 µm and 500 µm give the same
+    /// rods (docs/twin.md, known limits).
     pub fine_distance: f64,
 }
 
@@ -63,7 +67,7 @@ impl Default for CycleSettings {
             margin: 0.2e-3,
             approach_margin: 0.1e-3,
             safe_height: None,
-            fine_distance: 25e-6,
+            fine_distance: 300e-6,
         }
     }
 }

@@ -255,8 +255,10 @@ pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld) -> Built {
                 a: c.axial / 2.0,
                 r: c.radial / 2.0,
             };
-            // Expected load: the rod below pushes the child away from its carriage end.
-            let load = rod_direction_in(&home, &link_in_body, j.parent, mech);
+            // Expected load: the rod (the parent, the socket) pushes the child away from its
+            // carriage end, so the child's pin presses the rod's socket back toward the carriage.
+            // No statics reach a journal of the tree: its pin stays at this load's support point.
+            let load = -rod_direction_in(&home, &link_in_body, j.parent, mech);
             clearance.push(insert_clearance(
                 &mut world.impulse_joints,
                 b1,
@@ -316,8 +318,9 @@ pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld) -> Built {
         };
         let frame =
             |anchor: Vector3<f64>| Isometry3::from_parts(nalgebra::Translation3::from(anchor), x_onto(&axis));
-        // Compression pushes the socket along the rod, away from the carriage: the ball sits
-        // towards the carriage.
+        // A rod in compression pushes the effector away from its carriage: the ball presses the
+        // socket's far wall, along the rod's direction (the load the statics then keep
+        // updating; `ClearanceJoint::update`).
         clearance.push(insert_clearance(
             &mut world.impulse_joints,
             b2,
@@ -328,7 +331,7 @@ pub(crate) fn insert(mech: &Mechanism, world: &mut PhysicsWorld) -> Built {
             frame(ball_anchor),
             JointAxesMask::empty(),
             region,
-            -axis,
+            axis,
         ));
     }
     // rapier gives every free angular degree of freedom of a multibody a viscous damping of

@@ -426,6 +426,16 @@ impl Mechanism {
             let gj = self
                 .parent_joint(carriage)
                 .ok_or_else(|| self.err("carriage without guide joint".into()))?;
+            if self.joints[gj].kind != JointKind::Prismatic {
+                return Err(self.err_at(
+                    jd.drive.as_ref().map_or(0, |d| d.line),
+                    "pcmm:drive".into(),
+                    format!(
+                        "the guide of carriage `{}` (joint `{}`, driven by `{}`) must be prismatic, found {:?}",
+                        self.links[carriage].name, self.joints[gj].name, self.joints[dj].name, self.joints[gj].kind
+                    ),
+                ));
+            }
             guide_joint[axis] = gj;
             drive_joint[axis] = dj;
             // Carriage travel along the rail (from the rail frame) = q + this difference.
@@ -510,6 +520,19 @@ impl Mechanism {
             Override::Friction(f) => {
                 if !(f.is_finite() && f >= 0.0) {
                     return Err(format!("friction of `{name}` must be ≥ 0"));
+                }
+                // Friction acts on the tree's prismatic and revolute joints (the guides, the
+                // rods' pivots); a drive's nut is moved by its servo and a fixed joint does not
+                // move: friction there would be silently ignored.
+                if j.drive.is_some() || !matches!(j.kind, JointKind::Prismatic | JointKind::Revolute) {
+                    return Err(format!(
+                        "joint `{name}` takes no friction (a {}): friction acts on prismatic and revolute joints that are not ball-screw drives, e.g. the guides `axis_i_guide`",
+                        if j.drive.is_some() {
+                            "ball-screw drive, moved by its servo"
+                        } else {
+                            "joint that does not slide or turn"
+                        }
+                    ));
                 }
                 j.friction = f;
             }

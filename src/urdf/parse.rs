@@ -541,8 +541,20 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
         }
         let mut backlash = None;
         let mut drive_node = None;
+        let mut seen: Vec<&str> = Vec::new();
         for e in ext_children(node) {
-            match e.tag_name().name() {
+            let name = e.tag_name().name();
+            if matches!(name, "clearance" | "backlash" | "drive") {
+                if seen.contains(&name) {
+                    return Err(ctx.elem_err(
+                        e,
+                        format!("pcmm:{name}"),
+                        format!("a second <pcmm:{name}> in {jname}: a joint has at most one"),
+                    ));
+                }
+                seen.push(name);
+            }
+            match name {
                 "clearance" => desc.clearance = Some(ctx.clearance(e)?),
                 "backlash" => {
                     ctx.only_attrs(e, &["width_um"])?;

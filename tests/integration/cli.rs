@@ -525,3 +525,27 @@ fn identify_names_an_impossible_reading_in_mm() {
     );
     assert!(!err.contains(" m²"), "{err}");
 }
+
+/// Two touches for six unknowns: the fit converges but cannot see every unknown, so its
+/// numbers are not the machine's: `run` exits 1 and names the cases (it used to exit 0).
+#[test]
+fn run_exit_code_says_a_case_is_not_identifiable() {
+    let tmp = tempfile::tempdir().unwrap();
+    let few = scenario_with(
+        tmp.path(),
+        "few.toml",
+        &[
+            ("points_total = 36", "points_total = 2"),
+            ("repeats = 30", "repeats = 1"),
+        ],
+    );
+    let out = tmp.path().join("run");
+    let o = run_into(&few, &out);
+    let (stdout, stderr) = (text(&o.stdout), text(&o.stderr));
+    assert_eq!(o.status.code(), Some(1), "{stdout}{stderr}");
+    assert!(
+        stdout.contains("identifiable") && stderr.contains("not identifiable"),
+        "{stdout}{stderr}"
+    );
+    assert!(out.join("results.json").exists() && out.join("touches.csv").exists());
+}

@@ -272,12 +272,11 @@ fn halving_the_step_changes_no_count_by_more_than_one() {
     eprintln!("largest count change on halving the step: {worst}");
 }
 
-/// With play the reading must be converged in the step too. Clearance alone (8/4 µm in the six
-/// effector joints): at most one count over 36 touches (measured 1). Clearance and 10 µm of
-/// backlash on every screw: at most 3 (measured 2-3): the remainder is the guide friction's
-/// hold on a carriage inside its dead band, which rapier's iterative solver lets creep by a
-/// fraction of a micrometre in a way that depends on the step (docs/twin.md, known limits).
-/// Before the clearance model of docs/twin.md the same comparisons gave 26 and 16 counts.
+/// With play the reading must be converged in the step too: clearance alone (8/4 µm in the six
+/// effector joints), and clearance with 10 µm of backlash on every screw, change no count by
+/// more than one over 36 touches (measured 1 and 1). Before the clearance model of docs/twin.md
+/// the same comparisons gave 26 and 16 counts; with the fine phase starting 25 µm before the
+/// contact instead of 300 µm, 3 with backlash.
 #[test]
 fn halving_the_step_with_play_changes_counts_little() {
     let clearance: String = (0..3)
@@ -291,7 +290,7 @@ fn halving_the_step_with_play_changes_counts_little() {
     let c = count_change_on_halving(&scenario(&table1(36, &clearance)), &m);
     assert!(c <= 1, "clearance alone: {c} counts");
     let bc = count_change_on_halving(&scenario(&table1(36, &format!("{backlash}{clearance}"))), &m);
-    assert!(bc <= 3, "backlash and clearance: {bc} counts");
+    assert!(bc <= 1, "backlash and clearance: {bc} counts");
     eprintln!("largest count change on halving the step: clearance {c}, backlash and clearance {bc}");
 }
 

@@ -389,3 +389,25 @@ fn twin_check_cli_applies_the_scenario_and_exits_on_failure() {
     assert!(!o.status.success());
     assert!(text(&o.stderr).contains("--poses"), "{}", text(&o.stderr));
 }
+
+/// Friction only acts on the tree's sliding and turning joints: on a ball-screw drive (whose nut
+/// the servo moves) or a fixed joint it would be silently ignored, so it is refused naming the
+/// key and its line (a careless user's `axis_0_screw = 5000` left the touches byte-identical).
+#[test]
+fn friction_where_it_cannot_act_is_refused() {
+    let base = std::fs::read_to_string(shipped("paper_table2.toml")).unwrap();
+    for joint in ["axis_0_screw", "base_to_rail_0"] {
+        let text = format!("{base}\n[twin.friction_n]\n{joint} = 3.0\n");
+        let s = pcmm::scenario::parse_scenario(&text, "s.toml").unwrap();
+        let mut m = machine();
+        let e = s.twin.apply(&mut m).unwrap_err().to_string();
+        let line = text.lines().position(|l| l.starts_with(joint)).unwrap() + 1;
+        assert!(e.starts_with(&format!("s.toml:{line}:")), "{e}");
+        assert!(e.contains(joint) && e.contains("takes no friction"), "{e}");
+    }
+    // The guide still takes it.
+    let text = format!("{base}\n[twin.friction_n]\naxis_0_guide = 3.0\n");
+    let s = pcmm::scenario::parse_scenario(&text, "s.toml").unwrap();
+    let mut m = machine();
+    s.twin.apply(&mut m).unwrap();
+}

@@ -361,3 +361,47 @@ fn a_fuzzed_file_that_panicked_urdf_rs_is_refused() {
     let e = err(&text);
     assert!(e.contains("m.urdf"), "{e}");
 }
+
+/// A carriage's guide must be the prismatic joint it slides on: a fixed or continuous guide
+/// used to be accepted and gave flanks of 275 mm. Refused naming the drive's element and line.
+#[test]
+fn a_guide_that_does_not_slide_is_refused() {
+    let text = shipped();
+    for kind in ["fixed", "continuous"] {
+        let bad = text.replace(
+            r#"<joint name="axis_0_guide" type="prismatic">"#,
+            &format!(r#"<joint name="axis_0_guide" type="{kind}">"#),
+        );
+        // It parses as a tree; deriving the machine from it fails.
+        let m = parse_urdf(&bad, "m.urdf").unwrap();
+        let e = m.virtual_link().unwrap_err().to_string();
+        let line = bad
+            .lines()
+            .position(|l| l.contains(r#"<pcmm:drive carriage="carriage_0""#))
+            .unwrap()
+            + 1;
+        assert!(e.starts_with(&format!("m.urdf:{line}:")), "{e}");
+        assert!(
+            e.contains("axis_0_guide") && e.contains("must be prismatic"),
+            "{e}"
+        );
+    }
+}
+
+/// One joint carries at most one <pcmm:backlash>, <pcmm:clearance> and <pcmm:drive>: a second
+/// one used to win silently (a 2000 µm dead band behind a 0 µm one).
+#[test]
+fn a_second_extension_element_in_a_joint_is_refused() {
+    let text = shipped();
+    let first = text.find("<pcmm:backlash").unwrap();
+    let end = first + text[first..].find("/>").unwrap() + 2;
+    let bad = format!(
+        "{}<pcmm:backlash width_um=\"2000\"/>{}",
+        &text[..end],
+        &text[end..]
+    );
+    let e = err(&bad);
+    let line = bad[..end].lines().count();
+    assert!(e.starts_with(&format!("m.urdf:{line}:")), "{e}");
+    assert!(e.contains("a second <pcmm:backlash>"), "{e}");
+}
