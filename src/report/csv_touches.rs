@@ -338,9 +338,12 @@ pub fn read_touch_lines(
         [None, None, None] => None,
         _ => return Err(err(1, "give all three of dir_x,dir_y,dir_z or none".into())),
     };
-    for h in headers.iter() {
+    for (i, h) in headers.iter().enumerate() {
         if !(CORE_COLUMNS.contains(&h) || TRUTH_COLUMNS.contains(&h)) {
             return Err(err(1, format!("unknown column `{h}`")));
+        }
+        if headers.iter().take(i).any(|g| g == h) {
+            return Err(err(1, format!("column `{h}` appears twice")));
         }
     }
     let case_col = col("case");
@@ -441,6 +444,20 @@ pub fn read_touch_lines(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A column named twice is refused: the first `q0_mm` used to be read and the second
+    /// silently ignored.
+    #[test]
+    fn a_column_named_twice_is_refused() {
+        let text = "sphere,q0_mm,q1_mm,q2_mm,q0_mm\n1,250,210,270,251\n";
+        let e = read_touch_lines(text, "t.csv", None, 1).unwrap_err().to_string();
+        assert!(
+            e.starts_with("t.csv:1") && e.contains("`q0_mm` appears twice"),
+            "{e}"
+        );
+        let ok = "sphere,q0_mm,q1_mm,q2_mm\n1,250,210,270\n";
+        assert_eq!(read_touch_lines(ok, "t.csv", None, 1).unwrap().len(), 1);
+    }
 
     #[test]
     fn round_trip_is_exact_to_rounding() {

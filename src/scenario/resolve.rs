@@ -356,21 +356,6 @@ impl Validator<'_> {
         }
     }
 
-    /// A non-negative length in mm, at most [`MAX_LENGTH_MM`]; returned in m.
-    fn non_negative_mm(&self, path: &[Seg<'_>], v: f64) -> Result<f64, ScenarioError> {
-        if v.is_finite() && (0.0..=MAX_LENGTH_MM).contains(&v) {
-            Ok(v * MM)
-        } else {
-            Err(self.err(
-                path,
-                format!(
-                    "expected a length in mm in [0, {MAX_LENGTH_MM}], found {}",
-                    shown(v)
-                ),
-            ))
-        }
-    }
-
     /// A coordinate or signed length in mm, |v| ≤ [`MAX_LENGTH_MM`]; returned in m.
     fn coordinate_mm(&self, path: &[Seg<'_>], v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() && v.abs() <= MAX_LENGTH_MM {
@@ -500,8 +485,9 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
             format!("expected [min, max] with min < max, found [{smin}, {smax}]"),
         ));
     }
-    let ball_radius =
-        v.non_negative_mm(&[k("probe"), k("ball_diameter_mm")], raw.probe.ball_diameter_mm)? / 2.0;
+    // A touch-trigger probe has a stylus ball: 0 passed here and refused every point of a
+    // physics run (no ball to touch with).
+    let ball_radius = v.positive_mm(&[k("probe"), k("ball_diameter_mm")], raw.probe.ball_diameter_mm)? / 2.0;
     if raw.artifacts.is_empty() {
         return Err(v.err(&[k("artifact")], "expected at least one [[artifact]]"));
     }

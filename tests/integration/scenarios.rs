@@ -321,3 +321,14 @@ fn shared_radius_belongs_to_the_case_spheres() {
     let msg = expect_key_err(&t, "case[0].unknowns[3]");
     assert!(msg.contains("sphere 1") && msg.contains("sphere 2"), "{msg}");
 }
+
+/// A stylus without a ball (`ball_diameter_mm = 0`) passed `check` and then refused every
+/// point of a physics run: refused where it is written.
+#[test]
+fn a_probe_without_a_ball_is_rejected() {
+    let text = base().replace("ball_diameter_mm = 2.0", "ball_diameter_mm = 0.0");
+    assert!(text.contains("ball_diameter_mm = 0.0"));
+    let (line, msg) = expect_err(&text);
+    assert_eq!(line, line_of(&text, "ball_diameter_mm = 0.0"), "{msg}");
+    assert!(msg.contains("probe.ball_diameter_mm"), "{msg}");
+}
