@@ -472,10 +472,17 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     report::write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// What an analytic run of `s` leaves out that the file asks for (physics-mode settings).
+/// What a run of `s` in its mode leaves out that the file asks for: physics-mode settings in an
+/// analytic run, the analytic reading noise in a physics run.
 fn ignored_in_analytic_mode(s: &Scenario) -> Vec<String> {
     let mut out = Vec::new();
     if s.mode != pcmm::scenario::ModeName::Analytic {
+        if s.sigma_q > 0.0 {
+            out.push(format!(
+                "[noise] q_sigma_um = {} acts in analytic mode only; in physics mode the readings are the twin's encoders and probe",
+                s.sigma_q * 1e6
+            ));
+        }
         return out;
     }
     if !s.twin.overrides.is_empty() {

@@ -20,7 +20,7 @@ use crate::scenario::TouchTruth;
 
 /// A touches file that cannot be used.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("{file}:{line}: {message}")]
+#[error("{file}{}: {message}", if *line > 0 { format!(":{line}") } else { String::new() })]
 pub struct TouchCsvError {
     /// The file.
     pub file: String,
@@ -349,6 +349,7 @@ pub fn read_touch_lines(
     let case_col = col("case");
     let mut out = Vec::new();
     let mut cases_seen: Vec<String> = Vec::new();
+    let mut misses = 0usize;
     for rec in rdr.records() {
         let rec = rec.map_err(|e| err(e.position().map_or(0, |p| p.line() as usize), e.to_string()))?;
         let line = rec.position().map_or(0, |p| p.line() as usize);
@@ -375,6 +376,7 @@ pub fn read_touch_lines(
             .iter()
             .all(|&c| rec.get(c).is_some_and(str::is_empty))
         {
+            misses += 1;
             continue;
         }
         let s_raw = rec.get(cs).unwrap_or("");
@@ -427,14 +429,20 @@ pub fn read_touch_lines(
         ));
     }
     if out.is_empty() {
+        let whose = match case {
+            Some(c) if case_col.is_some() => format!(" for case `{c}`"),
+            _ => String::new(),
+        };
         return Err(err(
             0,
-            match case {
-                Some(c) if case_col.is_some() => format!(
-                    "no touch rows for case `{c}` (cases in file: {})",
-                    cases_seen.join(", ")
-                ),
-                _ => "no touch rows".to_string(),
+            if misses > 0 {
+                format!(
+                    "no touches{whose}: its {misses} row(s) are planned points the probe never touched (misses, no q)"
+                )
+            } else if case_col.is_some() && case.is_some() {
+                format!("no touch rows{whose} (cases in file: {})", cases_seen.join(", "))
+            } else {
+                "no touch rows".to_string()
             },
         ));
     }
@@ -444,6 +452,28 @@ pub fn read_touch_lines(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A file whose rows of the case are all misses says so, without a line 0.
+    #[test]
+    fn a_file_of_misses_says_so() {
+        let text = "sphere,q0_mm,q1_mm,q2_mm,case\n1,,,,A\n1,,,,A\n";
+        let e = read_touch_lines(text, "t.csv", Some("A"), 1)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "t.csv: no touches for case `A`: its 2 row(s) are planned points the probe never touched (misses, no q)"
+        );
+        let e = read_touch_lines(
+            "sphere,q0_mm,q1_mm,q2_mm,case\n1,250,210,270,A\n",
+            "t.csv",
+            Some("B"),
+            1,
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(e, "t.csv: no touch rows for case `B` (cases in file: A)");
+    }
 
     /// A column named twice is refused: the first `q0_mm` used to be read and the second
     /// silently ignored.

@@ -549,3 +549,20 @@ fn run_exit_code_says_a_case_is_not_identifiable() {
     );
     assert!(out.join("results.json").exists() && out.join("touches.csv").exists());
 }
+
+/// A physics scenario that also sets the analytic reading noise is told that the noise does not
+/// act there (`--mode physics` on an analytic scenario used to ignore it silently).
+#[test]
+fn check_notes_the_analytic_noise_in_a_physics_scenario() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(shipped("paper_table1_physics.toml")).unwrap();
+    let p = tmp.path().join("noisy.toml");
+    std::fs::write(&p, format!("{base}\n[noise]\nq_sigma_um = 5.0\n")).unwrap();
+    let o = pcmm(&["check", p.to_str().unwrap()], &root());
+    let stdout = text(&o.stdout);
+    assert!(o.status.success(), "{stdout}{}", text(&o.stderr));
+    assert!(
+        stdout.contains("q_sigma_um = 5 acts in analytic mode only"),
+        "{stdout}"
+    );
+}
