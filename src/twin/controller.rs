@@ -909,38 +909,33 @@ impl Twin {
     }
 
     /// The play region of each rod's effector-end joint, in world axes, in the order of
-    /// [`VirtualLink::rods`] (`None`: no clearance there). Matched by position: the joint whose
-    /// socket centre is at the rod's effector end.
+    /// [`VirtualLink::rods`] (`None`: no clearance there), by the matching made at construction
+    /// ([`Twin::rods_of_clearances`]).
     pub(crate) fn clearance_regions_world(&self) -> Vec<Option<super::clearance::PlayRegion>> {
         use super::clearance::PlayRegion;
-        let p = self.link_pose(self.vl.effector).translation.vector;
-        self.vl
-            .rods
-            .iter()
-            .map(|(_, anchor)| {
-                let e = p + anchor;
-                self.built.clearance.iter().find_map(|c| {
-                    let pose = to_iso(self.world.bodies[c.socket].position());
-                    let centre = (pose * Point3::from(c.socket_anchor)).coords;
-                    if (centre - e).norm() > 1e-4 {
-                        return None;
-                    }
-                    let rot = |v: Vector3<f64>| pose.rotation * v;
-                    Some(match c.region {
-                        PlayRegion::Ellipsoid { axis, a, r } => PlayRegion::Ellipsoid {
-                            axis: rot(axis),
-                            a,
-                            r,
-                        },
-                        PlayRegion::Cylinder { axis, a, r } => PlayRegion::Cylinder {
-                            axis: rot(axis),
-                            a,
-                            r,
-                        },
-                    })
+        (0..self.vl.rods.len())
+            .map(|k| {
+                let c = &self.built.clearance[self.clearance_of_rod(k)?];
+                let rot = to_iso(self.world.bodies[c.socket].position()).rotation;
+                Some(match c.region {
+                    PlayRegion::Ellipsoid { axis, a, r } => PlayRegion::Ellipsoid {
+                        axis: rot * axis,
+                        a,
+                        r,
+                    },
+                    PlayRegion::Cylinder { axis, a, r } => PlayRegion::Cylinder {
+                        axis: rot * axis,
+                        a,
+                        r,
+                    },
                 })
             })
             .collect()
+    }
+
+    /// The joint with clearance at rod `k`'s effector end, if any (index into the clearances).
+    fn clearance_of_rod(&self, k: usize) -> Option<usize> {
+        self.rod_of_clearance.iter().position(|r| *r == Some(k))
     }
 
     /// Load (N, world) each joint with clearance carried over the last substep, read from its
@@ -967,12 +962,7 @@ impl Twin {
     pub fn rod_end_loads(&self) -> Vec<Option<Vector3<f64>>> {
         let loads = self.clearance_forces();
         (0..self.vl.rods.len())
-            .map(|k| {
-                self.rod_of_clearance
-                    .iter()
-                    .position(|r| *r == Some(k))
-                    .map(|c| loads[c])
-            })
+            .map(|k| self.clearance_of_rod(k).map(|c| loads[c]))
             .collect()
     }
 
