@@ -8,7 +8,9 @@
 # fuzz/seeds/; for the URDF target also tests/data/, inputs that once crashed it) and grown in
 # $PCMM_FUZZ_CORPUS (default ~/.cache/pcmm/fuzz-corpus, kept between runs). A crash, a hang
 # (10 s on one input), an allocation over 2 GiB or a failed invariant stops the run with
-# libFuzzer's report and the input in fuzz/artifacts/<target>/; the script then fails. PCMM_FUZZ_MIN_EXECS: fail unless the targets ran at least this many inputs in all.
+# libFuzzer's report and the input in fuzz/artifacts/<target>/; the script then fails.
+# PCMM_FUZZ_MIN_EXECS: fail unless the targets ran at least this many inputs in all.
+# PCMM_FUZZ_RUNS: stop each target after this many inputs (or SECONDS, whichever comes first).
 # The figures of the run are printed at the end.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,6 +22,8 @@ targets=("$@")
 corpus_root="${PCMM_FUZZ_CORPUS:-$HOME/.cache/pcmm/fuzz-corpus}"
 target_dir="${PCMM_FUZZ_TARGET_DIR:-$HOME/.cache/pcmm/fuzz-target}"
 min_execs="${PCMM_FUZZ_MIN_EXECS:-0}"
+runs=()
+[ -z "${PCMM_FUZZ_RUNS:-}" ] || runs=(-runs="$PCMM_FUZZ_RUNS")
 
 if ! command -v cargo-fuzz >/dev/null 2>&1; then
   echo "installing cargo-fuzz 0.13.2"
@@ -56,7 +60,7 @@ for t in "${targets[@]}"; do
   log="$(mktemp)"
   start=$(date +%s)
   if ! cargo fuzz run -s none --target-dir "$target_dir" "$t" "$corpus_root/$t" -- \
-    -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 "${dict[@]}" > "$log" 2>&1; then
+    -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 "${dict[@]}" ${runs[@]+"${runs[@]}"} > "$log" 2>&1; then
     tail -n 60 "$log"
     echo "fuzz: target $t FAILED (input saved under fuzz/artifacts/$t/)"
     exit 1
