@@ -49,13 +49,30 @@ pub struct CycleSettings {
     pub approach_margin: f64,
     /// Height of the tip for re-routed moves (m); default 10 mm over the highest sphere.
     pub safe_height: Option<f64>,
-    /// The fine phase begins when the ball is this close to an artifact (m). 300 µm: the switch
-    /// of solver settings disturbs a carriage held by its guide friction inside its backlash
-    /// dead band, which must be over (1 ms is not enough) before the contact; 25 µm moved the
-    /// Table 1 rods with backlash by 53 µm against 300 µm, and 300 µm and 500 µm give the same
-    /// rods (docs/twin.md, known limits).
+    /// The fine phase of an approach begins when the ball is this close to an artifact (m).
+    /// 100 µm. A switch of solver settings disturbs the machine (a carriage held by its guide
+    /// friction inside its backlash dead band most), which must be over before the contact. On
+    /// the Table 1 machine (backlash, clearance, probe) with the present cycle (transit
+    /// retracts and stops, moves around the sphere, unsplit fine steps until just before the
+    /// contact) 30, 50, 100, 150 and 300 µm change no latched count by more than one against
+    /// the half-step run; with an earlier cycle 25 µm moved the rods by 53 µm and 50 µm moved
+    /// counts by up to 16 (docs/twin.md, known limits). Retracts, stops after a trigger and
+    /// moves run with the transit settings: no reading is taken on them.
     pub fine_distance: f64,
 }
+
+/// How far a move around a sphere lifts a leg's middle above the farther end's distance from
+/// the sphere's centre (m), tried in turn; when none clears, the move goes over the safe height.
+const AROUND_LIFTS: [f64; 4] = [0.5e-3, 1e-3, 2e-3, 4e-3];
+
+/// How many times a move around a sphere may halve its legs.
+const AROUND_DEPTH: usize = 3;
+
+/// The fine steps of an approach split each substep into a rapier step of its own from this
+/// many steps' travel at the probing speed before the contact on ...
+const SPLIT_STEPS: f64 = 8.0;
+/// ... and at least from this distance (m).
+const SPLIT_DISTANCE: f64 = 10e-6;
 
 impl Default for CycleSettings {
     fn default() -> Self {
@@ -67,7 +84,7 @@ impl Default for CycleSettings {
             margin: 0.2e-3,
             approach_margin: 0.1e-3,
             safe_height: None,
-            fine_distance: 300e-6,
+            fine_distance: 100e-6,
         }
     }
 }
@@ -287,11 +304,31 @@ impl Cycle<'_> {
         triggered_at: Option<f64>,
         observer: &mut dyn CycleObserver,
     ) -> Result<Option<Contact>, TwinError> {
+        self.step_as(triggered_at, true, observer)
+    }
+
+    /// [`Cycle::step`], with the fine settings near an artifact only when `fine_near` (a
+    /// motion on which no reading is taken, a retract, runs with the transit settings).
+    fn step_as(
+        &mut self,
+        triggered_at: Option<f64>,
+        fine_near: bool,
+        observer: &mut dyn CycleObserver,
+    ) -> Result<Option<Contact>, TwinError> {
         let prediction = self.settings.fine_distance.max(self.probe.overtravel);
         let near = self.contact(prediction);
-        let fine = near.is_some_and(|c| c.distance <= self.settings.fine_distance);
+        let fine = fine_near && near.is_some_and(|c| c.distance <= self.settings.fine_distance);
         let phase: Phase = if fine {
-            self.twin.config().fine
+            let mut p = self.twin.config().fine;
+            // Each substep a rapier step of its own (the contact force follows the overlap,
+            // the nut's load is averaged) only from a few steps before the contact on: before
+            // it there is no force to follow and no reading to take, and a split step costs
+            // ~1.4× an unsplit one with the same substeps (same substep, same sag: no switch).
+            let split_from = (SPLIT_STEPS * self.settings.probing_speed * p.dt).max(SPLIT_DISTANCE);
+            if near.is_some_and(|c| c.distance > split_from) {
+                p.split = false;
+            }
+            p
         } else {
             self.twin.config().transit
         };
@@ -351,6 +388,11 @@ impl Cycle<'_> {
         let Some(why) = blocked(&from, to) else {
             return Ok(vec![*to]);
         };
+        // A chord between two pre-hit points on one sphere that cuts too close to it: around
+        // the sphere, over points lifted radially above the chords' middles.
+        if let Some(legs) = self.around(&from, to, AROUND_DEPTH) {
+            return Ok(legs);
+        }
         let z = self.safe_height();
         let up = Vector3::new(from.x, from.y, z.max(from.z));
         let over = Vector3::new(to.x, to.y, z.max(to.z));
@@ -366,6 +408,33 @@ impl Cycle<'_> {
             a = *b;
         }
         Ok(legs)
+    }
+
+    /// Legs from `from` to `to` that keep the move margin from every obstacle, going around
+    /// the sphere a straight move would cut: over a point above the chord's middle, lifted
+    /// radially by the first of [`AROUND_LIFTS`] that clears, each half again so up to
+    /// `depth` times. `None` when the straight move is blocked by something else or nothing
+    /// clears.
+    fn around(&self, from: &Vector3<f64>, to: &Vector3<f64>, depth: usize) -> Option<Vec<Vector3<f64>>> {
+        let m = self.settings.margin;
+        let Some((_, o, _)) = first_collision(self.parts, self.planned_obstacles, from, to, m, None) else {
+            return Some(vec![*to]);
+        };
+        if depth == 0 || o.part != Part::Sphere {
+            return None;
+        }
+        let c = Vector3::new(o.pose.translation.x, o.pose.translation.y, o.pose.translation.z);
+        let mid = (from + to) / 2.0 - c;
+        if mid.norm() < 1e-9 {
+            return None;
+        }
+        let r = (from - c).norm().max((to - c).norm());
+        AROUND_LIFTS.iter().find_map(|lift| {
+            let via = c + mid.normalize() * (r + lift);
+            let mut legs = self.around(from, &via, depth - 1)?;
+            legs.extend(self.around(&via, to, depth - 1)?);
+            Some(legs)
+        })
     }
 
     fn miss(
@@ -392,7 +461,7 @@ impl Cycle<'_> {
         // Out of reach up there: the machine stays where it stopped.
         if self.twin.start_line(&up, None, None).is_ok() {
             while self.twin.moving() {
-                self.step(Some(0.0), observer)?;
+                self.step_as(Some(0.0), false, observer)?;
             }
         }
         Ok(())
@@ -476,7 +545,7 @@ impl Cycle<'_> {
             // Retract to the pre-hit point (where the approach began: in reach).
             if self.twin.start_line(&prehit, None, None).is_ok() {
                 while self.twin.moving() {
-                    self.step(Some(0.0), observer)?;
+                    self.step_as(Some(0.0), false, observer)?;
                 }
             }
         }
@@ -663,8 +732,8 @@ impl Cycle<'_> {
                 }
                 // The controller's trigger: stop after the latency, along the line.
                 let t_stop = self.twin.time() + self.probe.latency;
-                while self.twin.time() + self.twin.config().fine.dt <= t_stop {
-                    self.step(Some(stop_at), observer)?;
+                while self.twin.time() + self.twin.config().transit.dt <= t_stop {
+                    self.step_as(Some(stop_at), false, observer)?;
                 }
                 self.twin
                     .start_stop(t_stop.max(self.twin.time()), self.stop_accel());
@@ -695,7 +764,7 @@ impl Cycle<'_> {
     fn settle_stop(&mut self, triggered_at: f64, observer: &mut dyn CycleObserver) -> Result<f64, TwinError> {
         let mut max: f64 = 0.0;
         while self.twin.moving() {
-            if let Some(c) = self.step(Some(triggered_at), observer)? {
+            if let Some(c) = self.step_as(Some(triggered_at), false, observer)? {
                 max = max.max(-c.distance);
             }
         }

@@ -65,8 +65,8 @@ impl Default for TwinConfig {
     fn default() -> Self {
         Self {
             transit: Phase {
-                dt: 0.25e-3,
-                substeps: 2,
+                dt: 0.5e-3,
+                substeps: 4,
                 iterations: 24,
                 split: false,
             },

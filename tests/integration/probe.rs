@@ -354,6 +354,21 @@ impl CycleObserver for Heights {
     }
 }
 
+/// Run the first case's plan of `s` on the URDF's twin, every one of its `touches` points
+/// touched; the plan, the visiting order and the tip heights recorded.
+fn heights_of_plan(s: &Scenario, touches: usize) -> (Vec<PlannedPoint>, Vec<usize>, HeightLog) {
+    let source = PhysicsSource::with_machine(s, &urdf(), TwinConfig::default()).unwrap();
+    let heights = Heights::default();
+    source.set_observer(Box::new(heights.clone()));
+    let plan = s.plan_for(&s.cases[0]);
+    let measured = pcmm::scenario::TouchSource::measure(&source, s, &plan, 0).unwrap();
+    assert!(measured.misses.is_empty(), "{:?}", measured.misses);
+    assert_eq!(measured.touches.len(), touches);
+    let order = pcmm::scenario::visiting_order(&plan);
+    let log = heights.0.lock().unwrap().clone();
+    (plan, order, log)
+}
+
 /// Two spheres probed with a third one between them at the same height: the straight move from
 /// the first sphere to the second, which is taken without the third sphere, would hit it and is
 /// re-routed over the safe height (10 mm over the highest sphere's top); nothing is missed.
@@ -377,17 +392,9 @@ fn a_blocked_move_is_rerouted_over_the_safe_height() {
     // The highest tip while going for the first point of sphere 2, with or without the third.
     let transfer = |text: &str| -> f64 {
         let s = scenario(text);
-        let source = PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default()).unwrap();
-        let heights = Heights::default();
-        source.set_observer(Box::new(heights.clone()));
-        let plan = s.plan_for(&s.cases[0]);
-        let measured = pcmm::scenario::TouchSource::measure(&source, &s, &plan, 0).unwrap();
-        assert!(measured.misses.is_empty(), "{:?}", measured.misses);
-        assert_eq!(measured.touches.len(), 16);
-        let order = pcmm::scenario::visiting_order(&plan);
+        let (plan, order, g) = heights_of_plan(&s, 16);
         let first2 = order.iter().position(|&i| plan[i].sphere == 1).unwrap();
         assert!(first2 > 0 && order[..first2].iter().all(|&i| plan[i].sphere == 0));
-        let g = heights.0.lock().unwrap();
         g.1.iter()
             .filter(|(k, _)| *k == order[first2])
             .map(|(_, z)| *z)
@@ -400,6 +407,37 @@ fn a_blocked_move_is_rerouted_over_the_safe_height() {
         "\n[[artifact]]\ncenter_mm = [0.0, -40.0, 140.0]\ndiameter_mm = 25.4\n",
     ));
     assert!(blocked >= top + 0.010 - 1e-6, "with it: {} mm", blocked * 1e3);
+}
+
+/// On the Table 1 plan the moves between neighbouring pre-hit points whose chord would cut
+/// too close to the sphere go around it, over one point lifted a few mm radially, not over the
+/// safe height (10 mm over the sphere's top): no move between points rises more than 5.5 mm
+/// over the highest pre-hit point, and every point is touched. (Over the safe height, 4 of the
+/// 35 moves rose 9.6 mm.)
+#[test]
+fn moves_between_points_of_one_sphere_go_around_it() {
+    let s = scenario(&table1(36, ""));
+    let (plan, order, g) = heights_of_plan(&s, 36);
+    let prehit = s.cycle.prehit;
+    let highest_prehit = plan
+        .iter()
+        .map(|p| (p.tip - p.approach().normalize() * prehit).z)
+        .fold(f64::MIN, f64::max);
+    // The first point's move comes from home, and the last point's steps include the final
+    // rise to the safe height.
+    for &i in &order[1..order.len() - 1] {
+        let top =
+            g.1.iter()
+                .filter(|(k, _)| *k == i)
+                .map(|(_, z)| *z)
+                .fold(f64::MIN, f64::max);
+        assert!(
+            top < highest_prehit + 0.0055,
+            "point {i}: the tip rose to {:.3} mm, {:.3} mm over the highest pre-hit point",
+            top * 1e3,
+            (top - highest_prehit) * 1e3
+        );
+    }
 }
 
 /// A full-sphere plan on a sphere on its stem: the points the probe cannot reach are refused
