@@ -61,3 +61,28 @@ pub(crate) fn read_utf8(path: &Path) -> Result<String, ReadError> {
         ReadError::NotUtf8 { line, offset }
     })
 }
+
+/// The 1-based line of each byte offset in a text, counting `\n`, `\r\n` and a lone `\r` each as
+/// one line break (so files written on any system name the lines an editor shows).
+pub(crate) struct LineIndex {
+    /// Byte offsets at which the lines after the first begin.
+    starts: Vec<usize>,
+}
+
+impl LineIndex {
+    pub(crate) fn new(text: &str) -> Self {
+        let b = text.as_bytes();
+        let starts = b
+            .iter()
+            .enumerate()
+            .filter(|&(i, &c)| c == b'\n' || (c == b'\r' && b.get(i + 1) != Some(&b'\n')))
+            .map(|(i, _)| i + 1)
+            .collect();
+        Self { starts }
+    }
+
+    /// The line holding byte `offset`.
+    pub(crate) fn line(&self, offset: usize) -> usize {
+        self.starts.partition_point(|&s| s <= offset) + 1
+    }
+}

@@ -1,32 +1,35 @@
 use thiserror::Error;
 
-/// The radicand of an unreachable pose, or what overflowed instead of it.
+/// The radicand (m²) of an unreachable pose in mm², or what overflowed instead of it.
 fn radicand_text(radicand: f64) -> String {
     if radicand.is_finite() {
-        format!("radicand {radicand:.3e} m²")
+        format!("radicand {:.3e} mm²", radicand * 1e6)
     } else {
         "so far that the rod equations overflow".to_string()
     }
 }
 
-/// A point in metres, to the µm; huge coordinates in exponent form.
-fn point_text(x: f64, y: f64, z: f64) -> String {
-    let c = |v: f64| {
-        if v.abs() < 1e6 {
-            format!("{v:.6}")
-        } else {
-            format!("{v:.3e}")
-        }
-    };
-    format!("({}, {}, {})", c(x), c(y), c(z))
+/// A length (m) in mm, to the nm; huge values in exponent form.
+fn mm(v: f64) -> String {
+    let v = v * 1e3;
+    if v.abs() < 1e9 {
+        format!("{v:.6}")
+    } else {
+        format!("{v:.3e}")
+    }
 }
 
-/// Why a kinematic evaluation has no answer. Every value is in metres.
+/// A point (m) in mm, to the nm; huge coordinates in exponent form.
+fn point_text(x: f64, y: f64, z: f64) -> String {
+    format!("({}, {}, {})", mm(x), mm(y), mm(z))
+}
+
+/// Why a kinematic evaluation has no answer. Every value is in metres (the messages in mm).
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum KinematicsError {
     /// The tip position cannot be reached by rod `axis`: `l² − (z+l_p)² − ρ²` is negative.
-    #[error("tip {} m is out of reach of rod {axis} ({})", point_text(*.x, *.y, *.z), radicand_text(*.radicand))]
+    #[error("tip {} mm is out of reach of rod {axis} ({})", point_text(*.x, *.y, *.z), radicand_text(*.radicand))]
     Unreachable {
         /// Index of the rod that is too short.
         axis: usize,
@@ -41,7 +44,7 @@ pub enum KinematicsError {
     },
     /// The carriages do not close the virtual pyramid: `l_0² − x² − (y−q_0)²` is negative.
     #[error(
-        "carriage positions ({q0:.6}, {q1:.6}, {q2:.6}) m admit no tip position (radicand {radicand:.3e} m²)"
+        "carriage positions {} mm admit no tip position ({})", point_text(*.q0, *.q1, *.q2), radicand_text(*.radicand)
     )]
     NoAssembly {
         /// Carriage 0 in metres.
@@ -54,7 +57,7 @@ pub enum KinematicsError {
         radicand: f64,
     },
     /// `D = q0·q1 + q1·q2 + q2·q0` vanishes: the closed form of eq. (4) is ill-posed.
-    #[error("closed-form forward kinematics ill-posed: D = {d:.3e} m² (carriages near the origin)")]
+    #[error("closed-form forward kinematics ill-posed: D = {:.3e} mm² (carriages near the origin)", *.d * 1e6)]
     IllPosed {
         /// The value of D in m².
         d: f64,
@@ -70,7 +73,7 @@ pub enum KinematicsError {
         limit: f64,
     },
     /// A carriage would leave its stroke.
-    #[error("carriage {axis} at {q:.6} m is outside its stroke [{min:.6}, {max:.6}] m")]
+    #[error("carriage {axis} at {} mm is outside its stroke [{}, {}] mm", mm(*.q), mm(*.min), mm(*.max))]
     OutOfStroke {
         /// Axis index.
         axis: usize,
@@ -85,8 +88,8 @@ pub enum KinematicsError {
     /// the rod equations there have the carriage positions of the mirror pose above the plane,
     /// so the answer would be wrong, not merely unusual.
     #[error(
-        "tip {} m puts the effector {height:.6} m from the carriages' plane: expected z + l_p > 0 (below it the model returns the mirror pose)",
-        point_text(*.x, *.y, *.z)
+        "tip {} mm puts the effector {} mm from the carriages' plane: expected z + l_p > 0 (below it the model returns the mirror pose)",
+        point_text(*.x, *.y, *.z), mm(*.height)
     )]
     BelowBase {
         /// Requested tip x in metres.
@@ -105,6 +108,6 @@ pub enum KinematicsError {
         message: String,
     },
     /// An input was not finite.
-    #[error("non-finite input to the kinematics")]
+    #[error("an input to the kinematics is not finite, or so large that the rod equations overflow")]
     NonFinite,
 }

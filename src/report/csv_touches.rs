@@ -350,9 +350,32 @@ pub fn read_touch_lines(
     let mut out = Vec::new();
     let mut cases_seen: Vec<String> = Vec::new();
     let mut misses = 0usize;
+    // The csv crate counts only `\n` as a line break, and after a `\r\n` it places the next
+    // record at the `\n`: lines are counted here on the text, from the record's first byte.
+    let lines = crate::text::LineIndex::new(text);
+    let line_of = |p: Option<&csv::Position>| {
+        p.map_or(0, |p| {
+            let at = usize::try_from(p.byte()).unwrap_or(usize::MAX);
+            let skip = text.as_bytes().get(at..).map_or(0, |rest| {
+                rest.iter().take_while(|&&c| c == b'\r' || c == b'\n').count()
+            });
+            lines.line(at.saturating_add(skip))
+        })
+    };
     for rec in rdr.records() {
-        let rec = rec.map_err(|e| err(e.position().map_or(0, |p| p.line() as usize), e.to_string()))?;
-        let line = rec.position().map_or(0, |p| p.line() as usize);
+        let rec = rec.map_err(|e| {
+            // csv's own message repeats its line count, which is wrong after `\r\n`.
+            let m = match e.kind() {
+                csv::ErrorKind::UnequalLengths {
+                    expected_len, len, ..
+                } => {
+                    format!("{len} fields where the header has {expected_len}")
+                }
+                _ => e.to_string(),
+            };
+            err(line_of(e.position()), m)
+        })?;
+        let line = line_of(rec.position());
         if let Some(cc) = case_col {
             let name = rec.get(cc).unwrap_or("");
             if !cases_seen.iter().any(|c| c == name) {
@@ -554,5 +577,34 @@ mod tests {
         assert!(e.message.contains("sphere"), "{e}");
         let e = read_touches("sphere,q0_mm,q1_mm\n", "m.csv", None, 1).unwrap_err();
         assert!(e.message.contains("q2_mm"), "{e}");
+    }
+
+    /// Files written on Windows (CRLF) and old Macs (CR) name the same lines as LF files, and
+    /// so do files whose rows span lines in quotes.
+    #[test]
+    fn line_numbers_hold_for_every_line_ending() {
+        for nl in ["\n", "\r\n", "\r"] {
+            let text = [
+                "sphere,q0_mm,q1_mm,q2_mm",
+                "1,250,250,250",
+                "1,251,250,250",
+                "1,x,250,250",
+                "",
+            ]
+            .join(nl);
+            let e = read_touches(&text, "m.csv", None, 1).unwrap_err();
+            assert_eq!(e.line, 4, "{nl:?}: {e}");
+            let rows = read_touch_lines(&text.replace("1,x,", "1,252,"), "m.csv", None, 1).unwrap();
+            assert_eq!(rows.iter().map(|r| r.0).collect::<Vec<_>>(), [2, 3, 4], "{nl:?}");
+        }
+        let short = "sphere,q0_mm,q1_mm,q2_mm\r\n1,250,250,250\r\n1,250,250\r\n";
+        let e = read_touches(short, "m.csv", None, 1).unwrap_err();
+        assert_eq!(
+            (e.line, e.message.as_str()),
+            (3, "3 fields where the header has 4"),
+            "{e}"
+        );
+        let quoted = "sphere,q0_mm,q1_mm,q2_mm,case\n1,250,250,250,\"a\nb\"\n1,x,250,250,\"a\nb\"\n";
+        assert_eq!(read_touches(quoted, "m.csv", None, 1).unwrap_err().line, 4);
     }
 }

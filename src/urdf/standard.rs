@@ -149,8 +149,34 @@ pub(crate) fn check(doc: &roxmltree::Document<'_>, file: &str) -> Result<(), Urd
         message,
     };
     let root = doc.root_element();
-    if root.tag_name().name() != "robot" || root.tag_name().namespace().is_some() {
+    if let ("robot", Some(ns)) = (root.tag_name().name(), root.tag_name().namespace()) {
+        return Err(err(
+            root,
+            format!(
+                "<robot> is in the XML namespace `{ns}` (a default xmlns on it): URDF elements are in no namespace; remove xmlns=\"{ns}\" (the twin's extensions are declared as xmlns:pcmm=\"{}\")",
+                super::PCMM_NS
+            ),
+        ));
+    }
+    if root.tag_name().name() != "robot" {
         return Err(err(root, "the root element must be <robot>".into()));
+    }
+    // A `pcmm:` prefix bound to another URI would make every extension element silently
+    // foreign (no drives, no play).
+    if let Some(n) = root.descendants().find(|n| {
+        n.is_element()
+            && n.tag_name()
+                .namespace()
+                .is_some_and(|ns| ns != super::PCMM_NS && n.lookup_prefix(ns) == Some("pcmm"))
+    }) {
+        return Err(err(
+            n,
+            format!(
+                "the prefix `pcmm` is bound to `{}`, not to the twin's extension namespace `{}`: its elements would be ignored",
+                n.tag_name().namespace().unwrap_or_default(),
+                super::PCMM_NS
+            ),
+        ));
     }
     for node in root
         .descendants()

@@ -355,11 +355,31 @@ fn kin_ik_refuses_overflow_and_the_mirror_root() {
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stdout));
     assert!(err.contains("z + l_p > 0") && err.contains("mirror"), "{err}");
+    // In the unit the command takes.
+    assert!(
+        err.contains("tip (0.000000, 0.000000, -190.000000) mm puts the effector -170.000000 mm"),
+        "{err}"
+    );
     for bad in ["nan", "inf"] {
         let o = pcmm(&["kin", "ik", "0", bad, "150"], &root());
         assert_eq!(o.status.code(), Some(2));
-        assert!(text(&o.stderr).contains("non-finite"), "{}", text(&o.stderr));
+        assert!(text(&o.stderr).contains("not finite"), "{}", text(&o.stderr));
     }
+    // A finite input whose squares overflow says so (it was called "non-finite").
+    let o = pcmm(&["kin", "fk", "1e308", "200", "200"], &root());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("so large that the rod equations overflow"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = pcmm(&["kin", "fk", "900", "200", "200"], &root());
+    assert!(
+        text(&o.stderr)
+            .contains("carriage positions (900.000000, 200.000000, 200.000000) mm admit no tip position"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 /// `pcmm check` validates a physics scenario's twin overrides against the URDF, as `run`

@@ -405,3 +405,25 @@ fn a_second_extension_element_in_a_joint_is_refused() {
     assert!(e.starts_with(&format!("m.urdf:{line}:")), "{e}");
     assert!(e.contains("a second <pcmm:backlash>"), "{e}");
 }
+
+/// A default namespace on `<robot>` (as some exporters write) and a `pcmm` prefix bound to
+/// another URI each say what is wrong, on the element's line: they used to say "the root
+/// element must be <robot>" and "expected 3 ball-screw drives, found 0".
+#[test]
+fn misdeclared_namespaces_say_so() {
+    let base = shipped();
+    let e = err(&base.replacen("<robot ", "<robot xmlns=\"http://www.ros.org\" ", 1));
+    assert!(
+        e.contains("<robot> is in the XML namespace `http://www.ros.org`"),
+        "{e}"
+    );
+    assert!(e.contains("remove xmlns=\"http://www.ros.org\""), "{e}");
+    assert_eq!(err_line(&e), line_with(&base, "<robot "), "{e}");
+    let e = err(&base.replacen(pcmm::urdf::PCMM_NS, "http://example.com/other", 1));
+    assert!(
+        e.contains("the prefix `pcmm` is bound to `http://example.com/other`"),
+        "{e}"
+    );
+    assert!(e.contains(pcmm::urdf::PCMM_NS), "{e}");
+    assert_eq!(err_line(&e), line_with(&base, "<pcmm:"), "{e}");
+}
