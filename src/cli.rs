@@ -460,10 +460,28 @@ fn kin(command: KinCommand) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn out_dir(explicit: Option<&Path>, default: String) -> Result<PathBuf> {
+/// The output folder, created, and an exclusive lock on it held until the returned file is
+/// dropped: two runs into one folder would otherwise leave files of different runs side by side
+/// (each whole, but results.json of one and touches.csv of the other). The lock is the
+/// operating system's (released when the process ends, however it ends) on `.pcmm.lock`.
+fn out_dir(explicit: Option<&Path>, default: String) -> Result<(PathBuf, fs::File)> {
     let dir = explicit.map_or_else(|| PathBuf::from("out").join(default), Path::to_path_buf);
     fs::create_dir_all(&dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
-    Ok(dir)
+    let path = dir.join(".pcmm.lock");
+    let lock = fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("cannot create {}", path.display()))?;
+    match lock.try_lock() {
+        Ok(()) => Ok((dir, lock)),
+        Err(fs::TryLockError::WouldBlock) => anyhow::bail!(
+            "another pcmm run is writing to {} (its files and this run's would mix): wait for it to end, or give this run another --out",
+            dir.display()
+        ),
+        Err(fs::TryLockError::Error(e)) => Err(e).with_context(|| format!("cannot lock {}", path.display())),
+    }
 }
 
 /// Write an output file atomically: a reader (or another run into the same folder) sees the
@@ -516,7 +534,7 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
     for note in ignored_in_analytic_mode(&s) {
         eprintln!("note: {note}");
     }
-    let dir = out_dir(a.out.as_deref(), s.name.clone())?;
+    let (dir, _lock) = out_dir(a.out.as_deref(), s.name.clone())?;
     let physics = match s.mode {
         ModeName::Physics => Some(PhysicsSource::new(&s)?),
         ModeName::Analytic => None,
@@ -673,7 +691,7 @@ fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
         q_sigma_um: s.sigma_q * 1e6,
         cases: vec![case_json],
     };
-    let dir = out_dir(a.out.as_deref(), format!("{}-identify", s.name))?;
+    let (dir, _lock) = out_dir(a.out.as_deref(), format!("{}-identify", s.name))?;
     write_file(
         &dir.join("results.json"),
         serde_json::to_string_pretty(&json)?.as_bytes(),

@@ -448,7 +448,9 @@ fn run_exit_code_says_a_case_did_not_converge() {
     assert_eq!(csv.lines().count(), 1 + 72, "{csv}");
 }
 
-/// Runs into one output folder at the same time, with a reader polling it: every
+/// Runs into one output folder at the same time, with a reader polling it: a run that finds the
+/// folder taken by another refuses at once, saying so (before the lock, both wrote, and the
+/// folder could hold results.json of one run and touches.csv of the other); every
 /// `results.json` the reader finds is whole JSON; afterwards both files are those of a run
 /// alone, to the bit, and no temporary file is left (outputs go through a temporary file in the
 /// folder, renamed into place).
@@ -465,6 +467,7 @@ fn concurrent_runs_into_one_folder_leave_complete_outputs() {
                 .args(["run", scen.to_str().unwrap(), "--out", shared.to_str().unwrap()])
                 .current_dir(root())
                 .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
                 .spawn()
                 .unwrap()
         })
@@ -480,10 +483,16 @@ fn concurrent_runs_into_one_folder_leave_complete_outputs() {
             serde_json::from_str::<Value>(&t).expect("a whole results.json");
         }
     }
-    assert!(
-        status.iter().all(|s| s.is_some_and(|s| s.success())),
-        "{status:?}"
-    );
+    let mut done = 0;
+    for (r, s) in runs.into_iter().zip(status) {
+        let err = text(&r.wait_with_output().unwrap().stderr);
+        if s.unwrap().success() {
+            done += 1;
+        } else {
+            assert!(err.contains("another pcmm run is writing to"), "{err}");
+        }
+    }
+    assert!(done >= 1);
     for f in ["results.json", "touches.csv"] {
         assert!(
             std::fs::read(shared.join(f)).unwrap() == std::fs::read(alone.join(f)).unwrap(),
@@ -495,7 +504,39 @@ fn concurrent_runs_into_one_folder_leave_complete_outputs() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["results.json", "touches.csv"]);
+    assert_eq!(names, [".pcmm.lock", "results.json", "touches.csv"]);
+}
+
+/// While another process holds an output folder, `run` and `identify` into it refuse with exit
+/// code 2 and a message naming the folder, and write nothing; once it is free they write.
+#[test]
+fn a_folder_in_use_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table3.toml");
+    let out = tmp.path().join("busy");
+    std::fs::create_dir_all(&out).unwrap();
+    let held = std::fs::File::create(out.join(".pcmm.lock")).unwrap();
+    held.lock().unwrap();
+    let o = run_into(&scen, &out);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stdout));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains(&format!("another pcmm run is writing to {}", out.display())),
+        "{err}"
+    );
+    assert!(!out.join("results.json").exists());
+    let free = tmp.path().join("free");
+    assert!(run_into(&scen, &free).status.success());
+    let o = identify(&free.join("touches.csv"), &scen, None, &out);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stdout));
+    assert!(
+        text(&o.stderr).contains("another pcmm run is writing to"),
+        "{}",
+        text(&o.stderr)
+    );
+    drop(held);
+    assert!(run_into(&scen, &out).status.success());
+    assert!(out.join("results.json").exists());
 }
 
 /// An impossible encoder reading in a touches file is refused by `identify` naming the file,
