@@ -263,6 +263,17 @@ struct Contact {
     point: Vector3<f64>,
 }
 
+/// Length of the straight legs from `from` through `legs` (m).
+fn path_length(from: &Vector3<f64>, legs: &[Vector3<f64>]) -> f64 {
+    let mut a = from;
+    let mut l = 0.0;
+    for b in legs {
+        l += (b - a).norm();
+        a = b;
+    }
+    l
+}
+
 /// The nearest sphere of `obstacles` within `prediction` of a ball of `radius` at `tip`
 /// (parry's contact query).
 fn nearest_contact(
@@ -376,8 +387,9 @@ impl Cycle<'_> {
         })
     }
 
-    /// The legs from the commanded position to `to`: straight when clear, else over the safe
-    /// height; `Err` names the part and obstacle that block every route.
+    /// The legs from the commanded position to `to`: straight when clear, else around the
+    /// sphere in the way when that is no detour against the safe height ([`Cycle::around`]),
+    /// else over the safe height; `Err` names the part and obstacle that block every route.
     fn route(&self, to: &Vector3<f64>) -> Result<Vec<Vector3<f64>>, String> {
         let from = self.twin.commanded_tip();
         let m = self.settings.margin;
@@ -390,20 +402,31 @@ impl Cycle<'_> {
         };
         // A chord between two pre-hit points on one sphere that cuts too close to it: around
         // the sphere, over points lifted radially above the chords' middles.
-        if let Some(legs) = self.around(&from, to, AROUND_DEPTH) {
-            return Ok(legs);
-        }
+        let around = self.around(&from, to, AROUND_DEPTH);
         let z = self.safe_height();
         let up = Vector3::new(from.x, from.y, z.max(from.z));
         let over = Vector3::new(to.x, to.y, z.max(to.z));
         let legs = vec![up, over, *to];
+        // Around only when that is no detour against going over the safe height: a sphere
+        // met between two distant points (another artifact's) is passed far above it, since the
+        // lift is taken from the farther end's distance to its centre.
+        if let Some(a) = &around
+            && path_length(&from, a) <= path_length(&from, &legs)
+            && a.iter().all(|p| p.z <= z.max(from.z).max(to.z))
+        {
+            return Ok(a.clone());
+        }
         let mut a = from;
         for b in &legs {
             if let Some(w) = blocked(&a, b) {
-                return Err(format!(
-                    "{why}, and over the safe height z = {:.1} mm {w}",
-                    z * 1e3
-                ));
+                return match around {
+                    // The safe height blocked: around, even if longer.
+                    Some(a) => Ok(a),
+                    None => Err(format!(
+                        "{why}, and over the safe height z = {:.1} mm {w}",
+                        z * 1e3
+                    )),
+                };
             }
             a = *b;
         }

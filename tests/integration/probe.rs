@@ -371,8 +371,10 @@ fn heights_of_plan(s: &Scenario, touches: usize) -> (Vec<PlannedPoint>, Vec<usiz
 
 /// Two spheres probed with a third one between them at the same height: the straight move from
 /// the first sphere to the second, which is taken without the third sphere, would hit it and is
-/// re-routed over the safe height (10 mm over the highest sphere's top); nothing is missed.
-/// (The third sphere is off the home pose, where the tip starts.)
+/// re-routed over the safe height (10 mm over the highest sphere's top), not around the third
+/// sphere (a point lifted radially past the farther end's distance from its centre went 67 mm
+/// over the spheres' centres, 44 mm over the safe height); nothing is missed. (The third sphere
+/// is off the home pose, where the tip starts.)
 #[test]
 fn a_blocked_move_is_rerouted_over_the_safe_height() {
     let layout = |third: &str| {
@@ -407,6 +409,8 @@ fn a_blocked_move_is_rerouted_over_the_safe_height() {
         "\n[[artifact]]\ncenter_mm = [0.0, -40.0, 140.0]\ndiameter_mm = 25.4\n",
     ));
     assert!(blocked >= top + 0.010 - 1e-6, "with it: {} mm", blocked * 1e3);
+    // Over the safe height, not higher (the servo's overshoot is well under 0.5 mm).
+    assert!(blocked < top + 0.010 + 0.5e-3, "with it: {} mm", blocked * 1e3);
 }
 
 /// On the Table 1 plan the moves between neighbouring pre-hit points whose chord would cut
