@@ -65,6 +65,10 @@ pub struct CycleSettings {
 /// the sphere's centre (m), tried in turn; when none clears, the move goes over the safe height.
 const AROUND_LIFTS: [f64; 4] = [0.5e-3, 1e-3, 2e-3, 4e-3];
 
+/// A contact force held over a transit step is used only while ω·dt of the stylus spring on
+/// the effector's mass stays below this (an explicit spring is unstable from ω·dt = 2).
+const MAX_EXPLICIT_OMEGA_DT: f64 = 0.5;
+
 /// How many times a move around a sphere may halve its legs.
 const AROUND_DEPTH: usize = 3;
 
@@ -328,7 +332,20 @@ impl Cycle<'_> {
     ) -> Result<Option<Contact>, TwinError> {
         let prediction = self.settings.fine_distance.max(self.probe.overtravel);
         let near = self.contact(prediction);
-        let fine = fine_near && near.is_some_and(|c| c.distance <= self.settings.fine_distance);
+        // The contact force is explicit: held over a rapier step. Where the stylus spring is
+        // too stiff for a transit step against the effector's mass, a motion without readings
+        // steps fine too (the seated stylus on a retract, a contact from below, a stiff stylus).
+        let stiff = near.is_some_and(|c| {
+            c.distance < 0.0 && {
+                let k = match triggered_at {
+                    Some(t) if -c.distance > t => self.probe.overtravel_stiffness,
+                    _ => self.probe.stiffness(&c.normal),
+                };
+                let (m, dt) = (self.twin.effector_mass(), self.twin.config().transit.dt);
+                !(m > 0.0 && k * dt * dt / m <= MAX_EXPLICIT_OMEGA_DT * MAX_EXPLICIT_OMEGA_DT)
+            }
+        });
+        let fine = (fine_near && near.is_some_and(|c| c.distance <= self.settings.fine_distance)) || stiff;
         let phase: Phase = if fine {
             let mut p = self.twin.config().fine;
             // Each substep a rapier step of its own (the contact force follows the overlap,

@@ -193,6 +193,25 @@ impl ProbeModel {
         }
     }
 
+    /// Why the repeatability does not fit the pre-travel, if it does not: when three σ of
+    /// scatter reach past the smallest pre-travel (with its lobes), more than one trigger in a
+    /// thousand would come before the contact (those latch at its onset) and the force at the
+    /// others would stray by up to k·3σ from the trigger force (a 1e5 N/mm stylus with
+    /// 0.175 µm: ~50 N). The URDF's TP20-class probe: 0.525 µm against 0.715 µm. The message
+    /// names the figures.
+    #[must_use]
+    pub fn scatter_problem(&self) -> Option<String> {
+        let least = self.pretravel_band(0.0).0;
+        let three = 3.0 * self.repeatability;
+        (three > 0.0 && three >= least).then(|| {
+            format!(
+                "three σ of the repeatability ({:.3} µm) reach past the smallest pre-travel ({:.4} µm, trigger force over stylus stiffness, less the lobing): triggers would come before the contact; lower repeatability_sigma_um or the stylus stiffness",
+                three * 1e6,
+                least * 1e6
+            )
+        })
+    }
+
     /// Whether every value is finite and in its physical range.
     #[must_use]
     pub fn is_valid(&self) -> bool {

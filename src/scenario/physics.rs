@@ -188,6 +188,16 @@ impl PhysicsSource {
                 "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction",
             ));
         }
+        if let Some(m) = probe.scatter_problem() {
+            let sigma = [Seg::Key("probe"), Seg::Key("repeatability_sigma_um")];
+            let twin = &scenario.twin;
+            let key = if twin.line(&sigma) == twin.line(&sigma[..1]) {
+                &sigma[..1]
+            } else {
+                &sigma[..]
+            };
+            return Err(scenario.twin.invalid(key, m));
+        }
         let parts = probe_parts(&mech, vl.tip, Some(element.ball));
         let stands: Vec<_> = scenario.artifacts.iter().map(|a| a.stand).collect();
         let real = obstacles(&stands);
@@ -340,7 +350,10 @@ impl TouchSource for PhysicsSource {
         let mut touches = Vec::with_capacity(traces.len());
         let mut truth = Vec::with_capacity(traces.len());
         for t in traces {
-            let threshold = t.pretravel + self.probe.repeatability * z[t.index];
+            // The seat cannot open before the contact: a scatter draw that would put the
+            // trigger at a negative deflection (a very stiff stylus, pre-travel below σ)
+            // triggers at the contact's onset.
+            let threshold = (t.pretravel + self.probe.repeatability * z[t.index]).max(0.0);
             let l = t
                 .latch(threshold, self.probe.latency)
                 .map_err(|e| SourceError(format!("latch of touch {}: {e}", t.index)))?;

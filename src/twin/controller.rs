@@ -309,6 +309,8 @@ pub struct Twin {
     mass: Option<MassModel>,
     /// For each joint with clearance, the rod ([`VirtualLink::rods`]) whose effector end it is.
     rod_of_clearance: Vec<Option<usize>>,
+    /// Mass of the effector and what is rigidly attached to it (kg; 0 when unknown).
+    effector_mass: f64,
 }
 
 impl std::fmt::Debug for Twin {
@@ -377,13 +379,22 @@ impl Twin {
             screw: [0.0; 3],
             mass: None,
             rod_of_clearance: Vec::new(),
+            effector_mass: 0.0,
         };
+        twin.effector_mass = twin.mech.mass_model(cfg.gravity).map_or(0.0, |m| m.effector_mass);
         twin.rod_of_clearance = twin.rods_of_clearances();
         if twin.built.clearance.iter().any(|c| !c.region.is_point()) {
             twin.mass = Some(twin.mech.mass_model(cfg.gravity)?);
         }
         twin.home(&mut ())?;
         Ok(twin)
+    }
+
+    /// Mass of the effector and everything rigidly attached to it (probe, stylus, ball), kg;
+    /// 0 when the description's masses do not give one.
+    #[must_use]
+    pub fn effector_mass(&self) -> f64 {
+        self.effector_mass
     }
 
     /// The description the twin was built from.

@@ -249,16 +249,21 @@ impl Ctx<'_> {
             )?,
             latency: get("latency_us", d.latency, 1e-6, (0.0, 1e6), "µs")?,
             overtravel: pos("overtravel_mm", d.overtravel, 1e-3, 100.0, "mm")?,
+            // A touch-trigger probe's overtravel spring is soft (~0.1-2 N/mm): one stiffer
+            // than the machine would stop the approach at the seat (1e6 N/mm: no trigger).
             overtravel_stiffness: get(
                 "overtravel_stiffness_n_per_mm",
                 d.overtravel_stiffness,
                 1e3,
-                (0.0, 1e6),
+                (0.0, 100.0),
                 "N/mm",
             )?,
         };
         if !model.is_valid() {
             return Err(err("the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction".into()));
+        }
+        if let Some(m) = model.scatter_problem() {
+            return Err(err(m));
         }
         Ok(ProbeElement {
             ball,

@@ -444,6 +444,60 @@ fn moves_between_points_of_one_sphere_go_around_it() {
     }
 }
 
+/// The stiffest stylus the scenario accepts (1e5 N/mm, pre-travel ~0.5 nm) with the URDF's
+/// 0.175 µm scatter is refused, naming the key: three σ reach past the pre-travel, so triggers
+/// would come before the contact (they latched at deflections down to −0.31 µm) and the force
+/// at the others would stray by ~50 N. Without scatter it runs, with the stiffest overtravel
+/// spring the URDF accepts (100 N/mm; 1e6 N/mm used to be accepted and stopped the approach
+/// at the seat: no trigger) and 1000 N/mm is refused: the stops and retracts, which
+/// run with the coarse transit step where the spring allows it, stay stable (every point
+/// touched, no deflection below zero).
+#[test]
+fn the_stiffest_probe_is_refused_with_scatter_and_stable_without() {
+    let stiff_probe = |extra: &str| {
+        table1(12, "").replace(
+            "[probe]\nball_diameter_mm = 2.0\n",
+            &format!(
+                "[probe]\nball_diameter_mm = 2.0\nstiffness_lateral_n_per_mm = 100000.0\n\
+                 stiffness_axial_n_per_mm = 100000.0\nlobing_um = 0.0\n{extra}"
+            ),
+        )
+    };
+    let e = PhysicsSource::new(&scenario(&stiff_probe("")))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("three σ of the repeatability (0.525 µm) reach past the smallest pre-travel"),
+        "{e}"
+    );
+    assert!(e.contains("probe_test.toml:15: key `probe`"), "{e}");
+    let s = scenario(&stiff_probe("repeatability_sigma_um = 0.0\n"));
+    let urdf_text = std::fs::read_to_string(root().join("urdf/pcmm.urdf")).unwrap();
+    let stiff = urdf_text.replace(
+        "overtravel_stiffness_n_per_mm=\"0.1\"",
+        "overtravel_stiffness_n_per_mm=\"100\"",
+    );
+    assert_ne!(stiff, urdf_text);
+    let m = pcmm::urdf::parse_urdf(&stiff, "stiff.urdf").unwrap();
+    let too_stiff = stiff.replace(
+        "overtravel_stiffness_n_per_mm=\"100\"",
+        "overtravel_stiffness_n_per_mm=\"1000\"",
+    );
+    let e = pcmm::urdf::parse_urdf(&too_stiff, "stiff.urdf")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("overtravel_stiffness_n_per_mm"), "{e}");
+    let r = physics(&s, &m, TwinConfig::default());
+    for c in &r.cases {
+        assert!(c.misses.is_empty(), "{:?}", c.misses);
+        assert_eq!(c.touches.len(), 12);
+        for t in &c.truth {
+            let d = t.deflection.unwrap();
+            assert!(d >= 0.0, "touch {}: deflection {} µm", t.index, d * 1e6);
+        }
+    }
+}
+
 /// A full-sphere plan on a sphere on its stem: the points the probe cannot reach are refused
 /// before any motion, each with a message naming the point's obstacle; the upper points are
 /// touched.
