@@ -315,9 +315,10 @@ impl Cycle<'_> {
         fine_near: bool,
         observer: &mut dyn CycleObserver,
     ) -> Result<Option<Contact>, TwinError> {
-        let prediction = self.settings.fine_distance.max(self.probe.overtravel);
+        let fine_distance = self.fine_distance();
+        let prediction = fine_distance.max(self.probe.overtravel);
         let near = self.contact(prediction);
-        let fine = fine_near && near.is_some_and(|c| c.distance <= self.settings.fine_distance);
+        let fine = fine_near && near.is_some_and(|c| c.distance <= fine_distance);
         let phase: Phase = if fine {
             let mut p = self.twin.config().fine;
             // Each substep a rapier step of its own (the contact force follows the overlap,
@@ -348,6 +349,19 @@ impl Cycle<'_> {
         };
         self.twin.step_with(phase, observer, &mut force)?;
         Ok(self.contact(prediction))
+    }
+
+    /// Where the fine phase begins (m): `fine_distance`, but at least a transit and a fine
+    /// step's travel at the probing speed, so that the approach can never step from beyond it
+    /// into the contact: the last step before the contact is then a fine one and recorded, and
+    /// the trigger is interpolated between it and the first step in contact (a smaller
+    /// `fine_distance_um` latched past the drawn trigger deflection, by up to a transit step's
+    /// travel).
+    fn fine_distance(&self) -> f64 {
+        let c = self.twin.config();
+        self.settings
+            .fine_distance
+            .max(self.settings.probing_speed * (c.transit.dt + c.fine.dt))
     }
 
     /// Run the current motion to its end with contact forces, watching for an unexpected
@@ -678,7 +692,7 @@ impl Cycle<'_> {
                 prev_tip = tip;
                 continue;
             };
-            if c.distance > s.fine_distance {
+            if c.distance > self.fine_distance() {
                 prev_tip = tip;
                 continue;
             }

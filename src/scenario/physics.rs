@@ -340,7 +340,10 @@ impl TouchSource for PhysicsSource {
         let mut touches = Vec::with_capacity(traces.len());
         let mut truth = Vec::with_capacity(traces.len());
         for t in traces {
-            let threshold = t.pretravel + self.probe.repeatability * z[t.index];
+            // The seat cannot open before the ball touches: a draw of the scatter below the
+            // pre-travel (a stiff stylus's pre-travel can be a few nm against a repeatability
+            // of tenths of a µm) triggers at the onset of the contact, not before it.
+            let threshold = (t.pretravel + self.probe.repeatability * z[t.index]).max(0.0);
             let l = t
                 .latch(threshold, self.probe.latency)
                 .map_err(|e| SourceError(format!("latch of touch {}: {e}", t.index)))?;

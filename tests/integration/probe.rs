@@ -232,6 +232,80 @@ fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
     }
 }
 
+/// The deflection at which a touch latches is the drawn trigger deflection whatever
+/// `[cycle] fine_distance_um` is: with 1 nm the approach stepped from beyond it straight into
+/// the contact with the transit step (2.5 µm at 5 mm/s), so no step before the contact was
+/// recorded and the touch latched at the first step in contact, up to 1.6 µm past the drawn
+/// deflection (2 counts). The fine phase now begins a transit and a fine step's travel out at
+/// the least.
+#[test]
+fn a_tiny_fine_distance_latches_at_the_drawn_deflection() {
+    let deflections = |extra: &str| -> Vec<(usize, f64)> {
+        let s = scenario(&table1(12, &format!("{IMPERFECT}{extra}")));
+        let r = physics(&s, &urdf(), TwinConfig::default());
+        assert!(r.cases[0].misses.is_empty(), "{:?}", r.cases[0].misses);
+        r.cases[0]
+            .truth
+            .iter()
+            .map(|t| (t.index, t.deflection.unwrap()))
+            .collect()
+    };
+    let default = deflections("");
+    let tiny = deflections("[cycle]\nfine_distance_um = 0.001\n");
+    assert_eq!(default.len(), 12);
+    assert_eq!(tiny.len(), 12);
+    for ((i, d), (j, t)) in default.iter().zip(&tiny) {
+        assert_eq!(i, j);
+        assert!(
+            (d - t).abs() <= 5e-9,
+            "touch {i}: latched at {:.4} µm with fine_distance_um = 0.001, {:.4} µm by default",
+            t * 1e6,
+            d * 1e6
+        );
+    }
+}
+
+/// A stylus as stiff as a scenario may make it (1e5 N/mm, no lobing) has a pre-travel of a
+/// few nm against the repeatability's 0.175 µm: half the draws of the scatter fall below the
+/// contact. The seat cannot open before the ball touches: every touch latches at a deflection
+/// of zero or more, its ball on or into the sphere (it latched up to 0.14 µm before the
+/// contact, the ball off the sphere).
+#[test]
+fn a_stiff_stylus_never_triggers_before_the_contact() {
+    let text = table1(12, IMPERFECT)
+        .replace("repeats = 1", "repeats = 3")
+        .replace(
+            "[probe]\nball_diameter_mm = 2.0\n",
+            "[probe]\nball_diameter_mm = 2.0\nstiffness_lateral_n_per_mm = 100000.0\n\
+         stiffness_axial_n_per_mm = 100000.0\nlobing_um = 0.0\n",
+        );
+    let s = scenario(&text);
+    let source = PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default()).unwrap();
+    let r = run_with(&s, &source, &mut ()).unwrap();
+    let a = &s.artifacts[0];
+    let reach = a.radius + s.ball_radius;
+    let mut at_onset = 0;
+    for c in &r.cases {
+        assert_eq!(c.truth.len(), 12, "{:?}", c.misses);
+        for t in &c.truth {
+            let d = t.deflection.unwrap();
+            let overlap = reach - (Vector3::from(t.tip) - a.center).norm();
+            assert!(
+                d >= -1e-12 && overlap >= -2e-9,
+                "touch {}: latched at a deflection of {:.4} µm, the ball {:.4} µm into the sphere",
+                t.index,
+                d * 1e6,
+                overlap * 1e6
+            );
+            if d < 1e-9 {
+                at_onset += 1;
+            }
+        }
+    }
+    // The property is not vacuous: some draws did fall below the contact.
+    assert!(at_onset > 0);
+}
+
 /// The largest change of a latched encoder count (counts of 0.625 µm) when the step of both
 /// phases (transit and fine) is halved, over the touches of `s` on `m`.
 fn count_change_on_halving(s: &Scenario, m: &Mechanism) -> i64 {
