@@ -232,6 +232,39 @@ fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
     }
 }
 
+/// The deflection at which a touch latches is the drawn trigger deflection whatever
+/// `[cycle] fine_distance_um` is: with 1 nm the approach stepped from beyond it straight into
+/// the contact with the transit step (2.5 µm at 5 mm/s), so no step before the contact was
+/// recorded and the touch latched at the first step in contact, up to 1.6 µm past the drawn
+/// deflection (2 counts). The fine phase now begins a transit and a fine step's travel out at
+/// the least.
+#[test]
+fn a_tiny_fine_distance_latches_at_the_drawn_deflection() {
+    let deflections = |extra: &str| -> Vec<(usize, f64)> {
+        let s = scenario(&table1(12, &format!("{IMPERFECT}{extra}")));
+        let r = physics(&s, &urdf(), TwinConfig::default());
+        assert!(r.cases[0].misses.is_empty(), "{:?}", r.cases[0].misses);
+        r.cases[0]
+            .truth
+            .iter()
+            .map(|t| (t.index, t.deflection.unwrap()))
+            .collect()
+    };
+    let default = deflections("");
+    let tiny = deflections("[cycle]\nfine_distance_um = 0.001\n");
+    assert_eq!(default.len(), 12);
+    assert_eq!(tiny.len(), 12);
+    for ((i, d), (j, t)) in default.iter().zip(&tiny) {
+        assert_eq!(i, j);
+        assert!(
+            (d - t).abs() <= 5e-9,
+            "touch {i}: latched at {:.4} µm with fine_distance_um = 0.001, {:.4} µm by default",
+            t * 1e6,
+            d * 1e6
+        );
+    }
+}
+
 /// The largest change of a latched encoder count (counts of 0.625 µm) when the step of both
 /// phases (transit and fine) is halved, over the touches of `s` on `m`.
 fn count_change_on_halving(s: &Scenario, m: &Mechanism) -> i64 {
