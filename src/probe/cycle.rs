@@ -564,23 +564,42 @@ impl Cycle<'_> {
                 }
             };
             let mut failed = None;
-            for leg in &legs {
+            for (k, leg) in legs.iter().enumerate() {
                 match self.twin.start_line(leg, None, None) {
                     Ok(_) => {}
                     Err(e @ (TwinError::Kinematics(_) | TwinError::OutOfTravel { .. })) => {
-                        failed = Some(format!("refused: the pre-hit point is out of reach: {e}"));
+                        failed = Some(if k + 1 == legs.len() {
+                            format!("refused: the pre-hit point is out of reach: {e}")
+                        } else {
+                            // A point the route goes over, around a sphere or at the safe height.
+                            format!(
+                                "refused: the route to the pre-hit point goes out of reach at ({:.3}, {:.3}, {:.3}) mm: {e}",
+                                leg.x * 1e3,
+                                leg.y * 1e3,
+                                leg.z * 1e3
+                            )
+                        });
                         break;
                     }
                     Err(e) => return Err(e),
                 }
                 if let Some(c) = self.run(observer)? {
-                    // An unexpected trigger: stop, back off upwards.
-                    self.twin.start_stop(self.twin.time(), self.stop_accel());
-                    self.settle_stop(0.0, observer)?;
+                    // An unexpected trigger: stop as hard as the move accelerated (the drives'
+                    // limit along it, not the gentle probing deceleration: from a move's speed
+                    // that ran millimetres into the sphere), back off upwards.
+                    let a = self.twin.line_accel().unwrap_or(0.0).max(self.stop_accel());
+                    self.twin.start_stop(self.twin.time(), a);
+                    let over = self.settle_stop(0.0, observer)?;
                     self.recover(observer)?;
                     failed = Some(format!(
-                        "unexpected trigger on sphere {} during the move",
-                        c.sphere + 1
+                        "unexpected trigger on sphere {} during the move (stylus deflection up to {:.3} mm in the stop{})",
+                        c.sphere + 1,
+                        over * 1e3,
+                        if over > self.probe.overtravel {
+                            format!(", beyond the {:.3} mm allowance", self.probe.overtravel * 1e3)
+                        } else {
+                            String::new()
+                        }
                     ));
                     break;
                 }

@@ -192,7 +192,7 @@ pub struct CycleFile {
     /// Tip height of re-routed moves (mm; default 10 mm over the highest sphere).
     #[serde(default)]
     pub safe_height_mm: Option<f64>,
-    /// Distance from an artifact where the fine stepping begins (µm, default 25).
+    /// Distance from an artifact where the fine stepping begins (µm, default 100).
     #[serde(default)]
     pub fine_distance_um: Option<f64>,
 }

@@ -779,6 +779,16 @@ impl Twin {
         Ok(d)
     }
 
+    /// Path acceleration of the current Cartesian line motion (m/s²): the drives' limit along
+    /// its line, or the speed asked for; `None` when no line motion runs.
+    #[must_use]
+    pub fn line_accel(&self) -> Option<f64> {
+        match self.motion {
+            Some((Motion::Line { s, .. }, _)) => Some(s.accel()),
+            _ => None,
+        }
+    }
+
     /// Stop the current Cartesian motion, decelerating at `accel` (m/s²) from its speed at
     /// time `from` (s, not before the last step), along its line. Returns the stopping
     /// distance (m).

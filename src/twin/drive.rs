@@ -43,6 +43,12 @@ impl Trapezoid {
         }
     }
 
+    /// Acceleration of the profile (its limit, m/s² or counts/s²).
+    #[must_use]
+    pub fn accel(&self) -> f64 {
+        self.a
+    }
+
     /// Total duration (s).
     #[must_use]
     pub fn duration(&self) -> f64 {

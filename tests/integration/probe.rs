@@ -365,6 +365,40 @@ fn a_displaced_sphere_gives_reported_misses() {
     assert_eq!(csv.lines().count() - 1, 24, "{misses} misses among 24 rows");
 }
 
+/// A sphere 1 mm from where the scenario believes it, with the default 0.5 mm pre-hit: some
+/// moves between points meet it. Each such point is a miss that says so and gives the stylus
+/// deflection of the stop, which decelerates at the move's own (drive-limited) rate, and the
+/// run goes on (the deflection was not reported; the stop used the gentle probing rate).
+#[test]
+fn an_unexpected_trigger_reports_the_stop_deflection() {
+    let text = table1(36, "").replace(
+        "center_mm = [-4.7, -27.0, 114.0]\n",
+        "center_mm = [-4.7, -27.0, 114.0]\nnominal_center_mm = [-3.7, -27.0, 114.0]\n",
+    );
+    let r = physics(&scenario(&text), &urdf(), TwinConfig::default());
+    let c = &r.cases[0];
+    assert_eq!(c.touches.len() + c.misses.len(), 36);
+    let unexpected: Vec<f64> = c
+        .misses
+        .iter()
+        .filter(|m| m.reason.contains("unexpected trigger"))
+        .map(|m| {
+            let v = m
+                .reason
+                .split("stylus deflection up to ")
+                .nth(1)
+                .expect("the deflection");
+            v.split(' ').next().unwrap().parse::<f64>().unwrap()
+        })
+        .collect();
+    assert!(!unexpected.is_empty(), "{:?}", c.misses);
+    eprintln!("stop deflections after unexpected triggers: {unexpected:?} mm");
+    assert!(
+        unexpected.iter().all(|d| d.is_finite() && *d > 0.0 && *d < 0.5),
+        "{unexpected:?}"
+    );
+}
+
 /// Records which planned point the cycle is on and the tip's height at every step.
 #[derive(Clone, Default)]
 struct Heights(Arc<Mutex<HeightLog>>);
