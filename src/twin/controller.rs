@@ -627,7 +627,9 @@ impl Twin {
         }
         let ip = &mut self.world.integration_parameters;
         // Warm-starting reuses the last step's impulses; after a change of step they would be
-        // applied over the wrong duration (a kick of dt_old/dt_new), so skip it once.
+        // applied over the wrong duration (a kick of dt_old/dt_new), so skip it once. (Without
+        // effect in this world: the coefficient acts on contacts, of which there are none, and
+        // rapier warm-starts joints only with `warmstart_joints`, which stays off.)
         ip.warmstart_coefficient = if ip.dt == phase.dt && self.last_phase == phase {
             1.0
         } else {
