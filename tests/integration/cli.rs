@@ -627,3 +627,21 @@ fn check_notes_the_analytic_noise_in_a_physics_scenario() {
         "{stdout}"
     );
 }
+
+/// A physics scenario without `[twin] urdf`, checked from another folder, says that the default
+/// URDF path is taken from the working directory and how to fix it (it named a line of the file
+/// and a key the file does not contain).
+#[test]
+fn the_default_urdf_is_explained_when_missing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table1_physics.toml");
+    assert!(!std::fs::read_to_string(&scen).unwrap().contains("urdf ="));
+    let o = pcmm(&["check", scen.to_str().unwrap()], tmp.path());
+    let err = text(&o.stderr);
+    assert!(!o.status.success(), "{}", text(&o.stdout));
+    assert!(
+        err.contains("no `urdf` key, so the default urdf/pcmm.urdf relative to the working directory"),
+        "{err}"
+    );
+    assert!(err.contains("set [twin] urdf = "), "{err}");
+}
