@@ -433,7 +433,7 @@ impl Cycle<'_> {
         };
         // A chord between two pre-hit points on one sphere that cuts too close to it: around
         // the sphere, over points lifted radially above the chords' middles.
-        let around = self.around(&from, to, AROUND_DEPTH);
+        let mut around = self.around(&from, to, AROUND_DEPTH);
         let z = self.safe_height();
         let up = Vector3::new(from.x, from.y, z.max(from.z));
         let over = Vector3::new(to.x, to.y, z.max(to.z));
@@ -441,11 +441,11 @@ impl Cycle<'_> {
         // Around only when that is no detour against going over the safe height: a sphere
         // met between two distant points (another artifact's) is passed far above it, since the
         // lift is taken from the farther end's distance to its centre.
-        if let Some(a) = &around
-            && path_length(&from, a) <= path_length(&from, &legs)
-            && a.iter().all(|p| p.z <= z.max(from.z).max(to.z))
-        {
-            return Ok(a.clone());
+        if let Some(a) = around.take_if(|a| {
+            path_length(&from, a) <= path_length(&from, &legs)
+                && a.iter().all(|p| p.z <= z.max(from.z).max(to.z))
+        }) {
+            return Ok(a);
         }
         let mut a = from;
         for b in &legs {

@@ -187,30 +187,26 @@ impl PhysicsSource {
             )
         })?;
         let probe = scenario.probe.apply(element.model);
-        if !probe.is_valid() {
-            // The scenario's overrides made it so: its `lobing_um` when the file has one (a
-            // sweep sets the lobing too), else its [probe] as a whole.
-            let lobing = [Seg::Key("probe"), Seg::Key("lobing_um")];
+        // The scenario's overrides made the probe so: the key named when the file has it (a
+        // sweep sets the lobing too), else its [probe] as a whole.
+        let probe_key = |name: &'static str| {
+            let key = [Seg::Key("probe"), Seg::Key(name)];
             let twin = &scenario.twin;
-            let key = if twin.line(&lobing) == twin.line(&lobing[..1]) {
-                &lobing[..1]
+            let n = if twin.line(&key) == twin.line(&key[..1]) {
+                1
             } else {
-                &lobing[..]
+                2
             };
+            key[..n].to_vec()
+        };
+        if !probe.is_valid() {
             return Err(scenario.twin.invalid(
-                key,
+                &probe_key("lobing_um"),
                 "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction",
             ));
         }
         if let Some(m) = probe.scatter_problem() {
-            let sigma = [Seg::Key("probe"), Seg::Key("repeatability_sigma_um")];
-            let twin = &scenario.twin;
-            let key = if twin.line(&sigma) == twin.line(&sigma[..1]) {
-                &sigma[..1]
-            } else {
-                &sigma[..]
-            };
-            return Err(scenario.twin.invalid(key, m));
+            return Err(scenario.twin.invalid(&probe_key("repeatability_sigma_um"), m));
         }
         let parts = probe_parts(&mech, vl.tip, Some(element.ball));
         let stands: Vec<_> = scenario.artifacts.iter().map(|a| a.stand).collect();
