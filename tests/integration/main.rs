@@ -1,6 +1,7 @@
 //! Integration tests: one binary, one module per area (ripgrep style).
 
 mod cli;
+mod golden;
 mod harness;
 mod identification;
 mod kinematics;
