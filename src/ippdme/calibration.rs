@@ -1,0 +1,159 @@
+//! An identified model from a run's `results.json` (as the report module writes it: per case
+//! its `identified` values in mm, named `l0 l1 l2 dq0 dq1 dq2 lp …`): the model a calibrated
+//! machine moves and reports through.
+
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::identify::Unknown;
+use crate::kinematics::Params;
+
+/// Why a results file gives no model.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum CalibrationError {
+    /// Not the JSON of a results file.
+    #[error("{file}: not a results.json of `pcmm run`: {message}")]
+    Format {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// No case of that name.
+    #[error("{file}: no case {case:?}; the cases are {names}")]
+    NoCase {
+        /// The file.
+        file: String,
+        /// The case asked for.
+        case: String,
+        /// The cases it has.
+        names: String,
+    },
+    /// The identification of the case did not converge, or a value is missing.
+    #[error("{file}: case {case:?}: {message}")]
+    Unusable {
+        /// The file.
+        file: String,
+        /// The case.
+        case: String,
+        /// Why.
+        message: String,
+    },
+}
+
+#[derive(Deserialize)]
+struct ResultsFile {
+    cases: Vec<CaseFile>,
+}
+
+#[derive(Deserialize)]
+struct CaseFile {
+    name: String,
+    converged: bool,
+    identified: serde_json::Map<String, serde_json::Value>,
+}
+
+/// `nominal` with the kinematic parameters the case identified (rods, Δq, probe length;
+/// artifact centres, radius and backlash are not the machine's model and are left out), and
+/// the case's name. Without `case`, the first case.
+pub fn calibrated_model(
+    text: &str,
+    file: &str,
+    case: Option<&str>,
+    nominal: Params,
+) -> Result<(Params, String), CalibrationError> {
+    let r: ResultsFile = serde_json::from_str(text).map_err(|e| CalibrationError::Format {
+        file: file.into(),
+        message: e.to_string(),
+    })?;
+    let names = || {
+        r.cases
+            .iter()
+            .map(|c| format!("{:?}", c.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let c = match case {
+        Some(n) => r.cases.iter().find(|c| c.name == n),
+        None => r.cases.first(),
+    }
+    .ok_or_else(|| CalibrationError::NoCase {
+        file: file.into(),
+        case: case.unwrap_or("(the first)").into(),
+        names: names(),
+    })?;
+    let unusable = |message: String| CalibrationError::Unusable {
+        file: file.into(),
+        case: c.name.clone(),
+        message,
+    };
+    if !c.converged {
+        return Err(unusable(
+            "its identification did not converge: no model to use".into(),
+        ));
+    }
+    let mut p = nominal;
+    for (name, value) in &c.identified {
+        let Ok(u) = name.parse::<Unknown>() else {
+            return Err(unusable(format!("unknown parameter `{name}`")));
+        };
+        let slot = match u {
+            Unknown::Rod(i) => &mut p.rod[i],
+            Unknown::Dq(i) => &mut p.dq[i],
+            Unknown::Probe => &mut p.probe,
+            _ => continue,
+        };
+        let v = value
+            .as_f64()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| unusable(format!("`{name}` = {value} is not a number")))?;
+        *slot = v * 1e-3;
+    }
+    if !p.is_valid() {
+        return Err(unusable(format!("the identified model is not a machine: {p:?}")));
+    }
+    Ok((p, c.name.clone()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const RESULTS: &str = r#"{"scenario": "s", "cases": [
+        {"name": "rods", "converged": true, "identified": {"l0": 290.01, "l1": 289.99, "l2": 290.0, "sphere1.x": 1.0}},
+        {"name": "all", "converged": true, "identified": {"l0": 290.0, "dq1": 0.7, "lp": 20.002, "R": 13.7}},
+        {"name": "bad", "converged": false, "identified": {"l0": 291.0}}
+    ]}"#;
+
+    #[test]
+    fn identified_parameters_replace_the_nominal_ones() {
+        let n = Params::nominal();
+        let (p, name) = calibrated_model(RESULTS, "r.json", None, n).unwrap();
+        assert_eq!(name, "rods");
+        assert_eq!(p.rod, [0.29001, 0.28999, 0.29]);
+        assert_eq!(p.probe, n.probe);
+        let (p, _) = calibrated_model(RESULTS, "r.json", Some("all"), n).unwrap();
+        assert!((p.dq[1] - 0.7e-3).abs() < 1e-15 && (p.probe - 0.020002).abs() < 1e-15);
+        let e = calibrated_model(RESULTS, "r.json", Some("x"), n)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, r#"r.json: no case "x"; the cases are "rods", "all", "bad""#);
+        let e = calibrated_model(RESULTS, "r.json", Some("bad"), n)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did not converge"), "{e}");
+        assert!(
+            calibrated_model("{}", "r.json", None, n)
+                .unwrap_err()
+                .to_string()
+                .starts_with("r.json: not a results.json")
+        );
+        let null = r#"{"cases": [{"name": "c", "converged": true, "identified": {"l0": null}}]}"#;
+        assert!(
+            calibrated_model(null, "r.json", None, n)
+                .unwrap_err()
+                .to_string()
+                .contains("`l0` = null")
+        );
+    }
+}

@@ -1,0 +1,108 @@
+//! A scenario file (and optionally a run's results) into the machine the server drives.
+
+use std::path::Path;
+
+use thiserror::Error;
+
+use super::analytic::{AnalyticConfig, AnalyticMachine, DriveLimits};
+use super::calibration::{CalibrationError, calibrated_model};
+use crate::scenario::{ModeName, ScenarioError, load_scenario};
+use crate::urdf::load_urdf;
+
+/// Why there is no machine to serve.
+#[derive(Debug, Error)]
+pub enum ServeError {
+    /// The scenario.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The results file.
+    #[error(transparent)]
+    Calibration(#[from] CalibrationError),
+    /// A file that cannot be read.
+    #[error("{file}: cannot read: {message}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The system's message.
+        message: String,
+    },
+    /// The scenario makes no machine.
+    #[error("{file}: {message}")]
+    Machine {
+        /// The scenario file.
+        file: String,
+        /// Why.
+        message: String,
+    },
+}
+
+/// The machine to serve, and what the operator should know about it.
+#[derive(Debug)]
+pub struct Prepared {
+    /// The machine.
+    pub machine: AnalyticMachine,
+    /// Notes (one line each): which model it reports through, what stands in for what.
+    pub notes: Vec<String>,
+}
+
+/// The machine of the scenario at `scenario`: its true machine, reporting through its nominal
+/// model, or through the model of `calibration` (a `results.json`; its `case`, by default the
+/// first). The drives' encoder counts come from the scenario's URDF when it can be read.
+pub fn prepare(
+    scenario: &Path,
+    calibration: Option<&Path>,
+    case: Option<&str>,
+) -> Result<Prepared, ServeError> {
+    let file = scenario.display().to_string();
+    let s = load_scenario(scenario)?;
+    let mut notes = Vec::new();
+    if s.mode == ModeName::Physics {
+        notes.push(format!(
+            "{file} is a physics-mode scenario: it is served by the analytic model of its machine (true parameters, stands, encoder counts; an ideal probe) until the physics twin is available behind the protocol"
+        ));
+    }
+    let drives = match load_urdf(Path::new(&s.twin.urdf))
+        .map_err(|e| e.to_string())
+        .and_then(|m| DriveLimits::of(&m))
+    {
+        Ok(d) => {
+            notes.push(format!(
+                "encoder counts of {}: {:.4} µm",
+                s.twin.urdf,
+                d.count_length.iter().fold(0.0f64, |a, c| a.max(*c)) * 1e6
+            ));
+            d
+        }
+        Err(e) => {
+            notes.push(format!(
+                "no drives from the URDF ({e}): readings are not quantised, speed limits 100 mm/s and 1000 mm/s²"
+            ));
+            DriveLimits::unquantised()
+        }
+    };
+    let model = match calibration {
+        None => {
+            notes.push("positions through the nominal model [machine.nominal]".into());
+            s.nominal
+        }
+        Some(path) => {
+            let cfile = path.display().to_string();
+            let text = crate::text::read_utf8(path).map_err(|e| ServeError::Io {
+                file: cfile.clone(),
+                message: e.message(),
+            })?;
+            let (p, name) = calibrated_model(&text, &cfile, case, s.nominal)?;
+            notes.push(format!(
+                "positions through the model identified by case {name:?} of {cfile}"
+            ));
+            p
+        }
+    };
+    let machine_error = |message: String| ServeError::Machine {
+        file: file.clone(),
+        message,
+    };
+    let cfg = AnalyticConfig::from_scenario(&s, drives, model).map_err(machine_error)?;
+    let machine = AnalyticMachine::new(cfg).map_err(|e| machine_error(e.to_string()))?;
+    Ok(Prepared { machine, notes })
+}
