@@ -62,6 +62,27 @@ enum Command {
     Sweep(SweepArgs),
     /// Join the shard folders of a sweep into the files of an unsharded run.
     Merge(MergeArgs),
+    /// Serve the scenario's machine to CMM software over I++ DME (TCP; docs/ippdme.md). The
+    /// first line on stdout is the address it listens on.
+    Serve(ServeArgs),
+}
+
+#[derive(Debug, Args)]
+struct ServeArgs {
+    /// Scenario file (TOML): its true machine, artifacts and probe.
+    scenario: PathBuf,
+    /// Address to listen on (port 0: any free port).
+    #[arg(long, default_value = "127.0.0.1:1294")]
+    listen: String,
+    /// A run's results.json: report positions through the model it identified.
+    #[arg(long)]
+    calibration: Option<PathBuf>,
+    /// The case of --calibration to use (default: its first).
+    #[arg(long, requires = "calibration")]
+    case: Option<String>,
+    /// Wall seconds per simulated second of the machine's moves (1: real time; 0: no waiting).
+    #[arg(long, default_value_t = 1.0)]
+    time_scale: f64,
 }
 
 #[derive(Debug, Args)]
@@ -232,6 +253,37 @@ enum KinCommand {
 }
 
 /// Run the parsed command.
+fn serve(a: &ServeArgs) -> Result<ExitCode> {
+    if !(a.time_scale.is_finite() && a.time_scale >= 0.0) {
+        bail!("--time-scale {}: expected a number ≥ 0", a.time_scale);
+    }
+    let prepared = pcmm::ippdme::prepare(&a.scenario, a.calibration.as_deref(), a.case.as_deref())?;
+    let server =
+        pcmm::ippdme::Server::bind(&a.listen).with_context(|| format!("cannot listen on {}", a.listen))?;
+    let addr = server.local_addr()?;
+    sayln!("{addr}");
+    {
+        use std::io::Write as _;
+        let _ = std::io::stdout().flush();
+    }
+    eprintln!(
+        "pcmm serve: I++ DME 1.4 on {addr}, scenario {}",
+        a.scenario.display()
+    );
+    for n in &prepared.notes {
+        eprintln!("  note: {n}");
+    }
+    let pacing = pcmm::ippdme::Pacing {
+        time_scale: a.time_scale,
+    };
+    server.run(
+        Box::new(prepared.machine),
+        pacing,
+        std::sync::Arc::new(|m: &str| eprintln!("{m}")),
+    )?;
+    Ok(ExitCode::SUCCESS)
+}
+
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run(a) => run_scenario(&a),
@@ -280,6 +332,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         } => twin_check(&a),
         Command::Sweep(a) => sweep(&a),
         Command::Merge(a) => merge(&a),
+        Command::Serve(a) => serve(&a),
     }
 }
 

@@ -3,6 +3,7 @@
 mod cli;
 mod harness;
 mod identification;
+mod ippdme;
 mod kinematics;
 mod probe;
 mod report;

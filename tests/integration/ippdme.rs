@@ -1,0 +1,417 @@
+//! The I++ DME server over TCP on 127.0.0.1:0: a whole measurement session on the ideal
+//! machine, whose fitted sphere must agree with the artifact to within what the encoders'
+//! count allows (the bound is derived below), and the error cases.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::sync::Arc;
+use std::time::Duration;
+
+use nalgebra::{DMatrix, DVector, Vector3};
+
+use pcmm::ippdme::server::busy_line;
+use pcmm::ippdme::{Pacing, Server, StopHandle, prepare};
+use pcmm::kinematics::{inverse, joint_jacobian};
+use pcmm::plan::{Layout, normals};
+
+use crate::harness::root;
+
+fn ideal() -> std::path::PathBuf {
+    root().join("tests/data/ippdme/ideal.toml")
+}
+
+/// A server on a free port, serving `scenario` with `time_scale` wall seconds per simulated one.
+fn server(scenario: &std::path::Path, time_scale: f64) -> (SocketAddr, StopHandle) {
+    let prepared = prepare(scenario, None, None).unwrap();
+    let s = Server::bind("127.0.0.1:0").unwrap();
+    let addr = s.local_addr().unwrap();
+    let stop = s.stop_handle().unwrap();
+    std::thread::spawn(move || {
+        s.run(
+            Box::new(prepared.machine),
+            Pacing { time_scale },
+            Arc::new(|_: &str| {}),
+        )
+        .unwrap();
+    });
+    (addr, stop)
+}
+
+struct Client {
+    out: TcpStream,
+    input: BufReader<TcpStream>,
+    tag: u32,
+    /// Lines of daemons and E0000.
+    events: Vec<String>,
+}
+
+impl Client {
+    fn connect(addr: SocketAddr) -> Self {
+        let s = TcpStream::connect(addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+        Self {
+            input: BufReader::new(s.try_clone().unwrap()),
+            out: s,
+            tag: 0,
+            events: Vec::new(),
+        }
+    }
+
+    fn line(&mut self) -> String {
+        let mut l = String::new();
+        let n = self.input.read_line(&mut l).unwrap();
+        assert!(n > 0, "the server closed the connection");
+        assert!(l.ends_with("\r\n"), "{l:?}");
+        l.truncate(l.len() - 2);
+        l
+    }
+
+    fn send(&mut self, method: &str) -> String {
+        self.tag += 1;
+        let tag = format!("{:05}", self.tag);
+        self.raw(&format!("{tag} {method}"));
+        tag
+    }
+
+    fn raw(&mut self, line: &str) {
+        self.out.write_all(format!("{line}\r\n").as_bytes()).unwrap();
+    }
+
+    /// The lines of transaction `tag` after its Ack, up to and without its `%`.
+    fn finish(&mut self, tag: &str) -> Vec<String> {
+        let mut got = Vec::new();
+        loop {
+            let l = self.line();
+            if !l.starts_with(tag) {
+                // Acks come as soon as a command is read, before the earlier ones complete.
+                let ack = l.len() == 7 && l.ends_with(" &");
+                assert!(
+                    ack || l.starts_with('E'),
+                    "a line of another transaction: {l} (waiting for {tag})"
+                );
+                self.events.push(l);
+                continue;
+            }
+            match &l[6..7] {
+                "&" => assert!(got.is_empty(), "{l} after {got:?}"),
+                "%" => return got,
+                _ => got.push(l[6..].to_string()),
+            }
+        }
+    }
+
+    fn cmd(&mut self, method: &str) -> Vec<String> {
+        let tag = self.send(method);
+        self.finish(&tag)
+    }
+
+    fn ok(&mut self, method: &str) -> Vec<String> {
+        let r = self.cmd(method);
+        assert!(r.iter().all(|l| l.starts_with('#')), "{method}: {r:?}");
+        r
+    }
+
+    /// The error codes of a command.
+    fn codes(&mut self, method: &str) -> Vec<u16> {
+        self.cmd(method).iter().filter_map(|l| code(l)).collect()
+    }
+
+    fn position(&mut self) -> Vector3<f64> {
+        let r = self.ok("Get(X(), Y(), Z())");
+        let v = values(&r[0]);
+        Vector3::new(v[0], v[1], v[2])
+    }
+}
+
+/// The code of an error line (`! Error(3, 2500, …)`).
+fn code(l: &str) -> Option<u16> {
+    let rest = l.split_once("Error(")?.1;
+    rest.split(',').nth(1)?.trim().parse().ok()
+}
+
+/// Every number in a data line, in order.
+fn values(l: &str) -> Vec<f64> {
+    l.split(['(', ')', ','])
+        .filter_map(|s| s.trim().parse::<f64>().ok())
+        .collect()
+}
+
+fn mm(v: &Vector3<f64>) -> String {
+    format!("X({:.6}), Y({:.6}), Z({:.6})", v.x, v.y, v.z)
+}
+
+/// Least-squares sphere through `p`: centre and radius (Gauss–Newton from the centroid).
+fn fit_sphere(p: &[Vector3<f64>]) -> (Vector3<f64>, f64) {
+    let mut c = p.iter().sum::<Vector3<f64>>() / p.len() as f64;
+    let mut r = p.iter().map(|x| (x - c).norm()).sum::<f64>() / p.len() as f64;
+    for _ in 0..50 {
+        let j = DMatrix::from_fn(p.len(), 4, |i, k| {
+            let u = (p[i] - c).normalize();
+            if k < 3 { -u[k] } else { -1.0 }
+        });
+        let res = DVector::from_fn(p.len(), |i, _| (p[i] - c).norm() - r);
+        let step = (j.transpose() * &j).lu().solve(&(-j.transpose() * res)).unwrap();
+        c += Vector3::new(step[0], step[1], step[2]);
+        r += step[3];
+        if step.norm() < 1e-15 {
+            break;
+        }
+    }
+    (c, r)
+}
+
+#[test]
+fn a_session_measures_the_sphere_to_the_encoder_count() {
+    let scenario = pcmm::scenario::load_scenario(&ideal()).unwrap();
+    let a = &scenario.artifacts[0];
+    let (big_r, r) = (a.radius * 1e3, scenario.ball_radius * 1e3);
+    let c0 = a.center * 1e3;
+    let (addr, stop) = server(&ideal(), 0.0);
+    let mut c = Client::connect(addr);
+    c.ok("StartSession()");
+    assert_eq!(c.ok("GetDMEVersion()"), ["# DMEVersion(\"1.4\")"]);
+    c.ok("Home()");
+    assert_eq!(c.ok("IsHomed()"), ["# IsHomed(1)"]);
+    let tools = c.ok("EnumTools()");
+    assert_eq!(tools, ["# \"Stylus1\""]);
+    c.ok("ChangeTool(\"Stylus1\")");
+    c.ok("SetProp(Tool.PtMeasPar.Approach(2), Tool.PtMeasPar.Search(2), Tool.PtMeasPar.Retract(1))");
+    c.ok("SetProp(Tool.GoToPar.Speed(25), Tool.PtMeasPar.Speed(4))");
+    assert_eq!(
+        c.ok("GetProp(Tool.PtMeasPar.Speed(), Tool.GoToPar.Speed.Act(), Tool.PtMeasPar.Retract())"),
+        [
+            "# Tool.PtMeasPar.Speed(4.000000), Tool.GoToPar.Speed.Act(25.000000), Tool.PtMeasPar.Retract(1.000000)"
+        ]
+    );
+    c.ok("OnPtMeasReport(X(), Y(), Z(), ER())");
+    let clear = big_r + r + 10.0;
+    let top = c0 + Vector3::z() * clear;
+    let mut got = Vec::new();
+    let dirs = normals(Layout::Iso10360, 25);
+    for n in &dirs {
+        c.ok(&format!("GoTo({})", mm(&top)));
+        c.ok(&format!("GoTo({})", mm(&(c0 + n * clear))));
+        let s = c0 + n * big_r;
+        let rep = c.ok(&format!(
+            "PtMeas({}, IJK({:.6}, {:.6}, {:.6}))",
+            mm(&s),
+            n.x,
+            n.y,
+            n.z
+        ));
+        let v = values(&rep[0]);
+        assert_eq!(v.len(), 4, "{rep:?}");
+        assert_eq!(v[3], r, "ER() is the ball's radius");
+        got.push(Vector3::new(v[0], v[1], v[2]));
+        c.ok(&format!("GoTo({})", mm(&(c0 + n * clear))));
+    }
+    c.ok(&format!("GoTo({})", mm(&top)));
+    assert!((c.position() - top).norm() < 2e-3);
+    c.ok("EndSession()");
+    stop.stop();
+
+    // The bound. The ideal machine latches at the true contact, the ball centre
+    // c_i = C + n_i (R + r); its encoders read the carriages to the count δ, so each reading
+    // is off by at most δ/2 per axis and the reported point by J_i·e_i, |e_ij| ≤ δ/2 (J_i the
+    // joint Jacobian there). Its radial part is at most b_i = δ/2 · Σ_j |(n_iᵀ J_i)_j|; the
+    // tangential part changes the fit only to second order (≈1e-11 mm). The least-squares
+    // sphere moves linearly in the radial errors: Δθ = M e with M = (AᵀA)⁻¹Aᵀ, rows of A
+    // (n_iᵀ, 1), θ = (centre, radius); so |Δθ_k| ≤ Σ_i |M_ki| b_i.
+    let p = scenario.truth;
+    let count = 5.0 / 8000.0; // mm: the shipped URDF's 5 mm lead over 2000 lines × 4
+    let a_mat = DMatrix::from_fn(dirs.len(), 4, |i, k| if k < 3 { dirs[i][k] } else { 1.0 });
+    let m = (a_mat.transpose() * &a_mat).try_inverse().unwrap() * a_mat.transpose();
+    let b: Vec<f64> = dirs
+        .iter()
+        .map(|n| {
+            let tip = a.center + n * (a.radius + scenario.ball_radius);
+            let j = joint_jacobian(&p, &inverse(&p, &tip).unwrap()).unwrap();
+            let row = n.transpose() * j;
+            0.5 * count * row.iter().map(|v| v.abs()).sum::<f64>()
+        })
+        .collect();
+    let bound: Vec<f64> = (0..4)
+        .map(|k| (0..dirs.len()).map(|i| m[(k, i)].abs() * b[i]).sum())
+        .collect();
+    let (centre, radius) = fit_sphere(&got);
+    let err = [
+        centre.x - c0.x,
+        centre.y - c0.y,
+        centre.z - c0.z,
+        radius - (big_r + r),
+    ];
+    eprintln!(
+        "fitted sphere: centre error ({:.4}, {:.4}, {:.4}) µm, radius error {:.4} µm; bounds ({:.4}, {:.4}, {:.4}) µm, {:.4} µm",
+        err[0] * 1e3,
+        err[1] * 1e3,
+        err[2] * 1e3,
+        err[3] * 1e3,
+        bound[0] * 1e3,
+        bound[1] * 1e3,
+        bound[2] * 1e3,
+        bound[3] * 1e3
+    );
+    for k in 0..4 {
+        assert!(err[k].abs() <= bound[k] + 1e-9, "{k}: {} > {}", err[k], bound[k]);
+    }
+    // The bound is the count's (about a micrometre), and the readings do show the count.
+    assert!(bound.iter().all(|b| *b < 1.5e-3), "{bound:?}");
+    assert!(err.iter().any(|e| e.abs() > 1e-5), "{err:?}");
+    // Independently, point by point: the true contact's carriages read to the count, through
+    // the model (the ideal machine's is the truth), written with six decimals.
+    let count_m = count * 1e-3;
+    for (n, g) in dirs.iter().zip(&got) {
+        let q = inverse(&p, &(a.center + n * (a.radius + scenario.ball_radius))).unwrap();
+        let read = q.map(|v| (v / count_m).round() * count_m);
+        let expect = pcmm::kinematics::forward(&p, &read).unwrap() * 1e3;
+        assert!((g - expect).amax() <= 0.6e-6, "{n}: {g} vs {expect}");
+    }
+}
+
+#[test]
+fn errors_follow_the_specification() {
+    let (addr, stop) = server(&ideal(), 0.0);
+    let mut c = Client::connect(addr);
+    // Outside a session only StartSession and EndSession.
+    assert_eq!(c.codes("Home()"), [8]);
+    c.ok("EndSession()");
+    c.ok("StartSession()");
+    assert_eq!(c.codes("StartSession()"), [8]);
+    c.ok("ClearAllErrors()");
+    // A move before Home.
+    c.ok("EndSession()");
+    c.ok("StartSession()");
+    assert_eq!(c.ok("IsHomed()"), ["# IsHomed(0)"]);
+    assert_eq!(c.codes("GoTo(Z(160))"), [1011]);
+    c.ok("ClearAllErrors()");
+    c.ok("Home()");
+    let home = c.position();
+    // Out of reach: the machine stays put; then the error state until ClearAllErrors.
+    assert_eq!(c.codes("GoTo(Z(500))"), [2500]);
+    assert_eq!(c.codes("IsHomed()"), [514]);
+    c.raw("E0001 GetErrStatusE()");
+    assert_eq!(c.finish("E0001"), ["# ErrStatus(1)"]);
+    c.ok("ClearAllErrors()");
+    assert_eq!(c.position(), home);
+    // Into air.
+    assert_eq!(c.codes("PtMeas(X(100), Y(0), Z(150), IJK(1, 0, 0))"), [1006]);
+    c.ok("ClearAllErrors()");
+    // Bad lines, unknown and unsupported methods.
+    assert_eq!(c.codes("GoTo(X(1), X(2))"), [502]);
+    assert_eq!(c.codes("Foo()"), [507]);
+    assert_eq!(c.codes("AlignPart(0, -1, 0, 0.6, 0.0, 0.8, 1.0)"), [501]);
+    c.raw("00x01 Home()");
+    let l = c.line();
+    assert_eq!(l, "E0000 ! Error(2, 0001, \"CommandLine\", \"Illegal tag\")");
+    c.ok("ClearAllErrors()");
+    // Pending commands after a severe error are aborted; the ones after it get 0514.
+    let t1 = c.send("GoTo(Z(500))");
+    let t2 = c.send("IsHomed()");
+    assert_eq!(
+        c.finish(&t1).iter().filter_map(|l| code(l)).collect::<Vec<_>>(),
+        [2500]
+    );
+    let second = c.finish(&t2);
+    assert!(matches!(code(&second[0]), Some(6 | 514)), "{second:?}");
+    c.ok("ClearAllErrors()");
+    // A warning does not stop the session.
+    assert_eq!(c.codes("SetProp(Tool.GoToPar.Speed(100000))"), [504]);
+    assert_eq!(c.ok("IsHomed()"), ["# IsHomed(1)"]);
+    assert_eq!(c.codes("StopAllDaemons()"), [512]);
+    // A second client is refused with one line and closed.
+    let mut second = TcpStream::connect(addr).unwrap();
+    second.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let mut all = String::new();
+    second.read_to_string(&mut all).unwrap();
+    assert_eq!(all, format!("{}\r\n", busy_line()));
+    assert_eq!(c.ok("IsHomed()"), ["# IsHomed(1)"]);
+    // Binary garbage and an over-long line: errors, no hang, the session goes on.
+    c.out.write_all(b"\x00\xff\xfe garbage \x07\r\n").unwrap();
+    assert!(c.line().starts_with("E0000 ! Error(3, 0007,"));
+    c.out
+        .write_all(format!("00900 GoTo(X({}))\r\n", "9".repeat(70_000)).as_bytes())
+        .unwrap();
+    assert_eq!(c.line(), "00900 ! Error(0, 0000, \"ReadLine\", \"Buffer full\")");
+    assert_eq!(c.line(), "00900 %");
+    c.ok("ClearAllErrors()");
+    assert_eq!(c.ok("IsHomed()"), ["# IsHomed(1)"]);
+    c.ok("EndSession()");
+    stop.stop();
+}
+
+#[test]
+fn abort_stops_a_move_and_a_client_may_leave_mid_move() {
+    // Paced: a 120 mm move at 10 mm/s takes 12 s simulated, 0.24 s on the wall.
+    let (addr, stop) = server(&ideal(), 0.02);
+    let mut c = Client::connect(addr);
+    c.ok("StartSession()");
+    c.ok("Home()");
+    let (from, to) = (
+        Vector3::new(60.0, -27.0, 174.0),
+        Vector3::new(-60.0, -27.0, 174.0),
+    );
+    c.ok(&format!("GoTo({})", mm(&from)));
+    c.ok("SetProp(Tool.GoToPar.Speed(10))");
+    c.raw("E0001 OnMoveReportE(Time(0.5), Dis(2), X(), Y(), Z())");
+    assert!(c.finish("E0001").is_empty());
+    let mv = c.send(&format!("GoTo({})", mm(&to)));
+    assert_eq!(c.line(), format!("{mv} &"));
+    // The first report of the daemon, then the abort.
+    let report = c.line();
+    assert!(report.starts_with("E0001 # X("), "{report}");
+    c.raw("E0002 AbortE()");
+    let mut rest = Vec::new();
+    loop {
+        let l = c.line();
+        if l == "E0002 %" {
+            break;
+        }
+        rest.push(l);
+    }
+    let mine: Vec<_> = rest.iter().filter(|l| l.starts_with(&mv)).collect();
+    assert_eq!(
+        mine,
+        [
+            &format!(
+                "{mv} ! Error(2, 0006, \"GoTo\", \"Transaction aborted (Use ClearAllErrors To Continue)\")"
+            ),
+            &format!("{mv} %")
+        ],
+        "{rest:?}"
+    );
+    assert_eq!(c.codes("Get(X())"), [514]);
+    c.ok("ClearAllErrors()");
+    let stopped = c.position();
+    assert!(stopped.x < from.x - 1.0 && stopped.x > to.x + 1.0, "{stopped}");
+    c.ok("StopDaemon(E0001)");
+    assert_eq!(c.codes("StopDaemon(E0001)"), [513]);
+    c.ok("ClearAllErrors()");
+    // Leave in the middle of a move: the server is ready for the next client.
+    let mv = c.send(&format!("GoTo({})", mm(&to)));
+    assert_eq!(c.line(), format!("{mv} &"));
+    drop(c);
+    let mut next = None;
+    for _ in 0..200 {
+        let mut n = Client::connect(addr);
+        let l = n.send("StartSession()");
+        match n.line() {
+            x if x == format!("{l} &") => {
+                assert!(n.finish(&l).is_empty());
+                next = Some(n);
+                break;
+            }
+            x => {
+                assert_eq!(x, busy_line());
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+    }
+    let mut n = next.expect("a next client is served");
+    let at = n.position();
+    assert!(
+        at.x < stopped.x + 1e-3 && at.x > to.x,
+        "the move stopped with its client: {at}"
+    );
+    n.ok("EndSession()");
+    stop.stop();
+}
