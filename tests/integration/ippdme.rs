@@ -415,3 +415,44 @@ fn abort_stops_a_move_and_a_client_may_leave_mid_move() {
     n.ok("EndSession()");
     stop.stop();
 }
+
+#[test]
+fn a_flood_beyond_the_queue_is_refused_and_abort_still_gets_through() {
+    // A 120 mm move at 1 mm/s: 2.4 s on the wall at 0.02, while 1100 commands arrive at once.
+    let (addr, stop) = server(&ideal(), 0.02);
+    let mut c = Client::connect(addr);
+    c.ok("StartSession()");
+    c.ok("Home()");
+    c.ok("GoTo(X(60), Y(-27), Z(174))");
+    c.ok("SetProp(Tool.GoToPar.Speed(1))");
+    let mv = c.send("GoTo(X(-60), Y(-27), Z(174))");
+    assert_eq!(c.line(), format!("{mv} &"));
+    let flood: String = (0..1100)
+        .map(|k| format!("{:05} IsHomed()\r\n", 10_000 + k))
+        .collect();
+    c.out.write_all(flood.as_bytes()).unwrap();
+    c.raw("E0001 AbortE()");
+    let (mut acks, mut full, mut aborted) = (0, 0, 0);
+    loop {
+        let l = c.line();
+        if l == "E0001 %" {
+            break;
+        }
+        if l.ends_with(" &") {
+            acks += 1;
+        } else if l.contains("\"Buffer full\")") {
+            full += 1;
+        } else if code(&l) == Some(6) {
+            aborted += 1;
+        }
+    }
+    // The executor is inside the move: the queue takes 1024, the rest are refused; the AbortE
+    // aborts the move and every queued command.
+    assert_eq!(full, 1100 - pcmm::ippdme::session::QUEUE_CAPACITY, "{acks} acks");
+    assert_eq!(aborted, 1 + pcmm::ippdme::session::QUEUE_CAPACITY);
+    assert_eq!(acks, 1 + pcmm::ippdme::session::QUEUE_CAPACITY);
+    c.ok("ClearAllErrors()");
+    assert_eq!(c.ok("IsHomed()"), ["# IsHomed(1)"]);
+    c.ok("EndSession()");
+    stop.stop();
+}
