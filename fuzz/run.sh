@@ -2,7 +2,7 @@
 # Fuzz the loaders with cargo-fuzz (libFuzzer), on the stable toolchain (`-s none`: no
 # sanitizer, so no nightly flags; Rust's checks, debug assertions and overflow checks are on).
 #
-#   fuzz/run.sh SECONDS [TARGET...]      every target (scenario urdf touches check_run) by default
+#   fuzz/run.sh SECONDS [TARGET...]      every target (scenario urdf touches check_run ippdme_line)
 #
 # Each target runs SECONDS on a corpus seeded from the shipped files (scenarios/, urdf/,
 # fuzz/seeds/; for the URDF target also tests/data/, inputs that once crashed it) and grown in
@@ -18,7 +18,7 @@ cd "$(dirname "$0")/.."
 secs="${1:?usage: fuzz/run.sh SECONDS [TARGET...]}"
 shift
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(scenario urdf touches check_run)
+[ ${#targets[@]} -gt 0 ] || targets=(scenario urdf touches check_run ippdme_line)
 corpus_root="${PCMM_FUZZ_CORPUS:-$HOME/.cache/pcmm/fuzz-corpus}"
 target_dir="${PCMM_FUZZ_TARGET_DIR:-$HOME/.cache/pcmm/fuzz-target}"
 min_execs="${PCMM_FUZZ_MIN_EXECS:-0}"
@@ -43,6 +43,17 @@ seed() { # seed TARGET FILE [PREFIX-BYTE-IN-OCTAL]
 }
 for f in scenarios/*.toml; do seed scenario "$f"; seed check_run "$f"; done
 for f in urdf/*.urdf tests/data/*.urdf; do seed urdf "$f"; done
+# I++ DME: every command line of NIST's test-suite files, one per seed.
+ipp_seeds="$corpus_root/ippdme_line"
+mkdir -p "$ipp_seeds"
+for f in tests/data/ippdme/*.prg; do
+  n=0
+  while IFS= read -r line; do
+    n=$((n + 1))
+    case "$line" in '\\'* | '') continue ;; esac
+    printf '%s' "${line%$'\r'}" > "$ipp_seeds/seed-$(basename "$f")-$n"
+  done < "$f"
+done
 for f in fuzz/seeds/touches*.csv; do
   seed touches "$f" 001 # 2 spheres, all rows
   seed touches "$f" 201 # 2 spheres, rows of case "6 parameters"
@@ -56,6 +67,7 @@ for t in "${targets[@]}"; do
     scenario | check_run) dict=(-dict=fuzz/dict/scenario.dict) ;;
     urdf) dict=(-dict=fuzz/dict/urdf.dict) ;;
     touches) dict=(-dict=fuzz/dict/touches.dict) ;;
+    ippdme_line) dict=(-dict=fuzz/dict/ippdme.dict) ;;
   esac
   log="$(mktemp)"
   start=$(date +%s)
