@@ -341,7 +341,8 @@ fn errors_follow_the_specification() {
 
 #[test]
 fn abort_stops_a_move_and_a_client_may_leave_mid_move() {
-    // Paced: a 120 mm move at 10 mm/s takes 12 s simulated, 0.24 s on the wall.
+    // Paced: a 120 mm move at 2 mm/s takes 60 s simulated, 1.2 s on the wall: time enough for
+    // the AbortE on a loaded machine.
     let (addr, stop) = server(&ideal(), 0.02);
     let mut c = Client::connect(addr);
     c.ok("StartSession()");
@@ -351,7 +352,7 @@ fn abort_stops_a_move_and_a_client_may_leave_mid_move() {
         Vector3::new(-60.0, -27.0, 174.0),
     );
     c.ok(&format!("GoTo({})", mm(&from)));
-    c.ok("SetProp(Tool.GoToPar.Speed(10))");
+    c.ok("SetProp(Tool.GoToPar.Speed(2))");
     c.raw("E0001 OnMoveReportE(Time(0.5), Dis(2), X(), Y(), Z())");
     assert!(c.finish("E0001").is_empty());
     let mv = c.send(&format!("GoTo({})", mm(&to)));
@@ -382,7 +383,8 @@ fn abort_stops_a_move_and_a_client_may_leave_mid_move() {
     assert_eq!(c.codes("Get(X())"), [514]);
     c.ok("ClearAllErrors()");
     let stopped = c.position();
-    assert!(stopped.x < from.x - 1.0 && stopped.x > to.x + 1.0, "{stopped}");
+    // At least the half second of the first report at 2 mm/s, far from the end.
+    assert!(stopped.x < from.x - 0.5 && stopped.x > to.x + 10.0, "{stopped}");
     c.ok("StopDaemon(E0001)");
     assert_eq!(c.codes("StopDaemon(E0001)"), [513]);
     c.ok("ClearAllErrors()");
@@ -425,8 +427,12 @@ fn a_flood_beyond_the_queue_is_refused_and_abort_still_gets_through() {
     c.ok("Home()");
     c.ok("GoTo(X(60), Y(-27), Z(174))");
     c.ok("SetProp(Tool.GoToPar.Speed(1))");
+    c.raw("E0002 OnMoveReportE(Time(0.5), X())");
+    assert!(c.finish("E0002").is_empty());
     let mv = c.send("GoTo(X(-60), Y(-27), Z(174))");
     assert_eq!(c.line(), format!("{mv} &"));
+    // The first move report: the executor is inside the move, its queue empty.
+    assert!(c.line().starts_with("E0002 # X("));
     let flood: String = (0..1100)
         .map(|k| format!("{:05} IsHomed()\r\n", 10_000 + k))
         .collect();
@@ -444,6 +450,8 @@ fn a_flood_beyond_the_queue_is_refused_and_abort_still_gets_through() {
             full += 1;
         } else if code(&l) == Some(6) {
             aborted += 1;
+        } else {
+            assert!(l.starts_with("E0002 # ") || l.ends_with(" %"), "{l}");
         }
     }
     // The executor is inside the move: the queue takes 1024, the rest are refused; the AbortE

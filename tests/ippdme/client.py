@@ -550,7 +550,7 @@ class Checks:
             start = (cx + 60.0, cy, cz + 60.0)
             target = (cx - 60.0, cy, cz + 60.0)
             c.ok(f"GoTo({xyz(start)})")
-            c.ok("SetProp(Tool.GoToPar.Speed(10))")
+            c.ok("SetProp(Tool.GoToPar.Speed(2))")
             d = c.ok("OnMoveReportE(Time(0.5), Dis(5), X(), Y(), Z())", event=True)
             daemon = d.tag
             move = c.send(f"GoTo({xyz(target)})")
@@ -566,7 +566,7 @@ class Checks:
             c.fails("Get(X())", 514)
             c.ok("ClearAllErrors()")
             x = c.position()[0]
-            if not (target[0] + 1.0 < x < start[0] - 1.0):
+            if not (target[0] + 10.0 < x < start[0] - 0.5):
                 raise ProtocolViolation(f"stopped at x = {x}, not between {start[0]} and {target[0]}")
             reports = [e for e in c.events if e.tag == daemon]
             c.ok(f"StopDaemon({daemon})")
@@ -603,7 +603,7 @@ class Checks:
     def leave_mid_move(self):
         c = self.start(self.connect())
         cx, cy, cz = self.centre
-        c.ok("SetProp(Tool.GoToPar.Speed(5))")
+        c.ok("SetProp(Tool.GoToPar.Speed(2))")
         c.ok(f"GoTo({xyz((cx + 60, cy, cz + 60))})")
         tag = c.send(f"GoTo({xyz((cx - 60, cy, cz + 60))})")
         while not c.open[tag].acked:
