@@ -4,6 +4,7 @@ mod cli;
 mod golden;
 mod harness;
 mod identification;
+mod ippdme;
 mod kinematics;
 mod probe;
 mod report;
