@@ -19,6 +19,7 @@ mod text;
 pub mod flank;
 pub mod identify;
 pub mod kinematics;
+pub mod metrology;
 pub mod plan;
 pub mod probe;
 pub mod report;

@@ -1,0 +1,6 @@
+//! Tests of the metrology module, one file per topic; known answers are derived here from the
+//! geometry (point patterns built from their angles, closed-form terms), not from the code
+//! under test.
+
+mod sphere_fit;
+mod synth;
