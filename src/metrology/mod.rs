@@ -22,9 +22,13 @@
 //! to the cylindrical verification volume of this parallel CMM).
 
 mod radial;
+mod touch;
 
+pub mod pretravel_map;
+pub mod qualification;
 pub mod sphere_fit;
 
 pub use radial::FitSettings;
+pub use touch::{ProbeTouch, TouchError};
 #[cfg(test)]
 mod tests;

@@ -2,5 +2,7 @@
 //! geometry (point patterns built from their angles, closed-form terms), not from the code
 //! under test.
 
+mod pretravel_map;
+mod qualification;
 mod sphere_fit;
 mod synth;
