@@ -76,3 +76,13 @@ pub fn jitter(points: &[Vector3<f64>], sigma: f64, rng: &mut impl Rng) -> Vec<Ve
         })
         .collect()
 }
+
+/// max − min.
+pub fn range(v: impl IntoIterator<Item = f64>) -> f64 {
+    let (lo, hi) = v
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+            (l.min(x), h.max(x))
+        });
+    hi - lo
+}
