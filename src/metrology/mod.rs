@@ -24,6 +24,7 @@
 mod radial;
 mod touch;
 
+pub mod iso10360_2;
 pub mod iso10360_5;
 pub mod pretravel_map;
 pub mod qualification;

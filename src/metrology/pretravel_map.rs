@@ -318,6 +318,9 @@ pub struct PretravelMap {
     pub residuals_m: Vec<f64>,
     /// Degrees of freedom N − (4 + K).
     pub dof: usize,
+    /// Least and largest polar angle from the stylus axis of the qualification's contact
+    /// normals (rad): outside this band [`PretravelMap::radius_along`] extrapolates.
+    pub polar_range_rad: [f64; 2],
 }
 
 impl PretravelMap {
@@ -326,6 +329,16 @@ impl PretravelMap {
     #[must_use]
     pub fn radius_along(&self, normal: &Vector3<f64>) -> f64 {
         self.radius_m + self.variation_along(normal)
+    }
+
+    /// Whether `normal`'s polar angle lies within the qualification's ([`PretravelMap::polar_range_rad`],
+    /// widened by `margin_rad`): inside, the map interpolates; outside, it extrapolates.
+    #[must_use]
+    pub fn covers(&self, normal: &Vector3<f64>, margin_rad: f64) -> bool {
+        unit(normal).is_some_and(|n| {
+            let polar = n.z.clamp(-1.0, 1.0).acos();
+            polar >= self.polar_range_rad[0] - margin_rad && polar <= self.polar_range_rad[1] + margin_rad
+        })
     }
 
     /// `Σ a_k g_k(n)` (m): the map's departure from r0 along `normal`.

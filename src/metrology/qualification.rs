@@ -311,6 +311,10 @@ fn fit_map(
         coefficients_m: raw.coefficients.clone(),
         residuals_m: raw.residuals.clone(),
         dof: raw.dof,
+        polar_range_rad: normals.iter().fold([std::f64::consts::PI, 0.0], |[lo, hi], n| {
+            let polar = n.z.clamp(-1.0, 1.0).acos();
+            [lo.min(polar), hi.max(polar)]
+        }),
     })
 }
 

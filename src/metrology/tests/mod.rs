@@ -2,6 +2,7 @@
 //! geometry (point patterns built from their angles, closed-form terms), not from the code
 //! under test.
 
+mod iso10360_2;
 mod iso10360_5;
 mod pretravel_map;
 mod qualification;

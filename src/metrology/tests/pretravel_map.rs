@@ -186,6 +186,7 @@ fn map_with(coefficients_m: Vec<f64>) -> PretravelMap {
         condition_number: 1.0,
         residuals_m: vec![],
         dof: 1,
+        polar_range_rad: [0.0, std::f64::consts::FRAC_PI_2],
     }
 }
 
@@ -208,4 +209,7 @@ fn a_map_evaluates_its_terms_and_reads_its_lobing() {
     let u = map.u_radius_along(&Vector3::z()).unwrap();
     assert!((u - (3e-14f64).sqrt()).abs() < 1e-20, "{u}");
     assert!(map.u_radius_along(&Vector3::zeros()).is_none());
+    // Qualified from the pole to the equator: 100° below the axis is an extrapolation.
+    assert!(map.covers(&direction(90.0, 0.0), 0.0) && !map.covers(&direction(100.0, 0.0), 0.0));
+    assert!(map.covers(&direction(100.0, 0.0), 0.2) && !map.covers(&Vector3::zeros(), 1.0));
 }

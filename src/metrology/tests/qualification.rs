@@ -151,6 +151,10 @@ fn a_map_in_the_basis_is_recovered_at_every_pattern_direction() {
     for (a, b) in map.coefficients_m.iter().zip(SET) {
         assert!((a - b).abs() < 1e-12, "{a} vs {b}");
     }
+    assert!(
+        map.polar_range_rad[0].abs() < 1e-6
+            && (map.polar_range_rad[1] - std::f64::consts::FRAC_PI_2).abs() < 1e-6
+    );
     // The bound for 0.1 µm scatter, from the test's own (JᵀJ)⁻¹.
     let j = design(&ns, PretravelBasis::TP20_FORCE_RATIO);
     let cofactor = (j.transpose() * &j).try_inverse().unwrap();
