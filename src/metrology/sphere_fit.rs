@@ -2,8 +2,9 @@
 //!
 //! Minimises `Σ (‖p_i − c‖ − ρ)²` (the geometric, orthogonal distance of each point from the
 //! sphere), starting from the algebraic fit `‖p‖² = 2p·c + (ρ² − ‖c‖²)` (linear in c and
-//! ρ² − ‖c‖²) and refining by Gauss-Newton ([`super::radial`]). Points are taken relative to
-//! their centroid, so that machine coordinates of ~0.2 m cost no digits on a 10 mm sphere.
+//! ρ² − ‖c‖²) and refining by Gauss-Newton (thresholds: [`FitSettings`]). Points are taken
+//! relative to their centroid, so that machine coordinates of ~0.2 m cost no digits on a 10 mm
+//! sphere.
 //!
 //! Refused, with a typed error: fewer than 4 points (or fewer than the unknowns), non-finite
 //! coordinates, points on (or within `flatness_tolerance` of) a line or a plane (a plane holds

@@ -207,9 +207,10 @@ fn the_default_map_represents_the_twin_probe_law() {
         )
     };
     let ratio = PretravelBasis::TP20_FORCE_RATIO;
-    // (name, touches, check set, force ratio, bound at the touches, bound between them)
+    // (name, touches, check set, force ratio, bound at the touches, bound between them, the
+    // map fit's condition number)
     let cases = [
-        ("ISO 25", iso.clone(), cap(90.0, 4000), ratio, 1e-15, 1e-15),
+        ("ISO 25", iso.clone(), cap(90.0, 4000), ratio, 1e-15, 1e-15, 285.5),
         (
             "100 to 100°",
             cap(100.0, 100),
@@ -217,6 +218,7 @@ fn the_default_map_represents_the_twin_probe_law() {
             ratio,
             1e-15,
             1e-15,
+            403.2,
         ),
         (
             "ISO 25, ratio −30 %",
@@ -225,6 +227,7 @@ fn the_default_map_represents_the_twin_probe_law() {
             0.7 * ratio,
             0.0062e-6,
             0.108e-6,
+            219.1,
         ),
         (
             "ISO 25, ratio +30 %",
@@ -233,6 +236,7 @@ fn the_default_map_represents_the_twin_probe_law() {
             1.3 * ratio,
             0.0038e-6,
             0.086e-6,
+            353.5,
         ),
         (
             "100 to 100°, ratio −30 %",
@@ -241,9 +245,10 @@ fn the_default_map_represents_the_twin_probe_law() {
             0.7 * ratio,
             0.0098e-6,
             0.187e-6,
+            315.8,
         ),
     ];
-    for (name, ns, check, force_ratio, at_touches, between) in cases {
+    for (name, ns, check, force_ratio, at_touches, between, condition) in cases {
         assert!(ns.iter().all(|n| p.senses(n)));
         let touches = sphere_touches(&centre(), R, BALL, &ns, |n| p.pretravel(n));
         let basis = PretravelBasis::kinematic_seat(force_ratio).unwrap();
@@ -266,6 +271,16 @@ fn the_default_map_represents_the_twin_probe_law() {
             .map(|n| err(n).abs())
             .fold(0.0, f64::max);
         assert!(worst_touch < at_touches, "{name}: {worst_touch:e}");
+        assert!(
+            (map.condition_number - condition).abs() < 0.1,
+            "{name}: {}",
+            map.condition_number
+        );
+        assert!(
+            (map.condition_number - condition).abs() < 0.1,
+            "{name}: {}",
+            map.condition_number
+        );
         assert!(worst_between < between, "{name}: {worst_between:e}");
         // Without a map, the one number leaves the whole variation as form.
         let plain = qualify(&touches, &reference(), BALL, &QualificationSettings::default()).unwrap();
@@ -319,6 +334,16 @@ fn a_harmonic_map_misses_the_cone_at_the_axis() {
         .map(|n| (err(n).abs(), n.z.acos().to_degrees()))
         .fold((0.0, 0.0), |a, b| if b.0 > a.0 { b } else { a });
     assert!((at_touches - 0.773e-6).abs() < 0.001e-6, "{at_touches:e}");
+    assert!(
+        (map.condition_number - 92.0).abs() < 0.1,
+        "{}",
+        map.condition_number
+    );
+    assert!(
+        (map.condition_number - 92.0).abs() < 0.1,
+        "{}",
+        map.condition_number
+    );
     assert!(
         (between - 0.466e-6).abs() < 0.001e-6 && (at - 12.4).abs() < 0.1,
         "{between:e} at {at}°"
