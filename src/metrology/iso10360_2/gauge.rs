@@ -161,9 +161,17 @@ impl BallBar {
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum LengthError {
-    /// A touch is unusable (index 0 = face or ball A, 1 = B).
-    #[error(transparent)]
+    /// A gauge's touch is unusable (index 0 = face A, 1 = face B).
+    #[error("gauge: {0}")]
     Touch(#[from] TouchError),
+    /// A ball bar's touch is unusable (index within that ball's touches).
+    #[error("ball {ball}: {source}")]
+    BallTouch {
+        /// `A` or `B`.
+        ball: char,
+        /// What is wrong with the touch.
+        source: TouchError,
+    },
     /// A face normal is not a direction, or the faces coincide.
     #[error("the gauge is degenerate: {0}")]
     Gauge(&'static str),
@@ -220,10 +228,11 @@ pub fn measure_ball_bar(
     settings: &SphereFitSettings,
 ) -> Result<BallBarLength, LengthError> {
     let fit = |touches: &[ProbeTouch], ball: char| -> Result<SphereFit, LengthError> {
-        let (centres, directions) = checked(touches)?;
+        let touch = |source| LengthError::BallTouch { ball, source };
+        let (centres, directions) = checked(touches).map_err(touch)?;
         let fit = fit_sphere(&centres, settings).map_err(|source| LengthError::Fit { ball, source })?;
         let normals: Vec<Vector3<f64>> = centres.iter().map(|m| (m - fit.centre).normalize()).collect();
-        check_into_surface(&directions, &normals)?;
+        check_into_surface(&directions, &normals).map_err(touch)?;
         Ok(fit)
     };
     let fit_a = fit(touches_a, 'A')?;

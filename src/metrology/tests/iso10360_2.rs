@@ -1,15 +1,15 @@
 use nalgebra::Vector3;
 
 use super::synth::sphere_touches;
-use crate::metrology::ProbeTouch;
 use crate::metrology::iso10360_2::{
-    BallBar, LengthGauge, LengthPlan, LengthPlanError, LengthPlanSettings, LengthRecord, LineKind, Mpe,
-    VerdictError, judge_lengths, longest_space_diagonal_m, measure_ball_bar, measure_gauge, measuring_lines,
-    plan_length_test, volume_contains,
+    BallBar, LengthError, LengthGauge, LengthPlan, LengthPlanError, LengthPlanSettings, LengthRecord,
+    LineKind, Mpe, VerdictError, judge_lengths, longest_space_diagonal_m, measure_ball_bar, measure_gauge,
+    measuring_lines, plan_length_test, volume_contains,
 };
 use crate::metrology::pretravel_map::PretravelBasis;
 use crate::metrology::qualification::{QualificationSettings, QualifiedProbe, ReferenceSphere, qualify};
 use crate::metrology::sphere_fit::SphereFitSettings;
+use crate::metrology::{ProbeTouch, TouchError};
 use crate::plan::{Layout, normals};
 use crate::probe::ProbeModel;
 use crate::simulate::VerificationVolume;
@@ -279,6 +279,33 @@ fn an_ideal_machine_measures_every_length_exactly() {
         let m = measure_ball_bar(&ta, &tb, &SphereFitSettings::default()).unwrap();
         assert!((m.length_m - bar.calibrated_length_m).abs() < 1e-15);
     }
+    // Unusable input is named: the face, the ball and the touch.
+    let pl = &plan.lengths[0];
+    let [a, b] = gauge_touches(&pl.gauge, |x| *x);
+    let e = measure_gauge(&pl.gauge, &a, &ProbeTouch::new(b.centre, -b.direction), &probe).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            LengthError::Touch(TouchError::AwayFromSurface { index: 1, .. })
+        ),
+        "{e}"
+    );
+    let [ta, mut tb] = ball_bar_touches(&pl.ball_bar.unwrap(), |x| *x);
+    tb[4].centre.x = f64::NAN;
+    let e = measure_ball_bar(&ta, &tb, &SphereFitSettings::default()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            LengthError::BallTouch {
+                ball: 'B',
+                source: TouchError::NonFinite { index: 4, .. }
+            }
+        ),
+        "{e}"
+    );
+    assert!(e.to_string().starts_with("ball B: touch 4"), "{e}");
+    let e = measure_ball_bar(&ta[..3], &ta, &SphereFitSettings::default()).unwrap_err();
+    assert!(matches!(e, LengthError::Fit { ball: 'A', .. }), "{e}");
 }
 
 /// A probe radius error Δr puts each face's surface point Δr too far in: E = −2Δr on every
