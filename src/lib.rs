@@ -21,6 +21,7 @@ pub mod flank;
 pub mod identify;
 pub mod ippdme;
 pub mod kinematics;
+pub mod metrology;
 pub mod plan;
 pub mod probe;
 pub mod report;
