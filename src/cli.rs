@@ -487,7 +487,7 @@ fn out_dir(explicit: Option<&Path>, default: String) -> Result<(PathBuf, fs::Fil
 /// Write an output file atomically: a reader (or another run into the same folder) sees the
 /// old file or the new one, never a partial one.
 fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    report::write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
+    pcmm::loader::write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// What a run of `s` in its mode leaves out that the file asks for: physics-mode settings in an

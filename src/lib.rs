@@ -12,13 +12,12 @@
 
 #![warn(missing_docs)]
 
-mod linalg;
-mod simd;
-mod text;
+mod numerics;
 
 pub mod flank;
 pub mod identify;
 pub mod kinematics;
+pub mod loader;
 pub mod plan;
 pub mod probe;
 pub mod report;

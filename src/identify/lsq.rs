@@ -7,11 +7,11 @@
 //! allocations dominated; nalgebra's SVD is still used on the n×n factor. The kernels sum in
 //! four interleaved partial sums, a fixed order: results are the same on every run. On x86-64
 //! CPUs with AVX2 the Householder kernel runs as a 4-wide build of the same code, chosen at
-//! run time ([`crate::simd`]; the same bits, tested).
+//! run time ([`crate::numerics::simd`]; the same bits, tested).
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::linalg::{self, NotConverged};
+use crate::numerics::{self, NotConverged};
 
 /// `Σ a_i·b_i` over the common length, in four partial sums (vectorises to packed SIMD).
 #[inline(always)]
@@ -108,7 +108,7 @@ impl Factor {
     /// The least-squares solution of `A·x ≈ b` (the pseudo-inverse step `x = A# b`):
     /// `R⁻¹Qᵀb` by back-substitution when R is well conditioned, otherwise the SVD of R with
     /// singular values below `rtol·σ_max` treated as zero (the minimum-norm solution).
-    /// The SVD is capped ([`crate::linalg`]): non-finite entries or a decomposition that does
+    /// The SVD is capped ([`crate::numerics`]): non-finite entries or a decomposition that does
     /// not converge are an error, never a hang.
     pub fn solve(&self, rtol: f64) -> Result<DVector<f64>, NotConverged> {
         if self.well_conditioned(rtol) {
@@ -165,7 +165,7 @@ pub(crate) fn back_substitute(r: &DMatrix<f64>, b: &mut [f64]) {
     }
 }
 
-crate::simd::avx2_dispatch! {
+crate::numerics::simd::avx2_dispatch! {
     /// Householder triangularisation in place of the column-major `w` (`rows` per column) and
     /// of `rhs`: afterwards the strict upper triangle of w's top n rows is R's, `diag` holds R's
     /// diagonal and the top n entries of `rhs` are Qᵀb.
@@ -203,7 +203,7 @@ fn householder_body(w: &mut [f64], rhs: &mut [f64], rows: usize, diag: &mut [f64
 /// Truncated pseudo-inverse solution of `a·x ≈ b` by SVD (singular values below `rtol·σ_max`
 /// treated as zero): the minimum-norm least-squares solution.
 fn pinv_solve_svd(a: &DMatrix<f64>, b: &DVector<f64>, rtol: f64) -> Result<DVector<f64>, NotConverged> {
-    let svd = linalg::svd(a.clone(), true, true, "the triangular factor R")?;
+    let svd = numerics::svd(a.clone(), true, true, "the triangular factor R")?;
     let (Some(u), Some(vt)) = (svd.u.as_ref(), svd.v_t.as_ref()) else {
         unreachable!("u and v were requested")
     };
@@ -325,7 +325,9 @@ mod tests {
         // The AVX2 build of the kernel must give the same bits as the baseline (determinism
         // across machines), on shapes that exercise every remainder of the 4-wide loops.
         // Without AVX2 the dispatcher runs the baseline: nothing to compare, said so.
-        if !crate::simd::avx2_available_or_report_skip("householder_is_bit_identical_on_every_code_path") {
+        if !crate::numerics::simd::avx2_available_or_report_skip(
+            "householder_is_bit_identical_on_every_code_path",
+        ) {
             return;
         }
         for (m, n) in [(36, 9), (13, 5), (7, 7), (146, 18), (3, 2)] {

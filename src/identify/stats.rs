@@ -3,7 +3,7 @@ use serde::{Deserialize, Serialize};
 
 use super::lsq::{Factor, back_substitute};
 use super::{Model, Problem, Unknown};
-use crate::linalg::{self, NotConverged};
+use crate::numerics::{self, NotConverged};
 
 /// What the data can tell about the unknowns, at the estimate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,7 +91,7 @@ impl Statistics {
         let n = r.ncols();
         // Sorted, largest first (the capped SVD keeps nalgebra's order). The right singular
         // vectors are only needed to name null directions.
-        let s: Vec<f64> = linalg::svd(r.clone(), false, false, "the triangular factor R")?
+        let s: Vec<f64> = numerics::svd(r.clone(), false, false, "the triangular factor R")?
             .singular_values
             .iter()
             .copied()
@@ -103,7 +103,7 @@ impl Statistics {
         // Null directions: the right singular vectors of the tiny singular values.
         let mut null_space = Vec::new();
         if !identifiable {
-            let svd = linalg::svd(r.clone(), false, true, "the triangular factor R")?;
+            let svd = numerics::svd(r.clone(), false, true, "the triangular factor R")?;
             let Some(vt) = svd.v_t else {
                 unreachable!("v was requested")
             };
@@ -203,7 +203,7 @@ pub fn predicted_covariance(
         .map(|g| sigma_q * sigma_q * g.norm_squared())
         .collect();
     let n = jac.ncols();
-    let svd = linalg::svd(jac.clone(), true, true, "the Jacobian").ok()?;
+    let svd = numerics::svd(jac.clone(), true, true, "the Jacobian").ok()?;
     let smax = svd.singular_values.max();
     if svd.singular_values.len() < n || svd.singular_values.iter().any(|&s| s <= rank_tolerance * smax) {
         return None;
@@ -227,7 +227,7 @@ pub fn predicted_covariance(
     for (r, &v) in var.iter().enumerate() {
         jw.row_mut(r).scale_mut(1.0 / v.sqrt().max(f64::MIN_POSITIVE));
     }
-    let svdw = linalg::svd(jw, false, true, "the weighted Jacobian").ok()?;
+    let svdw = numerics::svd(jw, false, true, "the weighted Jacobian").ok()?;
     let crlb = inv_normal(svdw.v_t.as_ref()?, &svdw.singular_values);
     Some(NoiseModelCovariance {
         std_least_squares: (0..n).map(|i| cov_ls[(i, i)].sqrt()).collect(),

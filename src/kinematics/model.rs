@@ -200,7 +200,7 @@ pub fn forward_many(
     failures
 }
 
-crate::simd::avx2_dispatch! {
+crate::numerics::simd::avx2_dispatch! {
     /// The tips of a block of poses and their validity (the AVX2 build when available).
     fn forward_block / forward_block_avx2 (
         params: &Params,
@@ -333,7 +333,7 @@ mod tests {
         assert!(matches!(failures[2].1, KinematicsError::IllPosed { .. }));
         // The baseline (SSE2) build of the block gives the same bits as the AVX2 one used above
         // (which, without AVX2, is the baseline itself: then there is nothing to compare).
-        if !crate::simd::avx2_available_or_report_skip(
+        if !crate::numerics::simd::avx2_available_or_report_skip(
             "forward_many_is_forward_bit_for_bit (AVX2 vs baseline)",
         ) {
             return;

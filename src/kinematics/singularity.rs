@@ -92,7 +92,7 @@ pub fn singularity_measures(params: &Params, qm: &[f64; 3]) -> Result<Singularit
     }
     // The capped SVD (a 3×3 with finite unit rows converges in a few sweeps).
     let dynamic = nalgebra::DMatrix::from_iterator(3, 3, n.iter().copied());
-    let mut s = crate::linalg::svd(dynamic, false, false, "the rod-direction matrix")
+    let mut s = crate::numerics::svd(dynamic, false, false, "the rod-direction matrix")
         .map_err(|e| KinematicsError::NotConverged {
             message: e.to_string(),
         })?

@@ -185,7 +185,7 @@ pub fn load_touch_lines(
     spheres: usize,
 ) -> Result<Vec<(usize, Touch)>, TouchCsvError> {
     let file = path.display().to_string();
-    let text = crate::text::read_utf8(path).map_err(|e| TouchCsvError {
+    let text = crate::loader::text::read_utf8(path).map_err(|e| TouchCsvError {
         file: file.clone(),
         line: e.line(),
         message: e.message(),
@@ -208,7 +208,7 @@ pub fn check_readings(
     nominal: &Params,
     stroke: &Stroke,
 ) -> Result<(), TouchCsvError> {
-    use crate::text::shown;
+    use crate::loader::text::shown;
     let mm = |v: f64| shown(v * 1e3);
     let err = |line: usize, message: String| TouchCsvError {
         file: file.to_string(),
@@ -352,7 +352,7 @@ pub fn read_touch_lines(
     let mut misses = 0usize;
     // The csv crate counts only `\n` as a line break, and after a `\r\n` it places the next
     // record at the `\n`: lines are counted here on the text, from the record's first byte.
-    let lines = crate::text::LineIndex::new(text);
+    let lines = crate::loader::text::LineIndex::new(text);
     let line_of = |p: Option<&csv::Position>| {
         p.map_or(0, |p| {
             let at = usize::try_from(p.byte()).unwrap_or(usize::MAX);

@@ -1,8 +1,7 @@
 //! Writers of results: the paper-style text tables, `results.json` and `touches.csv`.
 //! These are the I/O edge for results; the math modules never format or write. Every output
-//! file is written whole or not at all ([`write_atomic`]).
+//! file is written whole or not at all ([`crate::loader::write_atomic`]).
 
-mod atomic;
 mod attribution;
 mod csv_touches;
 mod json;
@@ -10,7 +9,6 @@ mod physics;
 mod table;
 mod twin;
 
-pub use atomic::write_atomic;
 pub use attribution::attribution_text;
 pub use csv_touches::{
     TRUTH_COLUMNS, TouchRow, case_names, check_readings, load_touch_lines, load_touches, read_touch_lines,

@@ -91,7 +91,7 @@ fn variant(s: &Scenario, machine: &Mechanism, on: &[Imperfection]) -> Result<Sce
     };
     let vl = machine.virtual_link().map_err(|e| urdf_error(s, e))?;
     let mut off = Vec::new();
-    let line = s.twin.line(&[super::spans::Seg::Key("attribution")]);
+    let line = s.twin.line(&[crate::loader::spans::Seg::Key("attribution")]);
     let mut push = |name: &str, what: Override| {
         off.push(TwinOverride {
             name: name.to_string(),

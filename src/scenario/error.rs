@@ -1,6 +1,6 @@
 use thiserror::Error;
 
-use crate::text::line_part;
+use crate::loader::text::line_part;
 
 fn key_prefix(key: Option<&str>) -> String {
     key.map_or_else(String::new, |k| format!("key `{k}`: "))

@@ -11,7 +11,6 @@ pub mod limits;
 mod physics;
 mod resolve;
 pub(crate) mod runner;
-pub(crate) mod spans;
 
 pub use attribution::{Attribution, AttributionCase, AttributionRow, attribution};
 pub use error::ScenarioError;

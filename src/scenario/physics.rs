@@ -15,9 +15,9 @@ use std::sync::{Arc, Mutex, OnceLock};
 use rand_distr::{Distribution, StandardNormal};
 
 use super::runner::{Measured, SourceError, TouchSource, TouchTruth};
-use super::spans::Seg;
 use super::{Scenario, ScenarioError};
 use crate::identify::Touch;
+use crate::loader::spans::Seg;
 use crate::plan::PlannedPoint;
 use crate::probe::{
     ArtifactStand, Cycle, CycleObserver, CycleRun, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts,

@@ -12,16 +12,16 @@ use super::limits::{
     MAX_Q_SIGMA_UM, MAX_REPEATS, MAX_TOUCHES_PER_RUN, MAX_VERIFICATION_EVALUATIONS, MAX_VERIFICATION_POINTS,
     MAX_ZERO_OFFSET_UM,
 };
-use super::spans::{Seg, line_of, line_of_offset, path_at};
 use crate::identify::{Model, Unknown};
 use crate::kinematics::{Params, SingularityLimits, Stroke, inverse, singularity_measures};
+use crate::loader::spans::{Seg, line_of, line_of_offset, path_at};
+use crate::loader::text::{ReadError, shown};
 use crate::plan::{Layout, PlannedPoint, plan, split_evenly};
 use crate::probe::{
     ArtifactStand, CycleSettings, PROBING_SPEED_RANGE_MM_S, ProbeModel, STIFFNESS_RANGE_N_PER_MM,
     TRIGGER_FORCE_RANGE_N,
 };
 use crate::simulate::{VerificationVolume, rng_for, sample_volume};
-use crate::text::{ReadError, shown};
 use crate::urdf::{Clearance, Mechanism, Override};
 
 const MM: f64 = 1e-3;
@@ -271,7 +271,7 @@ fn syntax(file: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
 /// Read a text file: its contents, or why not (I/O error, or not UTF-8, with the line).
 fn read_text(path: &Path) -> Result<String, ScenarioError> {
     let file = path.display().to_string();
-    crate::text::read_utf8(path).map_err(|e| match e {
+    crate::loader::text::read_utf8(path).map_err(|e| match e {
         ReadError::Io(message) => ScenarioError::Io { file, message },
         ReadError::NotUtf8 { line, offset } => ScenarioError::NotUtf8 { file, line, offset },
     })

@@ -63,7 +63,7 @@ fn unknown_names(records: &BTreeMap<(usize, usize), TaskRecord>) -> Vec<String> 
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<PathBuf, SweepError> {
-    crate::report::write_atomic(path, bytes).map_err(|e| SweepError::io(path, e))?;
+    crate::loader::write_atomic(path, bytes).map_err(|e| SweepError::io(path, e))?;
     Ok(path.to_path_buf())
 }
 

@@ -395,11 +395,11 @@ pub fn write_plots(
                 };
                 let s = svg(&job).map_err(fail)?;
                 let path = dir.join(format!("{name}.svg"));
-                crate::report::write_atomic(&path, s.as_bytes()).map_err(|e| SweepError::io(&path, e))?;
+                crate::loader::write_atomic(&path, s.as_bytes()).map_err(|e| SweepError::io(&path, e))?;
                 out.push(path);
                 let p = png(&job).map_err(fail)?;
                 let path = dir.join(format!("{name}.png"));
-                crate::report::write_atomic(&path, &p).map_err(|e| SweepError::io(&path, e))?;
+                crate::loader::write_atomic(&path, &p).map_err(|e| SweepError::io(&path, e))?;
                 out.push(path);
             }
         }

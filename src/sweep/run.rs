@@ -414,7 +414,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
         text.push_str(line);
         text.push('\n');
     }
-    crate::report::write_atomic(&path, text.as_bytes()).map_err(|e| SweepError::io(&path, e))?;
+    crate::loader::write_atomic(&path, text.as_bytes()).map_err(|e| SweepError::io(&path, e))?;
     let records = read_records(out, &manifest)?;
     let outputs = write_outputs(out, &manifest, &records)?;
     Ok(SweepOutcome {

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use toml::Value;
 
 use crate::flank::{FlankModel, TriggerForce};
-use crate::scenario::spans::{Seg, line_of};
+use crate::loader::spans::{Seg, line_of};
 use crate::scenario::{Scenario, ScenarioError};
 
 /// Where the touches of a grid point come from.

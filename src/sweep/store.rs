@@ -143,7 +143,7 @@ pub fn read_manifest(dir: &Path) -> Result<Option<Manifest>, SweepError> {
 pub fn write_manifest(dir: &Path, m: &Manifest) -> Result<(), SweepError> {
     let path = manifest_path(dir);
     let text = serde_json::to_string_pretty(m).map_err(|e| SweepError::io(&path, e))?;
-    crate::report::write_atomic(&path, (text + "\n").as_bytes()).map_err(|e| SweepError::io(&path, e))
+    crate::loader::write_atomic(&path, (text + "\n").as_bytes()).map_err(|e| SweepError::io(&path, e))
 }
 
 /// The finished tasks of `dir`, keyed by (point, repeat). A last line without its newline (a

@@ -1,6 +1,6 @@
 use thiserror::Error;
 
-use crate::text::line_part;
+use crate::loader::text::line_part;
 
 /// A machine description that cannot be used, naming the element and what was expected.
 #[derive(Debug, Clone, PartialEq, Error)]

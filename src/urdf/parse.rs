@@ -18,12 +18,12 @@ pub const PCMM_NS: &str = "https://example.org/pcmm-twin/urdf-extensions/1";
 /// Read and validate a URDF file.
 pub fn load_urdf(path: &Path) -> Result<Mechanism, UrdfError> {
     let file = path.display().to_string();
-    let text = crate::text::read_utf8(path).map_err(|e| match e {
-        crate::text::ReadError::Io(message) => UrdfError::Io {
+    let text = crate::loader::text::read_utf8(path).map_err(|e| match e {
+        crate::loader::text::ReadError::Io(message) => UrdfError::Io {
             file: file.clone(),
             message,
         },
-        crate::text::ReadError::NotUtf8 { line, offset } => UrdfError::NotUtf8 {
+        crate::loader::text::ReadError::NotUtf8 { line, offset } => UrdfError::NotUtf8 {
             file: file.clone(),
             line,
             offset,
@@ -120,7 +120,7 @@ impl Ctx<'_> {
                 Self::ext_name(node),
                 format!(
                     "attribute `{attr}` = {}: expected a value ≥ {min} and ≤ {max} {unit}",
-                    crate::text::shown(v)
+                    crate::loader::text::shown(v)
                 ),
             ))
         }

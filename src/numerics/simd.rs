@@ -24,7 +24,7 @@ macro_rules! avx2_dispatch {
             $body($($arg),*);
         }
 
-        /// The AVX2 build of the kernel (see [`crate::simd`]).
+        /// The AVX2 build of the kernel (see [`crate::numerics::simd`]).
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2")]
         fn $avx2($($arg: $ty),*) {

@@ -1,0 +1,9 @@
+//! The loaders' toolkit, with no domain types: reading text files as UTF-8 and showing
+//! positions and numbers in messages ([`text`]), the line and key path of a TOML key
+//! ([`spans`]), and whole-file writes that no reader sees half done ([`write_atomic`]).
+
+mod atomic;
+pub(crate) mod spans;
+pub(crate) mod text;
+
+pub use atomic::write_atomic;
