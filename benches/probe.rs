@@ -14,9 +14,10 @@
 //! `cargo bench --bench probe`
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use pcmm::mechanism::Mechanism;
 use pcmm::scenario::{PhysicsSource, Scenario, TouchSource, parse_scenario};
 use pcmm::twin::TwinConfig;
-use pcmm::urdf::{Mechanism, load_urdf};
+use pcmm::urdf::load_urdf;
 
 fn root(p: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(p)

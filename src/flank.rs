@@ -16,8 +16,9 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::kinematics::{KinematicsError, Params, inverse, joint_jacobian};
+use crate::mechanism::MassModel;
 use crate::plan::PlannedPoint;
-use crate::statics::{MassModel, nut_load, virtual_statics};
+use crate::statics::{nut_load, virtual_statics};
 
 /// A carriage slower than this fraction of the carriages' speed is taken as at rest by the
 /// direction-only model (its sign is then uncertain).
@@ -53,7 +54,7 @@ impl TriggerForce {
 /// What decides the flanks of a machine: its masses and guide friction, and the probe.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlankPhysics {
-    /// Masses and guide friction ([`crate::urdf::Mechanism::mass_model`]).
+    /// Masses and guide friction ([`crate::mechanism::Mechanism::mass_model`]).
     pub mass: MassModel,
     /// The probe's trigger force.
     pub trigger: TriggerForce,
@@ -195,7 +196,7 @@ pub fn predict(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::statics::RodMass;
+    use crate::mechanism::RodMass;
 
     fn physics(friction: f64) -> FlankPhysics {
         // The symmetric test machine of the statics module: 0.2 kg effector, 6 rods.

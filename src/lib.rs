@@ -5,7 +5,8 @@
 //! touch-trigger probe. This crate holds the virtual link model ([`kinematics`]), measurement
 //! plans on sphere artifacts ([`plan`]), the paper's sphere-artifact identification
 //! ([`identify`]), its analytic simulation ([`simulate`]), scenario files and their runner
-//! ([`scenario`]), the machine description ([`urdf`]) and the writers of results ([`report`]).
+//! ([`scenario`]), the machine description ([`mechanism`]) and its URDF loader ([`urdf`]), and
+//! the writers of results ([`report`]).
 //!
 //! Units: SI inside (metres, radians, seconds); files and reports carry the unit in the key
 //! or column name (`rod_length_mm`, `max_error_um`).
@@ -18,6 +19,7 @@ pub mod flank;
 pub mod identify;
 pub mod kinematics;
 pub mod loader;
+pub mod mechanism;
 pub mod plan;
 pub mod probe;
 pub mod report;

@@ -21,38 +21,7 @@ use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
 use crate::kinematics::{AXES, KinematicsError, Params, inverse_virtual};
-
-/// One physical rod of the machine, at the home pose.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RodMass {
-    /// The axis (carriage) it belongs to.
-    pub axis: usize,
-    /// Its carriage-end joint point at the home pose (m, world).
-    pub carriage_end_home: Vector3<f64>,
-    /// Its effector-end joint point relative to the effector's virtual vertex P (m).
-    pub effector_anchor: Vector3<f64>,
-    /// The part of the rod's (and its end links') mass carried by the effector end (kg).
-    pub effector_end_mass: f64,
-    /// Its whole mass, links at both ends included (kg).
-    pub mass: f64,
-}
-
-/// The masses that load the mechanism, derived from the machine description.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MassModel {
-    /// Mass of the effector and everything rigidly attached to it (probe, stylus, ball) (kg).
-    pub effector_mass: f64,
-    /// Its centre of mass relative to the virtual vertex P (m).
-    pub effector_com: Vector3<f64>,
-    /// The six physical rods.
-    pub rods: Vec<RodMass>,
-    /// Virtual carriage position of each axis at the home pose (m).
-    pub q_home: [f64; 3],
-    /// Coulomb friction of each carriage guide (N).
-    pub guide_friction: [f64; 3],
-    /// Gravitational acceleration along −z (m/s²).
-    pub gravity: f64,
-}
+use crate::mechanism::MassModel;
 
 /// The virtual link model's statics at one pose.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -61,15 +30,6 @@ pub struct VirtualStatics {
     pub rod_force: [f64; 3],
     /// Axial force of each carriage on its nut from the rods alone (N), positive outward.
     pub carriage_load: [f64; 3],
-}
-
-impl MassModel {
-    /// Total weight the effector side carries: effector plus the effector-end shares of the
-    /// rods (N).
-    #[must_use]
-    pub fn effector_side_weight(&self) -> f64 {
-        (self.effector_mass + self.rods.iter().map(|r| r.effector_end_mass).sum::<f64>()) * self.gravity
-    }
 }
 
 /// Unit rod directions (carriage → effector vertex) of the virtual link model at tip `tip` (m),
@@ -204,6 +164,7 @@ pub fn nut_load(model: &MassModel, statics: &VirtualStatics, motion: [i8; 3]) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mechanism::RodMass;
 
     fn model() -> MassModel {
         // A symmetric machine: rods 290 mm, joints on a 50 mm radius, 40 mm pair spacing.

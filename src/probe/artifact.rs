@@ -257,8 +257,8 @@ pub fn time_of_impact(
 }
 
 /// A URDF shape as a parry shape, and the pose of the parry shape in the URDF shape's frame.
-fn parry_shape(kind: crate::urdf::ShapeKind) -> (SharedShape, Isometry3<f64>) {
-    use crate::urdf::ShapeKind;
+fn parry_shape(kind: crate::mechanism::ShapeKind) -> (SharedShape, Isometry3<f64>) {
+    use crate::mechanism::ShapeKind;
     match kind {
         ShapeKind::Box { size } => (
             SharedShape::new(Cuboid::new(Vector::new(
@@ -296,7 +296,7 @@ pub struct FixedPart {
 
 /// The collision shapes of the links rigid with the root (the root's first), at home.
 #[must_use]
-pub fn fixed_parts(mech: &crate::urdf::Mechanism) -> Vec<FixedPart> {
+pub fn fixed_parts(mech: &crate::mechanism::Mechanism) -> Vec<FixedPart> {
     let home = mech.home_poses();
     let mut out = Vec::new();
     for l in mech.rigid_group(0) {
@@ -336,8 +336,8 @@ pub fn stand_in_machine<'a>(
 /// with the effector, relative to the tip (the effector translates); the part of the link of
 /// `ball` (the stylus ball) is marked as the ball.
 #[must_use]
-pub fn probe_parts(mech: &crate::urdf::Mechanism, tip: usize, ball: Option<usize>) -> Vec<ProbePart> {
-    use crate::urdf::ShapeKind;
+pub fn probe_parts(mech: &crate::mechanism::Mechanism, tip: usize, ball: Option<usize>) -> Vec<ProbePart> {
+    use crate::mechanism::ShapeKind;
     let home = mech.home_poses();
     let at_tip = Translation3::from(home[tip].translation.vector).inverse();
     let mut out = Vec::new();

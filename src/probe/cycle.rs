@@ -305,7 +305,7 @@ impl Cycle<'_> {
     fn contact(&self, prediction: f64) -> Option<Contact> {
         nearest_contact(
             &self.twin.tip(),
-            self.probe.ball_radius,
+            self.probe.spec.ball_radius,
             self.obstacles,
             prediction,
         )
@@ -331,7 +331,7 @@ impl Cycle<'_> {
         observer: &mut dyn CycleObserver,
     ) -> Result<Option<Contact>, TwinError> {
         let fine_distance = self.fine_distance();
-        let prediction = fine_distance.max(self.probe.overtravel);
+        let prediction = fine_distance.max(self.probe.spec.overtravel);
         let near = self.contact(prediction);
         // The contact force is explicit: held over a rapier step. Where the stylus spring is
         // too stiff for a transit step against the effector's mass, a motion without readings
@@ -339,8 +339,8 @@ impl Cycle<'_> {
         let stiff = near.is_some_and(|c| {
             c.distance < 0.0 && {
                 let k = match triggered_at {
-                    Some(t) if -c.distance > t => self.probe.overtravel_stiffness,
-                    _ => self.probe.stiffness(&c.normal),
+                    Some(t) if -c.distance > t => self.probe.spec.overtravel_stiffness,
+                    _ => self.probe.spec.stiffness(&c.normal),
                 };
                 let (m, dt) = (self.twin.effector_mass(), self.twin.config().transit.dt);
                 !(m > 0.0 && k * dt * dt / m <= MAX_EXPLICIT_OMEGA_DT * MAX_EXPLICIT_OMEGA_DT)
@@ -366,11 +366,12 @@ impl Cycle<'_> {
         // the mean pre-travel along the normal): an overlap that grows past the trigger inside
         // a step is not pushed back by the seated stylus's stiffness.
         let mut force = |twin: &Twin| {
-            nearest_contact(&twin.tip(), probe.ball_radius, obstacles, prediction).map_or(
+            nearest_contact(&twin.tip(), probe.spec.ball_radius, obstacles, prediction).map_or(
                 Vector3::zeros(),
                 |c| {
-                    let opens = triggered_at
-                        .unwrap_or_else(|| probe.pretravel(&c.normal) + 6.0 * probe.repeatability + 1e-10);
+                    let opens = triggered_at.unwrap_or_else(|| {
+                        probe.spec.pretravel(&c.normal) + 6.0 * probe.spec.repeatability + 1e-10
+                    });
                     c.normal * probe.contact_force(&c.normal, -c.distance, Some(opens))
                 },
             )
@@ -395,7 +396,7 @@ impl Cycle<'_> {
     /// Run the current motion to its end with contact forces, watching for an unexpected
     /// trigger (a ball contact past the pre-travel band), which is returned.
     fn run(&mut self, observer: &mut dyn CycleObserver) -> Result<Option<Contact>, TwinError> {
-        let limit = self.probe.pretravel_band(6.0).0;
+        let limit = self.probe.spec.pretravel_band(6.0).0;
         while self.twin.moving() {
             if let Some(c) = self.step(None, observer)?
                 && -c.distance >= limit
@@ -413,7 +414,7 @@ impl Cycle<'_> {
                 .filter(|o| o.part == Part::Sphere)
                 .map(|o| o.pose.translation.z + o.shape.as_ball().map_or(0.0, |b| b.radius))
                 .fold(f64::NEG_INFINITY, f64::max)
-                + self.probe.ball_radius
+                + self.probe.spec.ball_radius
                 + 0.010
         })
     }
@@ -595,8 +596,11 @@ impl Cycle<'_> {
                         "unexpected trigger on sphere {} during the move (stylus deflection up to {:.3} mm in the stop{})",
                         c.sphere + 1,
                         over * 1e3,
-                        if over > self.probe.overtravel {
-                            format!(", beyond the {:.3} mm allowance", self.probe.overtravel * 1e3)
+                        if over > self.probe.spec.overtravel {
+                            format!(
+                                ", beyond the {:.3} mm allowance",
+                                self.probe.spec.overtravel * 1e3
+                            )
                         } else {
                             String::new()
                         }
@@ -641,22 +645,22 @@ impl Cycle<'_> {
     /// latency at the probing speed and the stopping distance, plus 50 µm.
     fn overrun(&self) -> f64 {
         let s = self.settings;
-        self.probe.pretravel_band(6.0).1
-            + s.probing_speed * self.probe.latency
+        self.probe.spec.pretravel_band(6.0).1
+            + s.probing_speed * self.probe.spec.latency
             + s.probing_speed * s.probing_speed / (2.0 * self.stop_accel())
             + 50e-6
     }
 
     /// Why a contact along the normal `n` (from the artifact to the ball) makes no touch, if
     /// it does not: it pulls the stylus out of its seat too close to straight down for the
-    /// seat to open ([`ProbeModel::senses`]).
+    /// seat to open ([`crate::mechanism::ProbeSpec::senses`]).
     fn unsensed(&self, n: &Vector3<f64>) -> Option<String> {
-        (!self.probe.senses(n)).then(|| {
+        (!self.probe.spec.senses(n)).then(|| {
             format!(
                 "the contact would pull the stylus out of its seat {:.1}° from straight down (the probe senses no pull within {:.1}° of it: its seat would take more than {} N to open, if at all)",
                 n.angle(&-Vector3::z()).to_degrees(),
-                self.probe.unsensed_half_angle().to_degrees(),
-                self.probe.trigger_force_lateral.max(self.probe.trigger_force_axial)
+                self.probe.spec.unsensed_half_angle().to_degrees(),
+                self.probe.spec.trigger_force_lateral.max(self.probe.spec.trigger_force_axial)
             )
         })
     }
@@ -694,7 +698,7 @@ impl Cycle<'_> {
                     " (the stop after a trigger runs {:.3} mm past the contact: pre-travel, {:.1} mm/s × {:.0} µs of latency and v²/2a = {:.3} mm at {:.0} mm/s²)",
                     run * 1e3,
                     s.probing_speed * 1e3,
-                    self.probe.latency * 1e6,
+                    self.probe.spec.latency * 1e6,
                     s.probing_speed * s.probing_speed / (2.0 * self.stop_accel()) * 1e3,
                     self.stop_accel() * 1e3
                 ));
@@ -772,7 +776,7 @@ impl Cycle<'_> {
                     .iter()
                     .find(|o| o.part == Part::Sphere && o.artifact == c.sphere);
                 let frac = target
-                    .and_then(|o| time_of_impact(&prev_tip, &tip, self.probe.ball_radius, o))
+                    .and_then(|o| time_of_impact(&prev_tip, &tip, self.probe.spec.ball_radius, o))
                     .unwrap_or(1.0);
                 onset = Some(before + frac * (r.time - before));
                 if let Some(reason) = self.unsensed(&c.normal) {
@@ -782,8 +786,8 @@ impl Cycle<'_> {
                     self.settle_stop(f64::INFINITY, observer)?;
                     return Ok(Err(format!("miss: {reason}")));
                 }
-                pretravel = self.probe.pretravel(&c.normal);
-                stop_at = pretravel + 6.0 * self.probe.repeatability + 1e-10;
+                pretravel = self.probe.spec.pretravel(&c.normal);
+                stop_at = pretravel + 6.0 * self.probe.spec.repeatability + 1e-10;
                 if let Some(l) = last {
                     samples.push(l);
                 }
@@ -804,18 +808,18 @@ impl Cycle<'_> {
                     )));
                 }
                 // The controller's trigger: stop after the latency, along the line.
-                let t_stop = self.twin.time() + self.probe.latency;
+                let t_stop = self.twin.time() + self.probe.spec.latency;
                 while self.twin.time() + self.twin.config().transit.dt <= t_stop {
                     self.step_as(Some(stop_at), false, observer)?;
                 }
                 self.twin
                     .start_stop(t_stop.max(self.twin.time()), self.stop_accel());
                 let max_overtravel = self.settle_stop(stop_at, observer)?;
-                if max_overtravel > self.probe.overtravel {
+                if max_overtravel > self.probe.spec.overtravel {
                     return Ok(Err(format!(
                         "stylus overtravel {:.3} mm exceeds the allowance {:.3} mm",
                         max_overtravel * 1e3,
-                        self.probe.overtravel * 1e3
+                        self.probe.spec.overtravel * 1e3
                     )));
                 }
                 return Ok(Ok(TouchTrace {

@@ -1,7 +1,9 @@
 //! The touch-trigger probe and the probing cycle on the physics twin.
 //!
-//! - [`model`]: the probe (TP20 class): stylus stiffness, direction-dependent trigger force
-//!   and pre-travel with three lobes, repeatability, latency, overtravel (pure);
+//! - [`model`]: the probe in a run (TP20 class): the description's
+//!   [`ProbeSpec`](crate::mechanism::ProbeSpec) (stylus stiffness, direction-dependent trigger
+//!   force and pre-travel with three lobes, repeatability, latency, overtravel) after the
+//!   scenario's overrides, and its contact force (pure);
 //! - [`artifact`]: sphere artifacts on stems and bases, and the probe's own shapes, as parry
 //!   shapes; exact contact and move checks;
 //! - [`cycle`]: the cycle over a plan: routed moves, approach, trigger, latch, stop, retract.
@@ -18,4 +20,4 @@ pub use cycle::{
     Cycle, CycleMiss, CycleObserver, CycleRun, CycleSettings, Latched, PROBING_SPEED_RANGE_MM_S, Sample,
     TouchTrace,
 };
-pub use model::{ProbeModel, STIFFNESS_RANGE_N_PER_MM, TRIGGER_FORCE_RANGE_N};
+pub use model::ProbeModel;

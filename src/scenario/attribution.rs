@@ -17,8 +17,8 @@ use super::physics::PhysicsSource;
 use super::runner::{RunResult, SourceError, run_with};
 use super::{Scenario, ScenarioError, TwinOverride};
 use crate::identify::Unknown;
+use crate::mechanism::{Clearance, Mechanism, Override};
 use crate::twin::TwinConfig;
-use crate::urdf::{Clearance, Mechanism, Override};
 
 /// One case of one attribution run (µm).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -153,7 +153,7 @@ fn magnitude(s: &Scenario, machine: &Mechanism, what: Imperfection) -> Result<f6
                 let p = s.probe.apply(
                     m.probe
                         .as_ref()
-                        .map_or_else(|| crate::probe::ProbeModel::tp20(s.ball_radius), |e| e.model),
+                        .map_or_else(|| crate::mechanism::ProbeSpec::tp20(0, s.ball_radius), |e| *e),
                 );
                 p.lobing + p.repeatability
             }

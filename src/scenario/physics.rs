@@ -18,6 +18,7 @@ use super::runner::{Measured, SourceError, TouchSource, TouchTruth};
 use super::{Scenario, ScenarioError};
 use crate::identify::Touch;
 use crate::loader::spans::Seg;
+use crate::mechanism::{Mechanism, Override};
 use crate::plan::PlannedPoint;
 use crate::probe::{
     ArtifactStand, Cycle, CycleObserver, CycleRun, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts,
@@ -25,7 +26,7 @@ use crate::probe::{
 };
 use crate::simulate::{Miss, rng_for};
 use crate::twin::{Twin, TwinConfig};
-use crate::urdf::{Mechanism, Override, load_urdf};
+use crate::urdf::load_urdf;
 
 /// The scenario's key of the URDF.
 pub(crate) const URDF_KEY: &[Seg<'static>] = &[Seg::Key("twin"), Seg::Key("urdf")];
@@ -186,7 +187,7 @@ impl PhysicsSource {
                 ),
             )
         })?;
-        let probe = scenario.probe.apply(element.model);
+        let probe = ProbeModel::new(scenario.probe.apply(*element));
         // The scenario's overrides made the probe so: the key named when the file has it (a
         // sweep sets the lobing too), else its [probe] as a whole.
         let probe_key = |name: &'static str| {
@@ -199,13 +200,13 @@ impl PhysicsSource {
             };
             key[..n].to_vec()
         };
-        if !probe.is_valid() {
+        if !probe.spec.is_valid() {
             return Err(scenario.twin.invalid(
                 &probe_key("lobing_um"),
                 "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction",
             ));
         }
-        if let Some(m) = probe.scatter_problem() {
+        if let Some(m) = probe.spec.scatter_problem() {
             return Err(scenario.twin.invalid(&probe_key("repeatability_sigma_um"), m));
         }
         let parts = probe_parts(&mech, vl.tip, Some(element.ball));
@@ -363,9 +364,9 @@ impl TouchSource for PhysicsSource {
             // The seat cannot open before the contact: a scatter draw that would put the
             // trigger at a negative deflection (a very stiff stylus, pre-travel below σ)
             // triggers at the contact's onset.
-            let threshold = (t.pretravel + self.probe.repeatability * z[t.index]).max(0.0);
+            let threshold = (t.pretravel + self.probe.spec.repeatability * z[t.index]).max(0.0);
             let l = t
-                .latch(threshold, self.probe.latency)
+                .latch(threshold, self.probe.spec.latency)
                 .map_err(|e| SourceError(format!("latch of touch {}: {e}", t.index)))?;
             touches.push(Touch {
                 q: l.q,

@@ -16,13 +16,12 @@ use crate::identify::{Model, Unknown};
 use crate::kinematics::{Params, SingularityLimits, Stroke, inverse, singularity_measures};
 use crate::loader::spans::{Seg, line_of, line_of_offset, path_at};
 use crate::loader::text::{ReadError, shown};
-use crate::plan::{Layout, PlannedPoint, plan, split_evenly};
-use crate::probe::{
-    ArtifactStand, CycleSettings, PROBING_SPEED_RANGE_MM_S, ProbeModel, STIFFNESS_RANGE_N_PER_MM,
-    TRIGGER_FORCE_RANGE_N,
+use crate::mechanism::{
+    Clearance, Mechanism, Override, ProbeSpec, STIFFNESS_RANGE_N_PER_MM, TRIGGER_FORCE_RANGE_N,
 };
+use crate::plan::{Layout, PlannedPoint, plan, split_evenly};
+use crate::probe::{ArtifactStand, CycleSettings, PROBING_SPEED_RANGE_MM_S};
 use crate::simulate::{VerificationVolume, rng_for, sample_volume};
-use crate::urdf::{Clearance, Mechanism, Override};
 
 const MM: f64 = 1e-3;
 
@@ -65,8 +64,8 @@ pub struct ProbeOverrides {
 impl ProbeOverrides {
     /// `base` with the overrides applied.
     #[must_use]
-    pub fn apply(&self, base: ProbeModel) -> ProbeModel {
-        ProbeModel {
+    pub fn apply(&self, base: ProbeSpec) -> ProbeSpec {
+        ProbeSpec {
             trigger_force_lateral: self.trigger_force_lateral.unwrap_or(base.trigger_force_lateral),
             trigger_force_axial: self.trigger_force_axial.unwrap_or(base.trigger_force_axial),
             stiffness_lateral: self.stiffness_lateral.unwrap_or(base.stiffness_lateral),

@@ -41,9 +41,12 @@ pub enum SweepError {
     /// The scenario (or its `[sweep]`) is not valid.
     #[error(transparent)]
     Scenario(#[from] crate::scenario::ScenarioError),
-    /// The machine description is not valid.
+    /// The machine description cannot be read.
     #[error(transparent)]
     Urdf(#[from] crate::urdf::UrdfError),
+    /// The machine description is not valid.
+    #[error(transparent)]
+    Mechanism(#[from] crate::mechanism::MechanismError),
     /// Something the grid asks for cannot be realised yet.
     #[error("{file}:{line}: {message}")]
     Unavailable {

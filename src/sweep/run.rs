@@ -14,9 +14,10 @@ use super::store::{
     Manifest, Provenance, RecordWriter, read_manifest, read_record_lines, read_records, records_path,
     write_manifest,
 };
+use crate::mechanism::Mechanism;
 use crate::scenario::{Scenario, VERIFICATION_STREAM, parse_scenario};
 use crate::simulate::{rng_for, sample_volume};
-use crate::urdf::{Mechanism, load_urdf};
+use crate::urdf::load_urdf;
 
 /// One part of a grid: the points whose index is `index` modulo `count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -163,7 +164,7 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
     // all-physics grid that does not sweep its repeatability or lobing: the grid point keys
     // then say what the probe is, and the physics source keeps it.
     if let Some(e) = machine.probe.as_ref() {
-        let probe = scenario.probe.apply(e.model);
+        let probe = scenario.probe.apply(*e);
         let sweep = toml::from_str::<toml::Table>(&text)
             .ok()
             .and_then(|t| t.get("sweep").and_then(|s| s.as_table()).cloned())

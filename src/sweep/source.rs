@@ -3,10 +3,10 @@
 //! the source by mode.
 
 use crate::flank::{FlankPhysics, TriggerForce, bearing_of_load, nut_loads};
+use crate::mechanism::{Clearance, Mechanism, Override};
 use crate::plan::PlannedPoint;
 use crate::scenario::{Measured, Scenario, SourceError, TouchSource, TouchTruth, TwinOverride};
 use crate::simulate::{rng_for, simulate_flanked_touches};
-use crate::urdf::{Clearance, Mechanism, Override};
 
 use super::SweepError;
 use super::spec::{GridPoint, Mode, SweepSpec};

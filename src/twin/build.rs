@@ -6,7 +6,7 @@ use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::prelude::*;
 
 use super::clearance::{ClearanceJoint, PlayRegion, insert_clearance, x_onto};
-use crate::urdf::{JointKind, Mechanism};
+use crate::mechanism::{JointKind, Mechanism};
 
 /// nalgebra isometry → rapier pose.
 pub(crate) fn to_pose(i: &Isometry3<f64>) -> Pose {

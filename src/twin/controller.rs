@@ -8,8 +8,9 @@ use thiserror::Error;
 use super::build::{Built, insert, to_iso, to_na, to_vec};
 use super::drive::Trapezoid;
 use crate::kinematics::{KinematicsError, Params, forward, inverse, joint_jacobian};
-use crate::statics::{MassModel, rod_end_forces};
-use crate::urdf::{Mechanism, UrdfError, VirtualLink};
+use crate::mechanism::MassModel;
+use crate::mechanism::{Mechanism, MechanismError, VirtualLink};
+use crate::statics::rod_end_forces;
 
 /// One stepping regime: step length and rapier's solver effort per step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -91,7 +92,7 @@ impl Default for TwinConfig {
 pub enum TwinError {
     /// The machine description is unusable.
     #[error(transparent)]
-    Urdf(#[from] UrdfError),
+    Mechanism(#[from] MechanismError),
     /// The commanded tip is not reachable by the controller's model.
     #[error("target not reachable: {0}")]
     Kinematics(#[from] KinematicsError),

@@ -14,9 +14,9 @@ use serde::{Deserialize, Serialize};
 
 use super::{Reading, Twin, TwinConfig, TwinError, TwinObserver};
 use crate::kinematics::{AXES, Params, forward};
+use crate::mechanism::{Clearance, Mechanism, MechanismError, Override};
 use crate::simulate::VerificationVolume;
 use crate::statics::{rod_directions, rod_end_forces, virtual_statics};
-use crate::urdf::{Clearance, Mechanism, Override};
 
 /// Bound of check (a) (m): tip against FK of the encoders, every imperfection zero.
 pub const ZERO_BOUND: f64 = 50e-9;
@@ -77,7 +77,7 @@ pub fn fidelity_poses(volume: &VerificationVolume, n: usize) -> Vec<Vector3<f64>
 /// [`Mechanism::apply`] with its message as a twin error.
 fn apply(m: &mut Mechanism, name: &str, what: Override) -> Result<(), TwinError> {
     m.apply(name, what).map_err(|message| {
-        TwinError::Urdf(crate::urdf::UrdfError::Mechanism {
+        TwinError::Mechanism(MechanismError::Inconsistent {
             file: m.source.clone(),
             message,
         })

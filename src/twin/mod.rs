@@ -1,4 +1,4 @@
-//! The physics twin: a rapier3d-f64 world built from the [`crate::urdf::Mechanism`], with
+//! The physics twin: a rapier3d-f64 world built from the [`crate::mechanism::Mechanism`], with
 //! ball-screw drives (servo, screw, encoder, homing offset), nut–carriage backlash, guide
 //! friction, bearing clearance in the effector joints and gravity; a controller that moves
 //! the probe tip through the nominal inverse kinematics; fidelity checks against the analytic

@@ -1,6 +1,7 @@
 use thiserror::Error;
 
 use crate::loader::text::line_part;
+use crate::mechanism::MechanismError;
 
 /// A machine description that cannot be used, naming the element and what was expected.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -52,4 +53,24 @@ pub enum UrdfError {
         /// What is wrong.
         message: String,
     },
+}
+
+impl From<MechanismError> for UrdfError {
+    /// The description's own checks (tree, closures), as the loader's errors of the same kind.
+    fn from(e: MechanismError) -> Self {
+        match e {
+            MechanismError::Element {
+                file,
+                line,
+                element,
+                message,
+            } => Self::Element {
+                file,
+                line,
+                element,
+                message,
+            },
+            MechanismError::Inconsistent { file, message } => Self::Mechanism { file, message },
+        }
+    }
 }

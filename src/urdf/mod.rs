@@ -1,6 +1,6 @@
-//! The machine description: URDF (urdf-rs 0.10) plus the `pcmm` extension elements, validated
-//! into an owned [`Mechanism`] ("describe, then insert"); the nominal virtual-link parameters
-//! are derived from it ([`Mechanism::virtual_link`]).
+//! The URDF loader: URDF (urdf-rs 0.10) plus the `pcmm` extension elements, validated into
+//! an owned [`Mechanism`](crate::mechanism::Mechanism) ("describe, then insert"), the machine
+//! description of [`crate::mechanism`].
 //!
 //! Only this module reads XML. Extension elements (namespace [`PCMM_NS`]) carry what URDF
 //! cannot say, so that standard tools (`check_urdf`) still read the file:
@@ -15,13 +15,8 @@
 //! Standard `<dynamics friction>` on a prismatic joint is its guide friction (N).
 
 mod error;
-mod mechanism;
 mod parse;
 mod standard;
 
 pub use error::UrdfError;
-pub use mechanism::{
-    Clearance, ClosureDesc, Drive, JointDesc, JointKind, LinkDesc, Mechanism, Override, ProbeElement,
-    ShapeDesc, ShapeKind, VirtualLink,
-};
 pub use parse::{PCMM_NS, load_urdf, parse_urdf};

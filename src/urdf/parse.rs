@@ -1,16 +1,16 @@
 //! URDF text → [`Mechanism`]: urdf-rs for the standard part, roxmltree for the extensions.
 
-use std::collections::{HashMap, VecDeque};
+use std::collections::HashMap;
 use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 use super::UrdfError;
-use super::mechanism::{
-    Clearance, ClosureDesc, Drive, JointDesc, JointKind, LinkDesc, Mechanism, ProbeElement, ShapeDesc,
-    ShapeKind,
-};
 use super::standard;
+use crate::mechanism::{
+    Clearance, ClosureDesc, Drive, JointDesc, JointKind, LinkDesc, Mechanism, ProbeSpec,
+    STIFFNESS_RANGE_N_PER_MM, ShapeDesc, ShapeKind, TRIGGER_FORCE_RANGE_N, tree_order,
+};
 
 /// Namespace URI of the extension elements (bound to the prefix `pcmm` in our files).
 pub const PCMM_NS: &str = "https://example.org/pcmm-twin/urdf-extensions/1";
@@ -163,7 +163,7 @@ impl Ctx<'_> {
         e: roxmltree::Node<'_, '_>,
         links: &[LinkDesc],
         find_link: &dyn Fn(&str) -> Option<usize>,
-    ) -> Result<ProbeElement, UrdfError> {
+    ) -> Result<ProbeSpec, UrdfError> {
         const ATTRS: [&str; 11] = [
             "ball",
             "trigger_force_lateral_n",
@@ -195,7 +195,7 @@ impl Ctx<'_> {
                     "ball link `{name}` has no sphere collision shape (the stylus ball)"
                 ))
             })?;
-        let d = crate::probe::ProbeModel::tp20(radius);
+        let d = ProbeSpec::tp20(ball, radius);
         // Each value in its physical range (in the attribute's unit), scaled to SI.
         let get =
             |attr: &str, default: f64, scale: f64, range: (f64, f64), unit: &str| -> Result<f64, UrdfError> {
@@ -210,11 +210,9 @@ impl Ctx<'_> {
             }
         };
         // Forces and stiffnesses in the physical ranges of a TP20-class probe (as `[probe]`).
-        let (force, stiffness) = (
-            crate::probe::TRIGGER_FORCE_RANGE_N,
-            crate::probe::STIFFNESS_RANGE_N_PER_MM,
-        );
-        let model = crate::probe::ProbeModel {
+        let (force, stiffness) = (TRIGGER_FORCE_RANGE_N, STIFFNESS_RANGE_N_PER_MM);
+        let spec = ProbeSpec {
+            ball,
             ball_radius: radius,
             trigger_force_lateral: get(
                 "trigger_force_lateral_n",
@@ -258,18 +256,15 @@ impl Ctx<'_> {
                 (0.0, 100.0),
                 "N/mm",
             )?,
+            line: self.line(e),
         };
-        if !model.is_valid() {
+        if !spec.is_valid() {
             return Err(err("the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction".into()));
         }
-        if let Some(m) = model.scatter_problem() {
+        if let Some(m) = spec.scatter_problem() {
             return Err(err(m));
         }
-        Ok(ProbeElement {
-            ball,
-            model,
-            line: self.line(e),
-        })
+        Ok(spec)
     }
 }
 
@@ -640,49 +635,8 @@ pub fn parse_urdf(text: &str, file: &str) -> Result<Mechanism, UrdfError> {
         }
         joints.push(desc);
     }
-    // Exactly one root; every link reachable from it (no cycle, nothing detached).
-    let roots: Vec<usize> = (0..links.len()).filter(|&i| parent_of[i].is_none()).collect();
-    if roots.len() != 1 {
-        let names: Vec<&str> = roots.iter().map(|&i| links[i].name.as_str()).collect();
-        return Err(mech_err(format!(
-            "expected exactly one root link, found {} ({}): a cycle or a detached link",
-            roots.len(),
-            names.join(", ")
-        )));
-    }
-    let root = roots[0];
-    let mut order = Vec::new();
-    let mut seen = vec![false; links.len()];
-    seen[root] = true;
-    let mut queue = VecDeque::from([root]);
-    while let Some(l) = queue.pop_front() {
-        for (ji, j) in joints.iter().enumerate() {
-            if j.parent == l && !seen[j.child] {
-                seen[j.child] = true;
-                order.push(ji);
-                queue.push_back(j.child);
-            }
-        }
-    }
-    if let Some(l) = seen.iter().position(|s| !s) {
-        return Err(mech_err(format!(
-            "link `{}` is on a cycle of joints, not reachable from the root `{}`",
-            links[l].name, links[root].name
-        )));
-    }
-    // Re-index: root first.
-    let mut new_index: Vec<usize> = (0..links.len()).collect();
-    new_index.swap(0, root);
-    links.swap(0, root);
-    let remap = |i: usize| new_index.iter().position(|&n| n == i).unwrap_or(i);
-    let mut ordered: Vec<JointDesc> = order.iter().map(|&ji| joints[ji].clone()).collect();
-    for j in &mut ordered {
-        j.parent = remap(j.parent);
-        j.child = remap(j.child);
-        if let Some(d) = &mut j.drive {
-            d.carriage = remap(d.carriage);
-        }
-    }
+    // Exactly one root, every link reachable from it; root first, joints parents first.
+    let (ordered, _) = tree_order(&mut links, &joints, file)?;
     let find_link = |name: &str| links.iter().position(|l| l.name == name);
 
     // Robot-level extensions: loop closures and the probe.

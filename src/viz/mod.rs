@@ -20,11 +20,11 @@ use rerun::RecordingStream;
 use thiserror::Error;
 
 use crate::identify::{Identification, IdentifyObserver, IterState, Model};
+use crate::mechanism::{Mechanism, ShapeKind, VirtualLink};
 use crate::plan::PlannedPoint;
 use crate::scenario::{Case, CaseOutcome, RunObserver, Scenario};
 use crate::simulate::Miss;
 use crate::twin::{Twin, TwinObserver};
-use crate::urdf::{Mechanism, ShapeKind, VirtualLink};
 
 /// Error vectors in the verification view are drawn magnified by a power of ten chosen so that
 /// the largest is at most this long (m); the factor is in the entity name (`errors_x1000`).

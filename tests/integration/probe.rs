@@ -6,11 +6,12 @@ use std::sync::{Arc, Mutex};
 
 use nalgebra::Vector3;
 use pcmm::identify::Unknown;
+use pcmm::mechanism::Mechanism;
 use pcmm::plan::PlannedPoint;
 use pcmm::probe::CycleObserver;
 use pcmm::scenario::{PhysicsSource, RunResult, Scenario, parse_scenario, run, run_with};
 use pcmm::twin::{Twin, TwinConfig, TwinObserver};
-use pcmm::urdf::{Mechanism, load_urdf};
+use pcmm::urdf::load_urdf;
 
 use crate::harness::{pcmm, root, text};
 
@@ -137,7 +138,7 @@ fn ideal_physics_touches_identify_as_the_analytic_ones() {
             );
             let d = t.deflection.unwrap();
             let n = (Vector3::from(t.contact.unwrap()) - s.artifacts[0].center).normalize();
-            let pre = source.probe().pretravel(&n);
+            let pre = source.probe().spec.pretravel(&n);
             assert!(
                 (d - pre).abs() < 1e-12,
                 "touch {}: deflection {d:e} m, pre-travel {pre:e} m",
@@ -182,14 +183,14 @@ fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
     let s = scenario(&table1(18, IMPERFECT).replace("repeats = 1", "repeats = 3"));
     let source = PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default()).unwrap();
     let probe = *source.probe();
-    let (lo, hi) = probe.pretravel_band(6.0);
+    let (lo, hi) = probe.spec.pretravel_band(6.0);
     // The URDF probe: 0.72-2.80 µm of pre-travel over the directions it senses (the most at
     // the edge of the unsensed cone below), 6 σ = 1.05 µm of scatter, a hundredth of the lobing.
     assert!(
         (lo - 0.0).abs() < 1e-12 && (hi - 3.856e-6).abs() < 1e-9,
         "{lo} {hi}"
     );
-    let six_sigma = 6.0 * probe.repeatability;
+    let six_sigma = 6.0 * probe.spec.repeatability;
     let r = run_with(&s, &source, &mut ()).unwrap();
     let a = &s.artifacts[0];
     let reach = a.radius + s.ball_radius;
@@ -214,7 +215,9 @@ fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
                 hi * 1e6
             );
             // And within six σ of the mean pre-travel of its own direction.
-            let mean = probe.pretravel(&(Vector3::from(t.tip) - a.center).normalize());
+            let mean = probe
+                .spec
+                .pretravel(&(Vector3::from(t.tip) - a.center).normalize());
             assert!(
                 (overlap - mean).abs() <= six_sigma + 2e-9,
                 "touch {}: deflection {:.4} µm, the mean pre-travel of its direction {:.4} µm",

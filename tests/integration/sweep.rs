@@ -34,7 +34,7 @@ fn point(spec: &SweepSpec, plan: PlanKind, backlash_um: f64) -> GridPoint {
     }
 }
 
-fn machine() -> pcmm::urdf::Mechanism {
+fn machine() -> pcmm::mechanism::Mechanism {
     load_urdf(&root().join("urdf/pcmm.urdf")).unwrap()
 }
 

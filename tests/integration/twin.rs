@@ -2,12 +2,13 @@
 
 use nalgebra::{Matrix3, Vector3};
 use pcmm::kinematics::{AXES, forward, inverse_virtual};
+use pcmm::mechanism::{Mechanism, Override};
 use pcmm::simulate::VerificationVolume;
 use pcmm::twin::{
     CLEARANCE_MIN_AXIAL_FORCE, Twin, TwinConfig, TwinError, backlash_check, clearance_check, fidelity_poses,
     with_backlash, with_clearance, zero_check,
 };
-use pcmm::urdf::{Mechanism, Override, load_urdf};
+use pcmm::urdf::load_urdf;
 
 use crate::harness::{pcmm, root, shipped, text};
 

@@ -234,7 +234,7 @@ fn machine_rebuilt_to_true_dimensions_derives_them() {
     let tip = t.home_poses()[vl.tip].translation.vector;
     let fk = pcmm::kinematics::forward_virtual(&vl.params, &vl.q_home).unwrap();
     assert!((tip - fk).norm() < 1e-12, "{tip} vs {fk}");
-    assert!((t.probe.as_ref().unwrap().model.ball_radius - 0.0011).abs() < 1e-15);
+    assert!((t.probe.as_ref().unwrap().ball_radius - 0.0011).abs() < 1e-15);
     // The rods' mass stays at mid-rod.
     let mm = t.mass_model(9.81).unwrap();
     assert!(mm.rods.iter().all(|r| (r.effector_end_mass - 0.015).abs() < 1e-9));
