@@ -17,7 +17,6 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use pcmm::mechanism::Mechanism;
 use pcmm::scenario::{PhysicsSource, Scenario, TouchSource, parse_scenario};
 use pcmm::twin::TwinConfig;
-use pcmm::urdf::load_urdf;
 
 fn root(p: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
@@ -39,7 +38,8 @@ fn touches(s: &Scenario, m: &Mechanism) -> usize {
 }
 
 fn bench(c: &mut Criterion) {
-    let m = load_urdf(&root("urdf/pcmm.urdf")).expect("shipped URDF");
+    let m = pcmm::mechanism::standard::pcmm(&pcmm::mechanism::standard::StandardGeometry::default())
+        .expect("the shipped machine");
     let near = scenario(|t| {
         t.replace("carriage_offset_error_mm = [-0.9, 0.7, 1.1]\n", "")
             .replace("nominal_center_mm = [-4.2, -26.6, 114.0]\n", "")

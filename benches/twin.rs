@@ -8,11 +8,8 @@ use nalgebra::Vector3;
 use pcmm::twin::{Twin, TwinConfig};
 
 fn twin() -> Twin {
-    let m = pcmm::urdf::load_urdf(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/urdf/pcmm.urdf"
-    )))
-    .expect("shipped URDF");
+    let m = pcmm::mechanism::standard::pcmm(&pcmm::mechanism::standard::StandardGeometry::default())
+        .expect("the shipped machine");
     Twin::new(m, TwinConfig::default()).expect("twin")
 }
 

@@ -4,6 +4,9 @@
 Dimensions are the design values of docs/geometry.md (metres in the URDF). The zero configuration of
 every joint is the HOME pose: probe tip at (0, 0, 150) mm, so that the loop closures coincide
 when the twin inserts them. Run: python3 tools/gen_urdf.py > urdf/pcmm.urdf
+
+src/mechanism/standard.rs builds the same machine in code: change both together
+(the_standard_machine_is_the_shipped_urdf in tests/integration/mechanism.rs checks they agree).
 """
 import math
 

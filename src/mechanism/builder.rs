@@ -1,11 +1,12 @@
 //! Assembling a machine description: links and tree joints put in tree order (the root first,
-//! every joint after its parent's), the closures checked at the home pose.
+//! every joint after its parent's), the closures checked at the home pose. The URDF loader
+//! and [`MechanismBuilder`] (a machine made in code) both go through here.
 
 use std::collections::VecDeque;
 
 use nalgebra::Point3;
 
-use super::{JointDesc, LinkDesc, Mechanism, MechanismError};
+use super::{ClosureDesc, JointDesc, LinkDesc, Mechanism, MechanismError, ProbeSpec};
 
 /// Put `links` and `joints` in tree order: exactly one root (a link no joint has as its
 /// child), moved to index 0; every link reachable from it (no cycle, nothing detached); the
@@ -102,5 +103,115 @@ impl Mechanism {
             }
         }
         Ok(())
+    }
+}
+
+/// A machine made in code: add links (each call returns the link's index), then the joints,
+/// closures and probe between them by those indices, and [`build`](Self::build) it.
+#[derive(Debug, Clone)]
+pub struct MechanismBuilder {
+    name: String,
+    source: String,
+    links: Vec<LinkDesc>,
+    joints: Vec<JointDesc>,
+    closures: Vec<ClosureDesc>,
+    probe: Option<ProbeSpec>,
+}
+
+impl MechanismBuilder {
+    /// An empty machine called `name`; `source` names it in messages (e.g. `standard pcmm`).
+    #[must_use]
+    pub fn new(name: &str, source: &str) -> Self {
+        Self {
+            name: name.to_string(),
+            source: source.to_string(),
+            links: Vec::new(),
+            joints: Vec::new(),
+            closures: Vec::new(),
+            probe: None,
+        }
+    }
+
+    /// Add `link`; returns its index for the joints, closures and probe.
+    pub fn link(&mut self, link: LinkDesc) -> usize {
+        self.links.push(link);
+        self.links.len() - 1
+    }
+
+    /// Add the tree joint `joint` (its `parent`, `child` and drive carriage are indices
+    /// returned by [`link`](Self::link)).
+    pub fn joint(&mut self, joint: JointDesc) {
+        self.joints.push(joint);
+    }
+
+    /// Add the loop closure `closure`.
+    pub fn closure(&mut self, closure: ClosureDesc) {
+        self.closures.push(closure);
+    }
+
+    /// Set the touch-trigger probe.
+    pub fn probe(&mut self, probe: ProbeSpec) {
+        self.probe = Some(probe);
+    }
+
+    /// The machine: links and joints in tree order (the root link moved to index 0, the
+    /// indices of the closures and the probe renumbered with it), the closures checked at the
+    /// home pose. An index that names no link is an error.
+    pub fn build(self) -> Result<Mechanism, MechanismError> {
+        let Self {
+            name,
+            source,
+            mut links,
+            joints,
+            mut closures,
+            mut probe,
+        } = self;
+        let n = links.len();
+        let bad = |what: String| MechanismError::Inconsistent {
+            file: source.clone(),
+            message: format!("{what}: no such link (the machine has {n})"),
+        };
+        for j in &joints {
+            for (role, l) in [("parent", j.parent), ("child", j.child)]
+                .into_iter()
+                .chain(j.drive.as_ref().map(|d| ("drive carriage", d.carriage)))
+            {
+                if l >= n {
+                    return Err(bad(format!("joint `{}`: {role} link {l}", j.name)));
+                }
+            }
+        }
+        for c in &closures {
+            if c.parent.max(c.child) >= n {
+                return Err(bad(format!(
+                    "loop closure `{}`: link {}",
+                    c.name,
+                    c.parent.max(c.child)
+                )));
+            }
+        }
+        if let Some(p) = &probe
+            && p.ball >= n
+        {
+            return Err(bad(format!("probe: ball link {}", p.ball)));
+        }
+        let (joints, new_index) = tree_order(&mut links, &joints, &source)?;
+        for c in &mut closures {
+            c.parent = new_index[c.parent];
+            c.child = new_index[c.child];
+        }
+        if let Some(p) = &mut probe {
+            p.ball = new_index[p.ball];
+        }
+        let m = Mechanism {
+            name,
+            links,
+            joints,
+            closures,
+            probe,
+            source,
+        };
+        m.check_closures()?;
+        Ok(m)
     }
 }

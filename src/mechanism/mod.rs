@@ -1,17 +1,19 @@
 //! The machine description: links, tree joints, loop closures, ball-screw drives, bearing
 //! clearances and the touch-trigger probe, as an owned, validated [`Mechanism`] (SI units,
 //! poses as nalgebra isometries), with what is derived from it. No file format here:
-//! [`crate::urdf`] reads one into it.
+//! [`crate::urdf`] reads one into it, [`standard::pcmm`] builds the shipped machine in code
+//! and [`MechanismBuilder`] any other.
 //!
 //! - `types.rs`: links, shapes, joints, drives, clearances, closures, the [`Mechanism`];
 //! - `probe.rs`: the probe as plain numbers ([`ProbeSpec`]) and the seat law they
 //!   parametrise;
-//! - `builder.rs`: tree order and the closures' check;
+//! - `builder.rs`: tree order, the closures' check, [`MechanismBuilder`];
 //! - `edit.rs`: a scenario's overrides ([`Override`]) and the ideal machine;
 //! - `virtual_link.rs`: the nominal virtual-link model ([`Mechanism::virtual_link`]);
 //! - `mass.rs`: the masses that load it ([`Mechanism::mass_model`], the statics' input);
 //! - `pose.rs`: the home pose, the analytic model's poses, rigid groups, the stylus ball;
-//! - `geometry.rs`: the same machine built to other dimensions ([`Mechanism::with_geometry`]).
+//! - `geometry.rs`: the same machine built to other dimensions ([`Mechanism::with_geometry`]);
+//! - [`standard`]: the shipped machine (`urdf/pcmm.urdf`) built in code.
 
 mod builder;
 mod edit;
@@ -20,9 +22,11 @@ mod geometry;
 mod mass;
 mod pose;
 mod probe;
+pub mod standard;
 mod types;
 mod virtual_link;
 
+pub use builder::MechanismBuilder;
 pub(crate) use builder::tree_order;
 pub use edit::Override;
 pub use error::MechanismError;

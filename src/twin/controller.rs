@@ -1006,8 +1006,7 @@ mod tests {
     /// directly here.)
     #[test]
     fn non_finite_physics_is_reported_as_unstable() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
-        let m = crate::urdf::load_urdf(&path).unwrap();
+        let m = crate::mechanism::standard::pcmm(&Default::default()).unwrap();
         let mut t = Twin::new(m, TwinConfig::default()).unwrap();
         let eff = t.built.body_of_link[t.vl.effector];
         let b = &mut t.world.bodies[eff];

@@ -5,6 +5,7 @@ mod golden;
 mod harness;
 mod identification;
 mod kinematics;
+mod mechanism;
 mod probe;
 mod report;
 mod scenarios;

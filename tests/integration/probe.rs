@@ -7,11 +7,11 @@ use std::sync::{Arc, Mutex};
 use nalgebra::Vector3;
 use pcmm::identify::Unknown;
 use pcmm::mechanism::Mechanism;
+use pcmm::mechanism::standard::{self, StandardGeometry};
 use pcmm::plan::PlannedPoint;
 use pcmm::probe::CycleObserver;
 use pcmm::scenario::{PhysicsSource, RunResult, Scenario, parse_scenario, run, run_with};
 use pcmm::twin::{Twin, TwinConfig, TwinObserver};
-use pcmm::urdf::load_urdf;
 
 use crate::harness::{pcmm, root, text};
 
@@ -73,8 +73,9 @@ fn scenario(text: &str) -> Scenario {
     parse_scenario(text, "probe_test.toml").unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The shipped machine (`urdf/pcmm.urdf`), built in code.
 fn urdf() -> Mechanism {
-    load_urdf(&root().join("urdf/pcmm.urdf")).unwrap()
+    standard::pcmm(&StandardGeometry::default()).unwrap()
 }
 
 /// The URDF's machine with encoders of `counts_per_rev` counts per screw turn.

@@ -7,7 +7,6 @@ use pcmm::scenario::{AnalyticSource, Scenario, TouchSource, parse_scenario};
 use pcmm::sweep::{
     AnalyticBacklashSource, GridPoint, PlanKind, SweepSpec, parse_sweep, plan_points, prepare_point, run_task,
 };
-use pcmm::urdf::load_urdf;
 
 use crate::harness::{pcmm, pcmm_env, root, shipped, text};
 
@@ -34,8 +33,9 @@ fn point(spec: &SweepSpec, plan: PlanKind, backlash_um: f64) -> GridPoint {
     }
 }
 
+/// The shipped machine, built in code.
 fn machine() -> pcmm::mechanism::Mechanism {
-    load_urdf(&root().join("urdf/pcmm.urdf")).unwrap()
+    pcmm::mechanism::standard::pcmm(&pcmm::mechanism::standard::StandardGeometry::default()).unwrap()
 }
 
 #[test]

@@ -2,18 +2,19 @@
 
 use nalgebra::{Matrix3, Vector3};
 use pcmm::kinematics::{AXES, forward, inverse_virtual};
+use pcmm::mechanism::standard::{self, StandardGeometry};
 use pcmm::mechanism::{Mechanism, Override};
 use pcmm::simulate::VerificationVolume;
 use pcmm::twin::{
     CLEARANCE_MIN_AXIAL_FORCE, Twin, TwinConfig, TwinError, backlash_check, clearance_check, fidelity_poses,
     with_backlash, with_clearance, zero_check,
 };
-use pcmm::urdf::load_urdf;
 
 use crate::harness::{pcmm, root, shipped, text};
 
+/// The shipped machine, built in code.
 fn machine() -> Mechanism {
-    load_urdf(&root().join("urdf/pcmm.urdf")).unwrap()
+    standard::pcmm(&StandardGeometry::default()).unwrap()
 }
 
 fn five() -> Vec<Vector3<f64>> {

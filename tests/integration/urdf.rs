@@ -191,55 +191,6 @@ fn not_xml_is_a_parse_error() {
     ));
 }
 
-/// The mass model for the statics, from the shipped URDF's inertials by hand: the effector
-/// group (effector 150 g, probe body 50 g, stylus 2 g, ball 0.3 g) and per rod half of the
-/// 30 g tube (centre of mass at mid-rod) at the effector end; every rod's carriage-end cross
-/// (5 g) sits at the carriage.
-#[test]
-fn mass_model_lumps_the_inertials_by_the_lever_rule() {
-    let m = parse_urdf(&shipped(), "pcmm.urdf").unwrap();
-    let mm = m.mass_model(9.81).unwrap();
-    assert!((mm.effector_mass - 0.2023).abs() < 1e-12, "{}", mm.effector_mass);
-    assert_eq!(mm.rods.len(), 6);
-    for r in &mm.rods {
-        assert!((r.mass - 0.035).abs() < 1e-12, "{r:?}");
-        assert!((r.effector_end_mass - 0.015).abs() < 1e-9, "{r:?}");
-    }
-    assert_eq!(
-        (0..3)
-            .map(|a| mm.rods.iter().filter(|r| r.axis == a).count())
-            .collect::<Vec<_>>(),
-        vec![2, 2, 2]
-    );
-    assert_eq!(mm.guide_friction, [2.0; 3]);
-}
-
-/// The machine rebuilt to other dimensions (a scenario's `[machine.true]`): the derived
-/// virtual-link model has exactly the asked rod lengths and probe length, the closures coincide
-/// at the new home, the carriages stay at their home positions, and the tip sits where the
-/// forward kinematics of the new model puts it.
-#[test]
-fn machine_rebuilt_to_true_dimensions_derives_them() {
-    let m = parse_urdf(&shipped(), "pcmm.urdf").unwrap();
-    let rod = [0.29102, 0.28995, 0.290043];
-    let probe = 0.02004;
-    let t = m.with_geometry(rod, probe, Some(0.0011)).unwrap();
-    let vl = t.virtual_link().unwrap();
-    let home_q = m.virtual_link().unwrap().q_home;
-    for (i, want) in rod.iter().enumerate() {
-        assert!((vl.params.rod[i] - want).abs() < 1e-12, "{:?}", vl.params.rod);
-        assert!((vl.q_home[i] - home_q[i]).abs() < 1e-12);
-    }
-    assert!((vl.params.probe - probe).abs() < 1e-12);
-    let tip = t.home_poses()[vl.tip].translation.vector;
-    let fk = pcmm::kinematics::forward_virtual(&vl.params, &vl.q_home).unwrap();
-    assert!((tip - fk).norm() < 1e-12, "{tip} vs {fk}");
-    assert!((t.probe.as_ref().unwrap().ball_radius - 0.0011).abs() < 1e-15);
-    // The rods' mass stays at mid-rod.
-    let mm = t.mass_model(9.81).unwrap();
-    assert!(mm.rods.iter().all(|r| (r.effector_end_mass - 0.015).abs() < 1e-9));
-}
-
 /// The line of `err`'s message (`m.urdf:LINE: …`).
 fn err_line(e: &str) -> usize {
     e.split(':').nth(1).and_then(|l| l.parse().ok()).unwrap_or(0)

@@ -4,7 +4,6 @@ use std::collections::BTreeMap;
 use std::process::Command;
 
 use pcmm::scenario::{load_scenario, run};
-use pcmm::urdf::load_urdf;
 use pcmm::viz::Recorder;
 use rerun::log::{Chunk, LogMsg};
 
@@ -29,8 +28,10 @@ fn memory_recording_holds_touches_and_iterations() {
     s.repeats = 1;
     s.verification_points = 100;
     let (mut rec, storage) = Recorder::memory("test").unwrap();
-    rec.log_machine(&load_urdf(&root().join("urdf/pcmm.urdf")).unwrap())
-        .unwrap();
+    rec.log_machine(
+        &pcmm::mechanism::standard::pcmm(&pcmm::mechanism::standard::StandardGeometry::default()).unwrap(),
+    )
+    .unwrap();
     rec.log_artifacts(&s).unwrap();
     let r = run(&s, &mut rec);
     rec.finish().unwrap();
