@@ -15,8 +15,14 @@
 //! Standard `<dynamics friction>` on a prismatic joint is its guide friction (N).
 
 mod error;
+mod extensions;
+mod joints;
+mod links;
 mod parse;
+mod probe;
 mod standard;
+mod xml;
 
 pub use error::UrdfError;
-pub use parse::{PCMM_NS, load_urdf, parse_urdf};
+pub use parse::{load_urdf, parse_urdf};
+pub use xml::PCMM_NS;
