@@ -15,17 +15,16 @@
 
 mod numerics;
 
-pub mod flank;
 pub mod identify;
 pub mod kinematics;
 pub mod loader;
+pub mod mechanics;
 pub mod mechanism;
 pub mod plan;
 pub mod probe;
 pub mod report;
 pub mod scenario;
 pub mod simulate;
-pub mod statics;
 pub mod sweep;
 pub mod twin;
 pub mod urdf;

@@ -1,5 +1,5 @@
 //! The masses that load the mechanism, derived from the description: the input of the
-//! statics ([`crate::statics`]).
+//! statics ([`crate::mechanics`]).
 
 use nalgebra::Vector3;
 
@@ -47,7 +47,7 @@ impl MassModel {
 }
 
 impl Mechanism {
-    /// The masses that load the mechanism (for [`crate::statics`]): the effector with all that
+    /// The masses that load the mechanism (for [`crate::mechanics`]): the effector with all that
     /// is rigidly attached to it, and per rod the links between its carriage-end joint and the
     /// effector, each split between the two ends by the lever rule along the rod. `gravity` in
     /// m/s².

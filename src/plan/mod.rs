@@ -8,6 +8,8 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use crate::mechanics::Contact;
+
 mod reverse;
 
 pub use reverse::{ReversePlan, reverse_approaches};
@@ -47,6 +49,16 @@ impl PlannedPoint {
     #[must_use]
     pub fn approach(&self) -> Vector3<f64> {
         self.direction
+    }
+
+    /// The touch as the mechanics sees it: the tip, the direction of motion, the normal.
+    #[must_use]
+    pub fn contact(&self) -> Contact {
+        Contact {
+            tip: self.tip,
+            direction: self.direction,
+            normal: self.normal,
+        }
     }
 }
 

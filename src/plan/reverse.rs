@@ -5,8 +5,8 @@
 use nalgebra::Vector3;
 
 use super::PlannedPoint;
-use crate::flank::AT_REST;
 use crate::kinematics::Params;
+use crate::mechanics::AT_REST;
 
 /// A bidirectional plan and what it achieved.
 #[derive(Debug, Clone, PartialEq)]
@@ -17,10 +17,10 @@ pub struct ReversePlan {
     pub reversed: [usize; 3],
 }
 
-/// Carriage velocity of the nominal machine ([`crate::flank::carriage_velocity`]); `None`
+/// Carriage velocity of the nominal machine ([`crate::mechanics::carriage_velocity`]); `None`
 /// where the machine has no inverse there.
 fn carriage_velocity(params: &Params, tip: &Vector3<f64>, d: &Vector3<f64>) -> Option<Vector3<f64>> {
-    crate::flank::carriage_velocity(params, tip, d).ok()
+    crate::mechanics::carriage_velocity(params, tip, d).ok()
 }
 
 /// Unit vectors `e1`, `e2` completing `a` (unit) to a right-handed orthonormal frame.

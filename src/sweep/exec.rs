@@ -6,10 +6,10 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::flank::{FlankPhysics, predict, true_bearing};
 use crate::identify::{
     Backlash, Problem, SolverSettings, Unknown, observability, predicted_covariance, solve,
 };
+use crate::mechanics::{FlankPhysics, predict, true_bearing};
 use crate::plan::{Layout, PlannedPoint, reverse_approaches};
 use crate::scenario::{Case, Measured, Scenario, TouchSource, TouchTruth};
 use crate::simulate::{Miss, verify};
@@ -156,7 +156,7 @@ fn fit(
                 model,
                 &p.predictor,
                 &p.scenario.nominal,
-                pp,
+                &pp.contact(),
                 &real,
                 spec.load_margin,
             )

@@ -2,7 +2,7 @@
 //! overrides, so that either source reads the same machine), and the one function that picks
 //! the source by mode.
 
-use crate::flank::{FlankPhysics, TriggerForce, bearing_of_load, nut_loads};
+use crate::mechanics::{FlankPhysics, TriggerForce, bearing_of_load, nut_loads};
 use crate::mechanism::{Clearance, Mechanism, Override};
 use crate::plan::PlannedPoint;
 use crate::scenario::{Measured, Scenario, SourceError, TouchSource, TouchTruth, TwinOverride};
@@ -114,7 +114,7 @@ impl AnalyticBacklashSource {
         scenario: &Scenario,
         p: &PlannedPoint,
     ) -> Result<([f64; 3], [f64; 3]), crate::kinematics::KinematicsError> {
-        let load = nut_loads(&self.physics, &scenario.truth, p)?;
+        let load = nut_loads(&self.physics, &scenario.truth, &p.contact())?;
         let flank = std::array::from_fn(|i| -bearing_of_load(load[i]) * self.width[i] * 0.5);
         Ok((load, flank))
     }

@@ -4,8 +4,8 @@
 use serde::{Deserialize, Serialize};
 use toml::Value;
 
-use crate::flank::{FlankModel, TriggerForce};
 use crate::loader::spans::{Seg, line_of};
+use crate::mechanics::{FlankModel, TriggerForce};
 use crate::scenario::{Scenario, ScenarioError};
 
 /// Where the touches of a grid point come from.

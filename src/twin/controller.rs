@@ -8,9 +8,9 @@ use thiserror::Error;
 use super::build::{Built, insert, to_iso, to_na, to_vec};
 use super::drive::Trapezoid;
 use crate::kinematics::{KinematicsError, Params, forward, inverse, joint_jacobian};
+use crate::mechanics::rod_end_forces;
 use crate::mechanism::MassModel;
 use crate::mechanism::{Mechanism, MechanismError, VirtualLink};
-use crate::statics::rod_end_forces;
 
 /// One stepping regime: step length and rapier's solver effort per step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -9,16 +9,29 @@
 //! the identification's backlash term is `s_i·b_i/2` ([`crate::identify::Backlash`]).
 //!
 //! The axial force of carriage `i` on its nut while it moves is the rods' load (gravity of the
-//! effector, probe and rods, plus the probe's contact force, [`crate::statics::virtual_statics`])
-//! minus the guide friction, which opposes the motion ([`crate::statics::nut_load`]).
+//! effector, probe and rods, plus the probe's contact force, [`virtual_statics`]) minus the
+//! guide friction, which opposes the motion ([`nut_load`]). What a touch is to this model is a
+//! [`Contact`]: a tip, the direction of motion and the surface normal, whatever planned it.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use super::statics::{nut_load, virtual_statics};
 use crate::kinematics::{KinematicsError, Params, inverse, joint_jacobian};
 use crate::mechanism::MassModel;
-use crate::plan::PlannedPoint;
-use crate::statics::{nut_load, virtual_statics};
+
+/// A probing contact as the flank models need it: where the probe tip is at the trigger, the
+/// direction it moves in, and the surface it touches.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Probe-ball centre at the trigger (m).
+    pub tip: Vector3<f64>,
+    /// Unit direction of the probe's motion into the surface.
+    pub direction: Vector3<f64>,
+    /// Outward unit normal of the surface at the contact: the contact force on the ball is
+    /// along it.
+    pub normal: Vector3<f64>,
+}
 
 /// A carriage slower than this fraction of the carriages' speed is taken as at rest by the
 /// direction-only model (its sign is then uncertain).
@@ -76,14 +89,10 @@ pub fn carriage_velocity(
     })
 }
 
-/// The axial force of each carriage on its nut (N, positive outward) at the trigger of planned
-/// touch `p` on a machine of geometry `params`: statics under gravity and the probe's contact
+/// The axial force of each carriage on its nut (N, positive outward) at the trigger of contact
+/// `p` on a machine of geometry `params`: statics under gravity and the probe's contact
 /// force, minus the guide friction against each carriage's motion along `p.direction`.
-pub fn nut_loads(
-    physics: &FlankPhysics,
-    params: &Params,
-    p: &PlannedPoint,
-) -> Result<[f64; 3], KinematicsError> {
+pub fn nut_loads(physics: &FlankPhysics, params: &Params, p: &Contact) -> Result<[f64; 3], KinematicsError> {
     let v = carriage_velocity(params, &p.tip, &p.direction)?;
     let statics = virtual_statics(
         &physics.mass,
@@ -159,14 +168,14 @@ pub fn true_bearing(flank: &[f64; 3], screw_force: Option<&[f64; 3]>) -> [Option
     })
 }
 
-/// Predict the bearing signs of planned touch `p` with `model` from the nominal geometry
+/// Predict the bearing signs of contact `p` with `model` from the nominal geometry
 /// `nominal`; `truth` ([`true_bearing`]) serves the oracle (an axis it cannot tell counts as
 /// outward). `margin` is the load margin (N) of [`FlankModel::Load`].
 pub fn predict(
     model: FlankModel,
     physics: &FlankPhysics,
     nominal: &Params,
-    p: &PlannedPoint,
+    p: &Contact,
     truth: &[Option<f64>; 3],
     margin: f64,
 ) -> Result<Prediction, KinematicsError> {
@@ -230,10 +239,9 @@ mod tests {
         }
     }
 
-    fn point(normal: Vector3<f64>, direction: Vector3<f64>) -> PlannedPoint {
+    fn point(normal: Vector3<f64>, direction: Vector3<f64>) -> Contact {
         let c = Vector3::new(0.0, 0.0, 0.12);
-        PlannedPoint {
-            sphere: 0,
+        Contact {
             normal,
             tip: c + normal * 0.0137,
             direction,
