@@ -1,4 +1,5 @@
-//! Measurement plans: where on each sphere artifact the probe touches (geometry only).
+//! Measurement plans: where on each sphere artifact the probe touches (geometry only); and the
+//! verification volume, where the identified model is checked ([`VerificationVolume`]).
 //!
 //! A plan gives, per point, the sphere, the outward surface normal `n` and the probe-ball
 //! centre at contact `c + R n` (R = sphere radius + ball radius). The probe approaches along
@@ -11,8 +12,10 @@ use serde::{Deserialize, Serialize};
 use crate::mechanics::Contact;
 
 mod reverse;
+mod volume;
 
 pub use reverse::{ReversePlan, reverse_approaches};
+pub use volume::{VerificationVolume, sample_volume};
 
 /// The point layout on one sphere.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -19,9 +19,9 @@ use crate::loader::text::{ReadError, shown};
 use crate::mechanism::{
     Clearance, Mechanism, Override, ProbeSpec, STIFFNESS_RANGE_N_PER_MM, TRIGGER_FORCE_RANGE_N,
 };
-use crate::plan::{Layout, PlannedPoint, plan, split_evenly};
+use crate::plan::{Layout, PlannedPoint, VerificationVolume, plan, sample_volume, split_evenly};
 use crate::probe::{ArtifactStand, CycleSettings, PROBING_SPEED_RANGE_MM_S};
-use crate::simulate::{VerificationVolume, rng_for, sample_volume};
+use crate::simulate::rng_for;
 
 const MM: f64 = 1e-3;
 

@@ -10,8 +10,8 @@ use crate::identify::{
     Identification, IdentifyObserver, NoiseModelCovariance, Problem, SolverSettings, Touch,
     predicted_covariance, solve,
 };
-use crate::plan::PlannedPoint;
-use crate::simulate::{Miss, Verification, rng_for, sample_volume, simulate_touches, verify};
+use crate::plan::{PlannedPoint, sample_volume};
+use crate::simulate::{Miss, Verification, rng_for, simulate_touches, verify};
 
 /// What a source knows about one touch that a real machine would not: the truth behind the
 /// reading. SI units.

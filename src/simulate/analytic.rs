@@ -113,40 +113,6 @@ pub fn simulate_flanked_touches(
     (touches, misses, flanks)
 }
 
-/// The verification volume for the probe tip: a vertical cylinder (default r ≤ 100 mm,
-/// z 120-240 mm; docs/geometry.md). Metres.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct VerificationVolume {
-    /// Radius about the z axis (m).
-    pub radius: f64,
-    /// Lowest tip z (m).
-    pub z_min: f64,
-    /// Highest tip z (m).
-    pub z_max: f64,
-}
-
-impl Default for VerificationVolume {
-    fn default() -> Self {
-        Self {
-            radius: 0.100,
-            z_min: 0.120,
-            z_max: 0.240,
-        }
-    }
-}
-
-/// `n` points uniformly distributed in the volume.
-pub fn sample_volume(volume: &VerificationVolume, n: usize, rng: &mut impl Rng) -> Vec<Vector3<f64>> {
-    (0..n)
-        .map(|_| {
-            let r = volume.radius * rng.random::<f64>().sqrt();
-            let phi = std::f64::consts::TAU * rng.random::<f64>();
-            let z = volume.z_min + (volume.z_max - volume.z_min) * rng.random::<f64>();
-            Vector3::new(r * phi.cos(), r * phi.sin(), z)
-        })
-        .collect()
-}
-
 /// Tip errors of a calibrated model over a set of points (paper §5, "1,000 points").
 ///
 /// Every requested point is counted once: evaluated, out of the true machine's reach, or a

@@ -4,7 +4,4 @@
 
 mod analytic;
 
-pub use analytic::{
-    Miss, Verification, VerificationVolume, rng_for, sample_volume, simulate_flanked_touches,
-    simulate_touches, verify,
-};
+pub use analytic::{Miss, Verification, rng_for, simulate_flanked_touches, simulate_touches, verify};

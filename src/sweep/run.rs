@@ -15,8 +15,9 @@ use super::store::{
     write_manifest,
 };
 use crate::mechanism::Mechanism;
+use crate::plan::sample_volume;
 use crate::scenario::{Scenario, VERIFICATION_STREAM, parse_scenario};
-use crate::simulate::{rng_for, sample_volume};
+use crate::simulate::rng_for;
 use crate::urdf::load_urdf;
 
 /// One part of a grid: the points whose index is `index` modulo `count`.

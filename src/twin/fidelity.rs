@@ -16,7 +16,7 @@ use super::{Reading, Twin, TwinConfig, TwinError, TwinObserver};
 use crate::kinematics::{AXES, Params, forward};
 use crate::mechanics::{rod_directions, rod_end_forces, virtual_statics};
 use crate::mechanism::{Clearance, Mechanism, MechanismError, Override};
-use crate::simulate::VerificationVolume;
+use crate::plan::VerificationVolume;
 
 /// Bound of check (a) (m): tip against FK of the encoders, every imperfection zero.
 pub const ZERO_BOUND: f64 = 50e-9;

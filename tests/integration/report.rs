@@ -27,7 +27,7 @@ fn row<'a>(table: &'a str, label: &str) -> &'a str {
 #[test]
 fn verification_counts_what_it_could_not_evaluate() {
     let s = table2(1);
-    let pts = pcmm::simulate::sample_volume(&s.volume, 100, &mut pcmm::simulate::rng_for(5, 0));
+    let pts = pcmm::plan::sample_volume(&s.volume, 100, &mut pcmm::simulate::rng_for(5, 0));
     let mut broken = s.truth;
     broken.rod = [0.115; 3]; // what the unreachable-sphere run reported: no pose assembles
     let v = verify(&s.truth, &broken, &pts);

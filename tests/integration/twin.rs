@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Vector3};
 use pcmm::kinematics::{AXES, forward, inverse_virtual};
 use pcmm::mechanism::standard::{self, StandardGeometry};
 use pcmm::mechanism::{Mechanism, Override};
-use pcmm::simulate::VerificationVolume;
+use pcmm::plan::VerificationVolume;
 use pcmm::twin::{
     CLEARANCE_MIN_AXIAL_FORCE, Twin, TwinConfig, TwinError, backlash_check, clearance_check, fidelity_poses,
     with_backlash, with_clearance, zero_check,
