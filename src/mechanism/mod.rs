@@ -4,14 +4,15 @@
 //! [`crate::urdf`] reads one into it, [`standard::pcmm`] builds the shipped machine in code
 //! and [`MechanismBuilder`] any other.
 //!
-//! - `types.rs`: links, shapes, joints, drives, clearances, closures, the [`Mechanism`];
+//! - `types.rs`: links, shapes, joints, drives, clearances, closures, the [`Mechanism`] and
+//!   its home pose;
 //! - `probe.rs`: the probe as plain numbers ([`ProbeSpec`]) and the seat law they
 //!   parametrise;
 //! - `builder.rs`: tree order, the closures' check, [`MechanismBuilder`];
 //! - `edit.rs`: a scenario's overrides ([`Override`]) and the ideal machine;
 //! - `virtual_link.rs`: the nominal virtual-link model ([`Mechanism::virtual_link`]);
 //! - `mass.rs`: the masses that load it ([`Mechanism::mass_model`], the statics' input);
-//! - `pose.rs`: the home pose, the analytic model's poses, rigid groups, the stylus ball;
+//! - `pose.rs`: the analytic model's poses, rigid groups, the stylus ball;
 //! - `geometry.rs`: the same machine built to other dimensions ([`Mechanism::with_geometry`]);
 //! - [`standard`]: the shipped machine (`urdf/pcmm.urdf`) built in code.
 

@@ -1,21 +1,11 @@
-//! Poses and link groups of the machine: the home pose, the poses of the analytic model at a
-//! tip position (for drawing), the links rigidly attached to a link, and the stylus ball.
+//! Poses and link groups of the machine: the poses of the analytic model at a tip position
+//! (for drawing), the links rigidly attached to a link, and the stylus ball.
 
 use nalgebra::{Isometry3, Vector3};
 
 use super::{JointKind, Mechanism, ShapeKind, VirtualLink};
 
 impl Mechanism {
-    /// World pose of every link with all joints at position 0 (the home pose).
-    #[must_use]
-    pub fn home_poses(&self) -> Vec<Isometry3<f64>> {
-        let mut pose = vec![Isometry3::identity(); self.links.len()];
-        for j in &self.joints {
-            pose[j.child] = pose[j.parent] * j.origin;
-        }
-        pose
-    }
-
     /// World poses of every link for the analytic model at tip `tip` (m) with carriage
     /// positions `q` (virtual, m): carriages and nuts translated along their axes, the effector
     /// subtree translated with the tip, each rod's links turned by the smallest rotation from

@@ -184,4 +184,14 @@ impl Mechanism {
     pub fn parent_joint(&self, link: usize) -> Option<usize> {
         self.joints.iter().position(|j| j.child == link)
     }
+
+    /// World pose of every link with all joints at position 0 (the home pose).
+    #[must_use]
+    pub fn home_poses(&self) -> Vec<Isometry3<f64>> {
+        let mut pose = vec![Isometry3::identity(); self.links.len()];
+        for j in &self.joints {
+            pose[j.child] = pose[j.parent] * j.origin;
+        }
+        pose
+    }
 }
