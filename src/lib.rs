@@ -5,29 +5,30 @@
 //! touch-trigger probe. This crate holds the virtual link model ([`kinematics`]), measurement
 //! plans on sphere artifacts ([`plan`]), the paper's sphere-artifact identification
 //! ([`identify`]), its analytic simulation ([`simulate`]), scenario files and their runner
-//! ([`scenario`]), the machine description ([`urdf`]), the writers of results ([`report`]) and
-//! an I++ DME server that lets measurement software drive the machine ([`ippdme`]).
+//! ([`scenario`]), the machine description ([`mechanism`]) and its URDF loader ([`urdf`]), the
+//! metrology of a lab day ([`metrology`]: sphere fits, probe qualification, ISO 10360), the
+//! writers of results ([`report`]) and an I++ DME server that lets measurement software drive
+//! the machine ([`ippdme`]).
 //!
 //! Units: SI inside (metres, radians, seconds); files and reports carry the unit in the key
 //! or column name (`rod_length_mm`, `max_error_um`).
 
 #![warn(missing_docs)]
 
-mod linalg;
-mod simd;
-mod text;
+mod numerics;
 
-pub mod flank;
 pub mod identify;
 pub mod ippdme;
 pub mod kinematics;
+pub mod loader;
+pub mod mechanics;
+pub mod mechanism;
 pub mod metrology;
 pub mod plan;
 pub mod probe;
 pub mod report;
 pub mod scenario;
 pub mod simulate;
-pub mod statics;
 pub mod sweep;
 pub mod twin;
 pub mod urdf;

@@ -87,7 +87,7 @@ pub fn prepare(
         }
         Some(path) => {
             let cfile = path.display().to_string();
-            let text = crate::text::read_utf8(path).map_err(|e| ServeError::Io {
+            let text = crate::loader::text::read_utf8(path).map_err(|e| ServeError::Io {
                 file: cfile.clone(),
                 message: e.message(),
             })?;

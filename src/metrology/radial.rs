@@ -6,13 +6,13 @@
 //! plain sphere). Every unknown is a length (m) and every Jacobian entry is unit-free
 //! (`∂f/∂c = −u_i`, `∂f/∂ρ = −1`, `∂f/∂a_k = −G_ik`), so the singular values and the condition
 //! number of J compare like with like. Gauss-Newton with the pseudo-inverse step from the
-//! capped SVD of [`crate::linalg`] (a handful of columns: an SVD per iteration costs nothing
+//! capped SVD of [`crate::numerics`] (a handful of columns: an SVD per iteration costs nothing
 //! here, and it gives the rank, the null directions and the covariance at once), halving a step
 //! that does not lower the cost.
 
 use nalgebra::{DMatrix, DVector, Vector3};
 
-use crate::linalg;
+use crate::numerics as linalg;
 
 /// Stopping and refusal thresholds of a fit.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -20,7 +20,7 @@ use nalgebra::{DMatrix, DVector, Vector3};
 use thiserror::Error;
 
 use super::radial::{FitSettings, RadialError, RadialFit, fit_radial};
-use crate::linalg;
+use crate::numerics as linalg;
 
 /// A fitted sphere.
 #[derive(Debug, Clone, PartialEq)]

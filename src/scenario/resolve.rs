@@ -12,17 +12,16 @@ use super::limits::{
     MAX_Q_SIGMA_UM, MAX_REPEATS, MAX_TOUCHES_PER_RUN, MAX_VERIFICATION_EVALUATIONS, MAX_VERIFICATION_POINTS,
     MAX_ZERO_OFFSET_UM,
 };
-use super::spans::{Seg, line_of, line_of_offset, path_at};
 use crate::identify::{Model, Unknown};
 use crate::kinematics::{Params, SingularityLimits, Stroke, inverse, singularity_measures};
-use crate::plan::{Layout, PlannedPoint, plan, split_evenly};
-use crate::probe::{
-    ArtifactStand, CycleSettings, PROBING_SPEED_RANGE_MM_S, ProbeModel, STIFFNESS_RANGE_N_PER_MM,
-    TRIGGER_FORCE_RANGE_N,
+use crate::loader::spans::{Seg, line_of, line_of_offset, path_at};
+use crate::loader::text::{ReadError, shown};
+use crate::mechanism::{
+    Clearance, Mechanism, Override, ProbeSpec, STIFFNESS_RANGE_N_PER_MM, TRIGGER_FORCE_RANGE_N,
 };
-use crate::simulate::{VerificationVolume, rng_for, sample_volume};
-use crate::text::{ReadError, shown};
-use crate::urdf::{Clearance, Mechanism, Override};
+use crate::plan::{Layout, PlannedPoint, VerificationVolume, plan, sample_volume, split_evenly};
+use crate::probe::{ArtifactStand, CycleSettings, PROBING_SPEED_RANGE_MM_S};
+use crate::simulate::rng_for;
 
 const MM: f64 = 1e-3;
 
@@ -65,8 +64,8 @@ pub struct ProbeOverrides {
 impl ProbeOverrides {
     /// `base` with the overrides applied.
     #[must_use]
-    pub fn apply(&self, base: ProbeModel) -> ProbeModel {
-        ProbeModel {
+    pub fn apply(&self, base: ProbeSpec) -> ProbeSpec {
+        ProbeSpec {
             trigger_force_lateral: self.trigger_force_lateral.unwrap_or(base.trigger_force_lateral),
             trigger_force_axial: self.trigger_force_axial.unwrap_or(base.trigger_force_axial),
             stiffness_lateral: self.stiffness_lateral.unwrap_or(base.stiffness_lateral),
@@ -271,7 +270,7 @@ fn syntax(file: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
 /// Read a text file: its contents, or why not (I/O error, or not UTF-8, with the line).
 fn read_text(path: &Path) -> Result<String, ScenarioError> {
     let file = path.display().to_string();
-    crate::text::read_utf8(path).map_err(|e| match e {
+    crate::loader::text::read_utf8(path).map_err(|e| match e {
         ReadError::Io(message) => ScenarioError::Io { file, message },
         ReadError::NotUtf8 { line, offset } => ScenarioError::NotUtf8 { file, line, offset },
     })

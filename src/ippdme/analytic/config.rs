@@ -4,9 +4,9 @@ use nalgebra::Vector3;
 
 use crate::ippdme::machine::{Range, ToolLimits};
 use crate::kinematics::{Params, Stroke, inverse};
+use crate::mechanism::Mechanism;
 use crate::probe::ArtifactStand;
 use crate::scenario::Scenario;
-use crate::urdf::Mechanism;
 
 /// The drives as the URDF describes them.
 #[derive(Debug, Clone, Copy, PartialEq)]

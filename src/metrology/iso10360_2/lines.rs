@@ -4,7 +4,7 @@ use std::fmt;
 
 use nalgebra::Vector3;
 
-use crate::simulate::VerificationVolume;
+use crate::plan::VerificationVolume;
 
 /// Which of the seven positions a measuring line is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

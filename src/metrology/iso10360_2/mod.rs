@@ -28,7 +28,7 @@ pub use lines::{
 };
 pub use verdict::{LengthRecord, LengthResult, LengthTestReport, Mpe, VerdictError, judge_lengths};
 
-use crate::simulate::VerificationVolume;
+use crate::plan::VerificationVolume;
 
 /// The share of the longest space diagonal the longest test length should reach (ISO 10360-2).
 pub const LONGEST_SHARE: f64 = 0.66;

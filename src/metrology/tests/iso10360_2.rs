@@ -1,6 +1,7 @@
 use nalgebra::Vector3;
 
 use super::synth::sphere_touches;
+use crate::mechanism::ProbeSpec;
 use crate::metrology::iso10360_2::{
     BallBar, LengthError, LengthGauge, LengthPlan, LengthPlanError, LengthPlanSettings, LengthRecord,
     LineKind, Mpe, VerdictError, judge_lengths, longest_space_diagonal_m, measure_ball_bar, measure_gauge,
@@ -10,9 +11,8 @@ use crate::metrology::pretravel_map::PretravelBasis;
 use crate::metrology::qualification::{QualificationSettings, QualifiedProbe, ReferenceSphere, qualify};
 use crate::metrology::sphere_fit::SphereFitSettings;
 use crate::metrology::{ProbeTouch, TouchError};
+use crate::plan::VerificationVolume;
 use crate::plan::{Layout, normals};
-use crate::probe::ProbeModel;
-use crate::simulate::VerificationVolume;
 
 const BALL: f64 = 1e-3;
 
@@ -512,7 +512,7 @@ fn the_report_names_the_worst_case() {
 /// probe's need not: docs/metrology.md).
 #[test]
 fn the_lab_day_flow_on_synthetic_touches() {
-    let p = ProbeModel::tp20(BALL);
+    let p = ProbeSpec::tp20(0, BALL);
     let eps = 1.2e-5;
     let scale = |x: &Vector3<f64>| x * (1.0 + eps);
     let d = 0.025;

@@ -1,13 +1,13 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::synth::{iso_angles, iso_normals, range, sphere_touches};
+use crate::mechanism::ProbeSpec;
 use crate::metrology::iso10360_5::{ProbeCorrection, ProbingTestError, evaluate_iso10360_5, iso10360_5_plan};
 use crate::metrology::pretravel_map::PretravelBasis;
 use crate::metrology::qualification::{QualificationSettings, QualifiedProbe, ReferenceSphere, qualify};
 use crate::metrology::sphere_fit::SphereFitSettings;
 use crate::metrology::{ProbeTouch, TouchError};
 use crate::plan::{Layout, normals};
-use crate::probe::ProbeModel;
 
 const R: f64 = 0.0127;
 const BALL: f64 = 1e-3;
@@ -92,7 +92,7 @@ fn lobing_without_a_map_is_the_form_the_pattern_leaves() {
 /// leaves no form on the ISO pattern; with one effective radius, the form of the ball centres.
 #[test]
 fn the_map_removes_the_probe_law_from_the_form() {
-    let p = ProbeModel::tp20(BALL);
+    let p = ProbeSpec::tp20(0, BALL);
     let law = |n: &Vector3<f64>| p.pretravel(n);
     let qualification = sphere_touches(
         &Vector3::new(0.02, 0.01, 0.15),

@@ -1,8 +1,8 @@
 use nalgebra::{DMatrix, Vector3};
 
 use super::synth::direction;
+use crate::mechanism::ProbeSpec;
 use crate::metrology::pretravel_map::{BasisError, MapTerm, PretravelBasis, PretravelMap};
-use crate::probe::ProbeModel;
 
 fn y(degree: u8, order: i8) -> MapTerm {
     MapTerm::Harmonic { degree, order }
@@ -93,9 +93,9 @@ fn harmonics_are_schmidt_normalised_and_orthogonal() {
 /// F/k = F_ax/(ρs + c)·(s²/k_lat + c²/k_ax) = (F_ax/k_lat)·seat + F_ax(1/k_ax − 1/k_lat)·seat·c².
 #[test]
 fn the_seat_terms_span_the_twin_probe_law() {
-    let p = ProbeModel {
+    let p = ProbeSpec {
         lobing: 0.0,
-        ..ProbeModel::tp20(1e-3)
+        ..ProbeSpec::tp20(0, 1e-3)
     };
     let ratio = p.trigger_force_axial / p.trigger_force_lateral;
     assert!((ratio - PretravelBasis::TP20_FORCE_RATIO).abs() < 1e-12);

@@ -1,11 +1,11 @@
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use super::synth::{iso_normals, rings, scattered, sphere_touches};
+use crate::mechanism::ProbeSpec;
 use crate::metrology::pretravel_map::{MapTerm, PretravelBasis};
 use crate::metrology::qualification::{QualificationError, QualificationSettings, ReferenceSphere, qualify};
 use crate::metrology::{ProbeTouch, TouchError};
 use crate::plan::{Layout, normals};
-use crate::probe::ProbeModel;
 
 const R: f64 = 0.0127;
 const BALL: f64 = 1e-3;
@@ -189,14 +189,14 @@ fn a_map_in_the_basis_is_recovered_at_every_pattern_direction() {
     }
 }
 
-/// The twin's TP20 law (pre-travel F(n)/k(n) + lobing, `ProbeModel::tp20(1e-3)`) through the
+/// The twin's TP20 law (pre-travel F(n)/k(n) + lobing, `ProbeSpec::tp20(0, 1e-3)`) through the
 /// default map: how well it represents the law, at the touches and between them (every sensed
 /// direction of a dense check set over the same cap), with the force module's ratio and with
 /// one 30 % off. The error for a contact normal n is as in
 /// `a_harmonic_map_misses_the_cone_at_the_axis`. The figures are in docs/metrology.md.
 #[test]
 fn the_default_map_represents_the_twin_probe_law() {
-    let p = ProbeModel::tp20(BALL);
+    let p = ProbeSpec::tp20(0, BALL);
     let iso = iso_normals();
     let cap = |deg: f64, n: usize| {
         normals(
@@ -296,7 +296,7 @@ fn the_default_map_represents_the_twin_probe_law() {
 /// docs/metrology.md.
 #[test]
 fn a_harmonic_map_misses_the_cone_at_the_axis() {
-    let p = ProbeModel::tp20(BALL);
+    let p = ProbeSpec::tp20(0, BALL);
     let basis = PretravelBasis::new(vec![
         MapTerm::zonal(2),
         MapTerm::zonal(3),
