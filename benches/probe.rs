@@ -15,7 +15,8 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use pcmm::mechanism::Mechanism;
-use pcmm::scenario::{PhysicsSource, Scenario, TouchSource, parse_scenario};
+use pcmm::scenario::{Scenario, parse_scenario};
+use pcmm::source::{PhysicsSource, TouchSource};
 use pcmm::twin::TwinConfig;
 
 fn root(p: &str) -> std::path::PathBuf {

@@ -292,7 +292,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             if s.mode == pcmm::scenario::ModeName::Physics || !s.twin.overrides.is_empty() {
                 // The twin's overrides and the probe are checked against the URDF as a physics
                 // run would (an unknown joint, a probe without pre-travel, an unreadable URDF).
-                pcmm::scenario::PhysicsSource::new(&s)?;
+                let machine = pcmm::source::load_machine(&s)?;
+                pcmm::source::PhysicsSource::new(&s, &machine)?;
             }
             sayln!(
                 "{}: ok — scenario `{}`, {} artifact(s), {} case(s), {} repeat(s)",
@@ -573,7 +574,8 @@ fn ignored_in_analytic_mode(s: &Scenario) -> Vec<String> {
 }
 
 fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
-    use pcmm::scenario::{AnalyticSource, ModeName, PhysicsSource, TouchSource};
+    use pcmm::scenario::ModeName;
+    use pcmm::source::{AnalyticSource, PhysicsSource, TouchSource};
     let mut s: Scenario = scenario::load_scenario(&a.scenario)?;
     if let Some(seed) = a.seed {
         s.seed = seed;
@@ -588,9 +590,14 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
         eprintln!("note: {note}");
     }
     let (dir, _lock) = out_dir(a.out.as_deref(), s.name.clone())?;
-    let physics = match s.mode {
-        ModeName::Physics => Some(PhysicsSource::new(&s)?),
+    // The URDF, read once for the command (physics mode only).
+    let urdf = match s.mode {
+        ModeName::Physics => Some(pcmm::source::load_machine(&s)?),
         ModeName::Analytic => None,
+    };
+    let physics = match &urdf {
+        Some(m) => Some(PhysicsSource::new(&s, m)?),
+        None => None,
     };
     let source: &dyn TouchSource = match &physics {
         Some(p) => p,
@@ -598,7 +605,7 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
     };
     let t0 = std::time::Instant::now();
     let result = match a.viz.target() {
-        None => scenario::run_with(&s, source, &mut ())?,
+        None => pcmm::run::run_with(&s, source, &mut ())?,
         Some(target) => {
             let layout = pcmm::viz::ViewerLayout::of(&s, physics.is_some());
             let mut rec = pcmm::viz::Recorder::open(&target, &s.name, &layout)?;
@@ -614,7 +621,7 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
             if let Some(p) = &physics {
                 p.set_observer(Box::new(rec.twin_recorder()));
             }
-            let r = scenario::run_with(&s, source, &mut rec);
+            let r = pcmm::run::run_with(&s, source, &mut rec);
             if let Some(twin_rec) = physics.as_ref().and_then(PhysicsSource::take_observer) {
                 drop(twin_rec);
             }
@@ -631,10 +638,9 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
         say!("{}", report::physics_touch_lines(&result, wall));
     }
     let mut results = serde_json::to_value(report::results_json(&result))?;
-    if s.attribution && physics.is_some() {
-        let urdf = pcmm::urdf::load_urdf(Path::new(&s.twin.urdf))?;
+    if let Some(urdf) = urdf.as_ref().filter(|_| s.attribution) {
         let t = std::time::Instant::now();
-        let a = scenario::attribution(&s, &urdf)?;
+        let a = pcmm::run::attribution(&s, urdf)?;
         say!("{}", report::attribution_text(&a, &s));
         sayln!("  ({} runs in {:.1} s)", a.rows.len(), t.elapsed().as_secs_f64());
         results["attribution"] = serde_json::to_value(&a)?;

@@ -4,7 +4,8 @@
 
 use libfuzzer_sys::fuzz_target;
 use pcmm::report::{results_json, run_table};
-use pcmm::scenario::{parse_scenario, run};
+use pcmm::run::run;
+use pcmm::scenario::parse_scenario;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {

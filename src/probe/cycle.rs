@@ -21,6 +21,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use super::artifact::{Obstacle, Part, ProbePart, ball_contact, first_collision, time_of_impact};
+use super::miss::{CycleMiss, CycleMissReason, StopRun, Unsensed};
 use super::model::ProbeModel;
 use crate::plan::PlannedPoint;
 use crate::twin::{CommandedPath, Phase, Twin, TwinError, TwinObserver};
@@ -192,17 +193,6 @@ impl TouchTrace {
             screw_force: b.screw_force,
         })
     }
-}
-
-/// A planned point without a touch, with why (refused before moving, or a miss).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CycleMiss {
-    /// Index in the plan.
-    pub index: usize,
-    /// Sphere (0-based).
-    pub sphere: usize,
-    /// What happened.
-    pub reason: String,
 }
 
 /// Everything one run of the cycle over a plan produced.
@@ -496,7 +486,7 @@ impl Cycle<'_> {
         &mut self,
         index: usize,
         p: &PlannedPoint,
-        reason: String,
+        reason: CycleMissReason,
         misses: &mut Vec<CycleMiss>,
         observer: &mut dyn CycleObserver,
     ) {
@@ -547,8 +537,8 @@ impl Cycle<'_> {
                 self.miss(index, p, reason, &mut misses, observer);
                 continue;
             }
-            if let Some(reason) = self.unsensed(&p.normal) {
-                self.miss(index, p, format!("refused: {reason}"), &mut misses, observer);
+            if let Some(u) = self.unsensed(&p.normal) {
+                self.miss(index, p, CycleMissReason::Unsensed(u), &mut misses, observer);
                 continue;
             }
             let legs = match self.route(&prehit) {
@@ -557,7 +547,7 @@ impl Cycle<'_> {
                     self.miss(
                         index,
                         p,
-                        format!("refused: the move to the pre-hit point: {why}"),
+                        CycleMissReason::RouteBlocked(why),
                         &mut misses,
                         observer,
                     );
@@ -570,15 +560,13 @@ impl Cycle<'_> {
                     Ok(_) => {}
                     Err(e @ (TwinError::Kinematics(_) | TwinError::OutOfTravel { .. })) => {
                         failed = Some(if k + 1 == legs.len() {
-                            format!("refused: the pre-hit point is out of reach: {e}")
+                            CycleMissReason::PrehitOutOfReach(e)
                         } else {
                             // A point the route goes over, around a sphere or at the safe height.
-                            format!(
-                                "refused: the route to the pre-hit point goes out of reach at ({:.3}, {:.3}, {:.3}) mm: {e}",
-                                leg.x * 1e3,
-                                leg.y * 1e3,
-                                leg.z * 1e3
-                            )
+                            CycleMissReason::RouteOutOfReach {
+                                at: (*leg).into(),
+                                error: e,
+                            }
                         });
                         break;
                     }
@@ -592,19 +580,11 @@ impl Cycle<'_> {
                     self.twin.start_stop(self.twin.time(), a);
                     let over = self.settle_stop(0.0, observer)?;
                     self.recover(observer)?;
-                    failed = Some(format!(
-                        "unexpected trigger on sphere {} during the move (stylus deflection up to {:.3} mm in the stop{})",
-                        c.sphere + 1,
-                        over * 1e3,
-                        if over > self.probe.spec.overtravel {
-                            format!(
-                                ", beyond the {:.3} mm allowance",
-                                self.probe.spec.overtravel * 1e3
-                            )
-                        } else {
-                            String::new()
-                        }
-                    ));
+                    failed = Some(CycleMissReason::UnexpectedTrigger {
+                        sphere: c.sphere,
+                        deflection: over,
+                        allowance: self.probe.spec.overtravel,
+                    });
                     break;
                 }
             }
@@ -654,19 +634,25 @@ impl Cycle<'_> {
     /// Why a contact along the normal `n` (from the artifact to the ball) makes no touch, if
     /// it does not: it pulls the stylus out of its seat too close to straight down for the
     /// seat to open ([`crate::mechanism::ProbeSpec::senses`]).
-    fn unsensed(&self, n: &Vector3<f64>) -> Option<String> {
-        (!self.probe.spec.senses(n)).then(|| {
-            format!(
-                "the contact would pull the stylus out of its seat {:.1}° from straight down (the probe senses no pull within {:.1}° of it: its seat would take more than {} N to open, if at all)",
-                n.angle(&-Vector3::z()).to_degrees(),
-                self.probe.spec.unsensed_half_angle().to_degrees(),
-                self.probe.spec.trigger_force_lateral.max(self.probe.spec.trigger_force_axial)
-            )
+    fn unsensed(&self, n: &Vector3<f64>) -> Option<Unsensed> {
+        (!self.probe.spec.senses(n)).then(|| Unsensed {
+            angle: n.angle(&-Vector3::z()),
+            half_angle: self.probe.spec.unsensed_half_angle(),
+            force: self
+                .probe
+                .spec
+                .trigger_force_lateral
+                .max(self.probe.spec.trigger_force_axial),
         })
     }
 
     /// Why the approach to `p` from `prehit` along `d` is refused, if it is.
-    fn approach_blocked(&self, p: &PlannedPoint, prehit: &Vector3<f64>, d: &Vector3<f64>) -> Option<String> {
+    fn approach_blocked(
+        &self,
+        p: &PlannedPoint,
+        prehit: &Vector3<f64>,
+        d: &Vector3<f64>,
+    ) -> Option<CycleMissReason> {
         let s = self.settings;
         let end = p.tip + d * self.overrun();
         let (target, others): (Vec<Obstacle>, Vec<Obstacle>) = self
@@ -674,13 +660,11 @@ impl Cycle<'_> {
             .iter()
             .cloned()
             .partition(|o| o.part == Part::Sphere && o.artifact == p.sphere);
-        let say = |part: &ProbePart, o: &Obstacle, m: f64| {
-            format!(
-                "refused: on the approach the {} would come within {:.1} mm of {}",
-                part.link,
-                m * 1e3,
-                o.name()
-            )
+        let say = |part: &ProbePart, o: &Obstacle, m: f64, stop| CycleMissReason::ApproachBlocked {
+            part: part.link.clone(),
+            obstacle: o.name(),
+            margin: m,
+            stop,
         };
         if let Some((part, o, _)) = first_collision(
             self.parts,
@@ -690,24 +674,19 @@ impl Cycle<'_> {
             s.approach_margin,
             Some(p.sphere),
         ) {
-            let mut why = say(part, o, s.approach_margin);
             let run = self.overrun();
-            if run > s.prehit {
-                // Say what makes the stop so long when it is the cycle's settings, not the layout.
-                why.push_str(&format!(
-                    " (the stop after a trigger runs {:.3} mm past the contact: pre-travel, {:.1} mm/s × {:.0} µs of latency and v²/2a = {:.3} mm at {:.0} mm/s²)",
-                    run * 1e3,
-                    s.probing_speed * 1e3,
-                    self.probe.spec.latency * 1e6,
-                    s.probing_speed * s.probing_speed / (2.0 * self.stop_accel()) * 1e3,
-                    self.stop_accel() * 1e3
-                ));
-            }
-            return Some(why);
+            // Say what makes the stop so long when it is the cycle's settings, not the layout.
+            let stop = (run > s.prehit).then(|| StopRun {
+                run,
+                speed: s.probing_speed,
+                latency: self.probe.spec.latency,
+                accel: self.stop_accel(),
+            });
+            return Some(say(part, o, s.approach_margin, stop));
         }
         let search_end = p.tip + d * s.search;
         first_collision(self.parts, &others, prehit, &search_end, s.margin, None)
-            .map(|(part, o, _)| say(part, o, s.margin))
+            .map(|(part, o, _)| say(part, o, s.margin, None))
     }
 
     /// Deceleration of a stop: the drives' limit along the probing direction (what the
@@ -725,13 +704,13 @@ impl Cycle<'_> {
         d: &Vector3<f64>,
         end: &Vector3<f64>,
         observer: &mut dyn CycleObserver,
-    ) -> Result<Result<TouchTrace, String>, TwinError> {
+    ) -> Result<Result<TouchTrace, CycleMissReason>, TwinError> {
         let s = self.settings;
         if let Err(e) = self
             .twin
             .start_line(end, Some(s.probing_speed), Some(s.probing_accel))
         {
-            return Ok(Err(format!("refused: the approach is out of reach: {e}")));
+            return Ok(Err(CycleMissReason::ApproachOutOfReach(e)));
         }
         let path = self.twin.commanded_path();
         let mut samples: Vec<Sample> = Vec::new();
@@ -742,11 +721,10 @@ impl Cycle<'_> {
         let mut prev_tip = self.twin.tip();
         loop {
             if !self.twin.moving() {
-                return Ok(Err(format!(
-                    "miss: no trigger within {:.2} mm past the nominal contact (is sphere {} where the scenario says?)",
-                    s.search * 1e3,
-                    p.sphere + 1
-                )));
+                return Ok(Err(CycleMissReason::NoTrigger {
+                    search: s.search,
+                    sphere: p.sphere,
+                }));
             }
             let before = self.twin.time();
             let contact = self.step(None, observer)?;
@@ -779,12 +757,12 @@ impl Cycle<'_> {
                     .and_then(|o| time_of_impact(&prev_tip, &tip, self.probe.spec.ball_radius, o))
                     .unwrap_or(1.0);
                 onset = Some(before + frac * (r.time - before));
-                if let Some(reason) = self.unsensed(&c.normal) {
+                if let Some(u) = self.unsensed(&c.normal) {
                     // Met from below where the plan had it sensed (the sphere is elsewhere):
                     // the seat stays shut; stop and say so.
                     self.twin.start_stop(self.twin.time(), self.stop_accel());
                     self.settle_stop(f64::INFINITY, observer)?;
-                    return Ok(Err(format!("miss: {reason}")));
+                    return Ok(Err(CycleMissReason::UnsensedContact(u)));
                 }
                 pretravel = self.probe.spec.pretravel(&c.normal);
                 stop_at = pretravel + 6.0 * self.probe.spec.repeatability + 1e-10;
@@ -802,10 +780,7 @@ impl Cycle<'_> {
                     // The stylus ball met another sphere: record the miss after stopping.
                     self.twin.start_stop(self.twin.time(), self.stop_accel());
                     self.settle_stop(stop_at, observer)?;
-                    return Ok(Err(format!(
-                        "miss: the ball touched sphere {} instead",
-                        c.sphere + 1
-                    )));
+                    return Ok(Err(CycleMissReason::OtherSphere(c.sphere)));
                 }
                 // The controller's trigger: stop after the latency, along the line.
                 let t_stop = self.twin.time() + self.probe.spec.latency;
@@ -816,11 +791,10 @@ impl Cycle<'_> {
                     .start_stop(t_stop.max(self.twin.time()), self.stop_accel());
                 let max_overtravel = self.settle_stop(stop_at, observer)?;
                 if max_overtravel > self.probe.spec.overtravel {
-                    return Ok(Err(format!(
-                        "stylus overtravel {:.3} mm exceeds the allowance {:.3} mm",
-                        max_overtravel * 1e3,
-                        self.probe.spec.overtravel * 1e3
-                    )));
+                    return Ok(Err(CycleMissReason::Overtravel {
+                        max: max_overtravel,
+                        allowance: self.probe.spec.overtravel,
+                    }));
                 }
                 return Ok(Ok(TouchTrace {
                     index,

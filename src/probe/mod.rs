@@ -10,6 +10,7 @@
 
 pub mod artifact;
 pub mod cycle;
+pub mod miss;
 pub mod model;
 
 pub use artifact::{
@@ -17,7 +18,7 @@ pub use artifact::{
     stand_in_machine,
 };
 pub use cycle::{
-    Cycle, CycleMiss, CycleObserver, CycleRun, CycleSettings, Latched, PROBING_SPEED_RANGE_MM_S, Sample,
-    TouchTrace,
+    Cycle, CycleObserver, CycleRun, CycleSettings, Latched, PROBING_SPEED_RANGE_MM_S, Sample, TouchTrace,
 };
+pub use miss::{CycleMiss, CycleMissReason, StopRun, Unsensed};
 pub use model::ProbeModel;

@@ -1,8 +1,9 @@
-//! The attribution table of a physics run (see [`crate::scenario::attribution`]).
+//! The attribution table of a physics run (see [`crate::run::attribution`]).
 
 use std::fmt::Write as _;
 
-use crate::scenario::{Attribution, Scenario};
+use crate::run::Attribution;
+use crate::scenario::Scenario;
 
 fn um(v: Option<f64>) -> String {
     v.map_or_else(|| "—".to_string(), |x| format!("{x:+.1}"))

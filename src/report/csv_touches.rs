@@ -16,7 +16,7 @@ use thiserror::Error;
 use crate::identify::Touch;
 use crate::kinematics::{KinematicsError, Params, Stroke};
 use crate::plan::PlannedPoint;
-use crate::scenario::TouchTruth;
+use crate::source::{MissReason, TouchTruth};
 
 /// A touches file that cannot be used.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -77,7 +77,7 @@ pub struct TouchRow<'a> {
     /// The planned point.
     pub planned: Option<(usize, &'a PlannedPoint)>,
     /// Why there is no touch.
-    pub miss: Option<&'a str>,
+    pub miss: Option<&'a MissReason>,
 }
 
 impl<'a> TouchRow<'a> {
@@ -160,7 +160,7 @@ pub fn write_touches(out: impl Write, rows: &[TouchRow<'_>], with_truth: bool) -
                     .map(|x| format!("{x}"))
                     .unwrap_or_default(),
             );
-            rec.push(r.miss.unwrap_or("").to_string());
+            rec.push(r.miss.map(ToString::to_string).unwrap_or_default());
         }
         w.write_record(&rec)?;
     }

@@ -5,8 +5,10 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 
 use crate::identify::{Identification, Model, NoiseModelCovariance};
-use crate::scenario::{Case, CaseSummary, Scenario};
-use crate::simulate::{Miss, Verification};
+use crate::run::CaseSummary;
+use crate::scenario::{Case, Scenario};
+use crate::simulate::Verification;
+use crate::source::Miss;
 
 /// A planned touch that was not made.
 #[derive(Debug, Clone, Serialize)]
@@ -184,7 +186,7 @@ pub fn case_json(input: &CaseInput<'_>) -> CaseJson {
             .map(|m| MissJson {
                 index: m.index,
                 sphere: m.sphere + 1,
-                reason: m.reason.clone(),
+                reason: m.reason.to_string(),
             })
             .collect(),
         truth: true_vals
@@ -250,7 +252,7 @@ pub fn case_json(input: &CaseInput<'_>) -> CaseJson {
 
 /// The results of an analytic run.
 #[must_use]
-pub fn results_json(result: &crate::scenario::RunResult) -> ResultsJson {
+pub fn results_json(result: &crate::run::RunResult) -> ResultsJson {
     let s: &Scenario = &result.scenario;
     let truth = s.true_model();
     ResultsJson {

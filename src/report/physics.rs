@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 
 use super::csv_touches::TouchRow;
-use crate::scenario::{CaseOutcome, RunResult};
+use crate::run::{CaseOutcome, RunResult};
 
 /// One row per planned point of every case, in plan order: the touch with its truth, or the
 /// miss with its reason.

@@ -4,7 +4,8 @@
 use std::fmt::Write as _;
 
 use crate::identify::{Identification, Model, Unknown};
-use crate::scenario::{CaseOutcome, ModeName, RunResult, Scenario};
+use crate::run::{CaseOutcome, RunResult};
+use crate::scenario::{ModeName, Scenario};
 use crate::simulate::Verification;
 
 fn order_key(u: &Unknown) -> (u8, usize, u8) {

@@ -1,26 +1,17 @@
 //! Scenario files: TOML read with serde (unknown keys rejected, units in key names), validated
-//! into an SI [`Scenario`]; and the runner that executes them.
+//! into an SI [`Scenario`] (the runner that executes them is [`crate::run`]).
 //!
 //! Parsing (`file`) is the I/O edge: [`parse_scenario`] takes the text and a name for messages,
 //! [`load_scenario`] reads a file. Every error names the file, the line and the key.
 
-mod attribution;
 mod error;
 mod file;
 pub mod limits;
-mod physics;
 mod resolve;
-pub(crate) mod runner;
 
-pub use attribution::{Attribution, AttributionCase, AttributionRow, attribution};
 pub use error::ScenarioError;
 pub use file::{ModeName, ScenarioFile};
-pub use physics::{PhysicsSource, true_machine, visiting_order};
 pub use resolve::{
     Artifact, Case, ProbeOverrides, Scenario, TwinOverride, TwinSettings, load_params_file, load_scenario,
     parse_params_file, parse_scenario,
-};
-pub use runner::{
-    AnalyticSource, CaseOutcome, CaseSummary, Measured, ParamSummary, RunObserver, RunResult, SourceError,
-    TouchSource, TouchTruth, VERIFICATION_STREAM, identify_case, run, run_with,
 };

@@ -1053,7 +1053,7 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
     let sample = sample_volume(
         &scenario.volume,
         scenario.verification_points.min(1000),
-        &mut rng_for(scenario.seed, super::runner::VERIFICATION_STREAM),
+        &mut rng_for(scenario.seed, crate::simulate::VERIFICATION_STREAM),
     );
     if !sample.iter().any(|p| inverse(&truth, p).is_ok()) {
         return Err(v.err(

@@ -19,21 +19,39 @@ pub fn rng_for(seed: u64, stream: u64) -> ChaCha20Rng {
     rng
 }
 
-/// A planned touch that could not be made, with why.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Miss {
+/// Random stream of the verification points (the repeats use streams 0, 1, 2, …).
+pub const VERIFICATION_STREAM: u64 = u64::MAX;
+
+/// A planned touch that the analytic machine could not make, with why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalyticMiss {
     /// Index in the plan.
     pub index: usize,
     /// Sphere index (0-based).
     pub sphere: usize,
-    /// Why it was not made (unreachable, out of stroke, singular).
-    pub reason: String,
+    /// Why it was not made.
+    pub reason: AnalyticMissReason,
+}
+
+/// Why the analytic machine made no touch at a planned point.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AnalyticMissReason {
+    /// The true machine cannot reach the tip, it is out of stroke, or too close to a
+    /// singularity.
+    #[error("{0}")]
+    Kinematics(KinematicsError),
+    /// The encoder noise is no noise model: no touch can be simulated.
+    #[error("encoder noise σ = {sigma_q} m is not a finite non-negative number")]
+    NoiseModel {
+        /// The σ given (m).
+        sigma_q: f64,
+    },
 }
 
 /// Simulate the touches of `plan` on the true machine `truth`: inverse kinematics gives the
 /// carriage positions, and the encoders report them with i.i.d. Gaussian noise of `sigma_q`
 /// (m) per axis (the paper's "measuring error"). Points that the machine cannot reach, that
-/// leave the stroke or lie too close to a singularity become [`Miss`]es.
+/// leave the stroke or lie too close to a singularity become [`AnalyticMiss`]es.
 pub fn simulate_touches(
     truth: &Params,
     stroke: &Stroke,
@@ -41,7 +59,7 @@ pub fn simulate_touches(
     plan: &[PlannedPoint],
     sigma_q: f64,
     rng: &mut impl Rng,
-) -> (Vec<Touch>, Vec<Miss>) {
+) -> (Vec<Touch>, Vec<AnalyticMiss>) {
     let (touches, misses, _) =
         simulate_flanked_touches(truth, stroke, limits, plan, sigma_q, rng, |_| Ok([0.0; 3]));
     (touches, misses)
@@ -60,7 +78,7 @@ pub fn simulate_flanked_touches(
     sigma_q: f64,
     rng: &mut impl Rng,
     flank: impl Fn(&PlannedPoint) -> Result<[f64; 3], KinematicsError>,
-) -> (Vec<Touch>, Vec<Miss>, Vec<[f64; 3]>) {
+) -> (Vec<Touch>, Vec<AnalyticMiss>, Vec<[f64; 3]>) {
     let mut touches = Vec::with_capacity(plan.len());
     let mut flanks = Vec::with_capacity(plan.len());
     let mut misses = Vec::new();
@@ -73,10 +91,10 @@ pub fn simulate_flanked_touches(
     }) else {
         // No touch can be simulated without a noise model: every point is a miss, with why.
         for (index, p) in plan.iter().enumerate() {
-            misses.push(Miss {
+            misses.push(AnalyticMiss {
                 index,
                 sphere: p.sphere,
-                reason: format!("encoder noise σ = {sigma_q} m is not a finite non-negative number"),
+                reason: AnalyticMissReason::NoiseModel { sigma_q },
             });
         }
         return (touches, misses, flanks);
@@ -103,10 +121,10 @@ pub fn simulate_flanked_touches(
                 });
                 flanks.push(f);
             }
-            Err(e) => misses.push(Miss {
+            Err(e) => misses.push(AnalyticMiss {
                 index,
                 sphere: p.sphere,
-                reason: e.to_string(),
+                reason: AnalyticMissReason::Kinematics(e),
             }),
         }
     }

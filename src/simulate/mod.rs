@@ -4,4 +4,7 @@
 
 mod analytic;
 
-pub use analytic::{Miss, Verification, rng_for, simulate_flanked_touches, simulate_touches, verify};
+pub use analytic::{
+    AnalyticMiss, AnalyticMissReason, VERIFICATION_STREAM, Verification, rng_for, simulate_flanked_touches,
+    simulate_touches, verify,
+};

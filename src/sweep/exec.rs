@@ -11,8 +11,9 @@ use crate::identify::{
 };
 use crate::mechanics::{FlankPhysics, predict, true_bearing};
 use crate::plan::{Layout, PlannedPoint, reverse_approaches};
-use crate::scenario::{Case, Measured, Scenario, TouchSource, TouchTruth};
-use crate::simulate::{Miss, verify};
+use crate::scenario::{Case, Scenario};
+use crate::simulate::verify;
+use crate::source::{Measured, Miss, SourceError, TouchSource, TouchTruth};
 
 use super::SweepError;
 use super::spec::{GridPoint, Method, Mode, PlanKind, SweepSpec};
@@ -160,7 +161,12 @@ fn fit(
                 &real,
                 spec.load_margin,
             )
-            .map_err(|e| SweepError::Source(format!("flank model at touch {}: {e}", truth.index)))?;
+            .map_err(|error| {
+                SweepError::Source(SourceError::FlankModel {
+                    index: truth.index,
+                    error,
+                })
+            })?;
             for (s, r) in pred.bearing.iter().zip(real) {
                 if let Some(r) = r {
                     judged += 1;
@@ -288,7 +294,7 @@ pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<Ta
                 let m = p
                     .source
                     .measure(&p.scenario, &p.plans[whole], repeat as u64)
-                    .map_err(|e| SweepError::Source(e.0))?;
+                    .map_err(SweepError::Source)?;
                 measured.push((whole, m.clone()));
                 m
             }

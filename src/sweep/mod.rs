@@ -28,7 +28,7 @@ pub mod summary;
 
 pub use exec::{FitRecord, PreparedPoint, TaskRecord, plan_points, run_task};
 pub use run::{Progress, Shard, SweepOptions, SweepOutcome, merge, prepare_point, run_sweep};
-pub use source::{AnalyticBacklashSource, point_scenario, source_for};
+pub use source::{point_scenario, source_for};
 pub use spec::{GridPoint, Method, Mode, PlanKind, SweepSpec, parse_sweep};
 pub use store::Manifest;
 
@@ -59,7 +59,7 @@ pub enum SweepError {
     },
     /// The touch source failed.
     #[error("touch source: {0}")]
-    Source(String),
+    Source(crate::source::SourceError),
     /// A file could not be read or written.
     #[error("{path}: {message}")]
     Io {
@@ -71,6 +71,19 @@ pub enum SweepError {
     /// Records or shards that do not belong together.
     #[error("{0}")]
     Mismatch(String),
+}
+
+impl From<crate::source::SourceError> for SweepError {
+    /// A scenario or machine the source cannot realise is said as such; a failure of the
+    /// source itself as the source's.
+    fn from(e: crate::source::SourceError) -> Self {
+        use crate::source::SourceError;
+        match e {
+            SourceError::Scenario(e) => Self::Scenario(e),
+            SourceError::Mechanism(e) => Self::Mechanism(e),
+            e => Self::Source(e),
+        }
+    }
 }
 
 impl SweepError {

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::SweepError;
 use super::exec::{PreparedPoint, plan_points, run_task};
 use super::output::write_outputs;
-use super::source::{machine_physics, point_scenario, source_for};
+use super::source::{point_scenario, source_for};
 use super::spec::{GridPoint, Mode, SweepSpec, parse_sweep};
 use super::store::{
     Manifest, Provenance, RecordWriter, read_manifest, read_record_lines, read_records, records_path,
@@ -16,8 +16,9 @@ use super::store::{
 };
 use crate::mechanism::Mechanism;
 use crate::plan::sample_volume;
-use crate::scenario::{Scenario, VERIFICATION_STREAM, parse_scenario};
-use crate::simulate::rng_for;
+use crate::scenario::{Scenario, parse_scenario};
+use crate::simulate::{VERIFICATION_STREAM, rng_for};
+use crate::source::machine_physics;
 use crate::urdf::load_urdf;
 
 /// One part of a grid: the points whose index is `index` modulo `count`.

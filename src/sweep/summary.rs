@@ -26,7 +26,7 @@ impl Stat {
         if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
             return None;
         }
-        let (mean, std) = crate::scenario::runner::mean_std(v);
+        let (mean, std) = crate::run::mean_std(v);
         Some(Self {
             mean: mean?,
             // One value has no spread: 0, as documented.

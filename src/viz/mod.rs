@@ -22,8 +22,9 @@ use thiserror::Error;
 use crate::identify::{Identification, IdentifyObserver, IterState, Model};
 use crate::mechanism::{Mechanism, ShapeKind, VirtualLink};
 use crate::plan::PlannedPoint;
-use crate::scenario::{Case, CaseOutcome, RunObserver, Scenario};
-use crate::simulate::Miss;
+use crate::run::{CaseOutcome, RunObserver};
+use crate::scenario::{Case, Scenario};
+use crate::source::Miss;
 use crate::twin::{Twin, TwinObserver};
 
 /// Error vectors in the verification view are drawn magnified by a power of ten chosen so that

@@ -3,7 +3,8 @@
 use pcmm::identify::{
     Identification, IdentifyObserver, IterState, Problem, SolverSettings, TerminationReason, Unknown, solve,
 };
-use pcmm::scenario::{Case, RunResult, Scenario, identify_case, run};
+use pcmm::run::{RunResult, identify_case, run};
+use pcmm::scenario::{Case, Scenario};
 use pcmm::simulate::{rng_for, simulate_touches};
 
 use crate::harness::{shipped, shipped_scenarios};

@@ -9,8 +9,10 @@ use pcmm::identify::Unknown;
 use pcmm::mechanism::Mechanism;
 use pcmm::mechanism::standard::{self, StandardGeometry};
 use pcmm::plan::PlannedPoint;
-use pcmm::probe::CycleObserver;
-use pcmm::scenario::{PhysicsSource, RunResult, Scenario, parse_scenario, run, run_with};
+use pcmm::probe::{CycleMissReason, CycleObserver};
+use pcmm::run::{RunResult, run, run_with};
+use pcmm::scenario::{Scenario, parse_scenario};
+use pcmm::source::{MissReason, PhysicsSource};
 use pcmm::twin::{Twin, TwinConfig, TwinObserver};
 
 use crate::harness::{pcmm, root, text};
@@ -346,9 +348,10 @@ fn a_displaced_sphere_gives_reported_misses() {
         assert_eq!(c.touches.len() + c.misses.len(), 12);
         assert!(!c.misses.is_empty());
         assert!(
-            c.misses
-                .iter()
-                .any(|m| m.reason.contains("is sphere 1 where the scenario says")),
+            c.misses.iter().any(|m| matches!(
+                m.reason,
+                MissReason::Cycle(CycleMissReason::NoTrigger { sphere: 0, .. })
+            )),
             "{:?}",
             c.misses
         );
@@ -385,14 +388,11 @@ fn an_unexpected_trigger_reports_the_stop_deflection() {
     let unexpected: Vec<f64> = c
         .misses
         .iter()
-        .filter(|m| m.reason.contains("unexpected trigger"))
-        .map(|m| {
-            let v = m
-                .reason
-                .split("stylus deflection up to ")
-                .nth(1)
-                .expect("the deflection");
-            v.split(' ').next().unwrap().parse::<f64>().unwrap()
+        .filter_map(|m| match m.reason {
+            MissReason::Cycle(CycleMissReason::UnexpectedTrigger { deflection, .. }) => {
+                Some(deflection * 1e3)
+            }
+            _ => None,
         })
         .collect();
     assert!(!unexpected.is_empty(), "{:?}", c.misses);
@@ -432,10 +432,10 @@ fn heights_of_plan(s: &Scenario, touches: usize) -> (Vec<PlannedPoint>, Vec<usiz
     let heights = Heights::default();
     source.set_observer(Box::new(heights.clone()));
     let plan = s.plan_for(&s.cases[0]);
-    let measured = pcmm::scenario::TouchSource::measure(&source, s, &plan, 0).unwrap();
+    let measured = pcmm::source::TouchSource::measure(&source, s, &plan, 0).unwrap();
     assert!(measured.misses.is_empty(), "{:?}", measured.misses);
     assert_eq!(measured.touches.len(), touches);
-    let order = pcmm::scenario::visiting_order(&plan);
+    let order = pcmm::source::visiting_order(&plan);
     let log = heights.0.lock().unwrap().clone();
     (plan, order, log)
 }
@@ -534,7 +534,7 @@ fn the_stiffest_probe_is_refused_with_scatter_and_stable_without() {
             ),
         )
     };
-    let e = PhysicsSource::new(&scenario(&stiff_probe("")))
+    let e = PhysicsSource::new(&scenario(&stiff_probe("")), &urdf())
         .unwrap_err()
         .to_string();
     assert!(
@@ -582,11 +582,16 @@ fn unreachable_points_are_refused_naming_the_obstacle() {
     assert!(c.touches.len() >= 3, "{:?}", c.misses);
     assert!(!c.misses.is_empty());
     for m in &c.misses {
-        assert!(m.reason.starts_with("refused:"), "{}", m.reason);
+        assert!(m.reason.is_refusal(), "{}", m.reason);
+        let named = ["sphere 1", "the stem of sphere 1", "the base of sphere 1"];
         assert!(
-            ["sphere 1", "the stem of sphere 1", "the base of sphere 1"]
-                .iter()
-                .any(|o| m.reason.contains(o)),
+            match &m.reason {
+                MissReason::Cycle(CycleMissReason::ApproachBlocked { obstacle, .. }) =>
+                    named.contains(&obstacle.as_str()),
+                MissReason::Cycle(CycleMissReason::RouteBlocked(why)) =>
+                    named.iter().any(|o| why.contains(o)),
+                _ => false,
+            },
             "{}",
             m.reason
         );
@@ -698,7 +703,7 @@ fn identify_on_a_physics_touches_file_gives_the_runs_identification() {
 fn attribution_switches_on_one_imperfection_at_a_time() {
     let backlash = IMPERFECT.split("[twin.clearance_um]").next().unwrap();
     let s = scenario(&ideal_probe(&table1(12, backlash)));
-    let a = pcmm::scenario::attribution(&s, &urdf()).unwrap();
+    let a = pcmm::run::attribution(&s, &urdf()).unwrap();
     let labels: Vec<&str> = a.rows.iter().map(|r| r.label.as_str()).collect();
     assert_eq!(a.rows.len(), 6, "{labels:?}");
     let (ideal, all) = (&a.rows[0], &a.rows[5]);
@@ -972,7 +977,7 @@ fn twin_and_probe_key_errors_name_their_line() {
     let file_text = table1(4, "[twin]\nurdf = \"no/such.urdf\"\n");
     let line = file_text.lines().position(|l| l.starts_with("urdf = ")).unwrap() + 1;
     let s = parse_scenario(&file_text, "missing.toml").unwrap();
-    let e = PhysicsSource::new(&s).unwrap_err().to_string();
+    let e = pcmm::source::load_machine(&s).unwrap_err().to_string();
     assert!(
         e.starts_with(&format!("missing.toml:{line}: key `twin.urdf`:")) && e.contains("no/such.urdf"),
         "{e} (line {line})"

@@ -2,7 +2,8 @@
 //! verification could not evaluate.
 
 use pcmm::report::{results_json, run_table};
-use pcmm::scenario::{load_scenario, run};
+use pcmm::run::run;
+use pcmm::scenario::load_scenario;
 use pcmm::simulate::{Verification, verify};
 
 use crate::harness::shipped;

@@ -312,7 +312,7 @@ fn shared_radius_belongs_to_the_case_spheres() {
         &mut pcmm::simulate::rng_for(1, 0),
     )
     .0;
-    let id = pcmm::scenario::identify_case(&s0, case, touches, &mut ());
+    let id = pcmm::run::identify_case(&s0, case, touches, &mut ());
     assert!(id.converged(), "{:?}", id.termination);
     assert!((id.initial[3] - 0.016).abs() < 1e-15, "start {}", id.initial[3]);
     assert!((id.estimate[3] - 0.016).abs() < 1e-12, "R {}", id.estimate[3]);

@@ -3,10 +3,9 @@
 
 use std::path::Path;
 
-use pcmm::scenario::{AnalyticSource, Scenario, TouchSource, parse_scenario};
-use pcmm::sweep::{
-    AnalyticBacklashSource, GridPoint, PlanKind, SweepSpec, parse_sweep, plan_points, prepare_point, run_task,
-};
+use pcmm::scenario::{Scenario, parse_scenario};
+use pcmm::source::{AnalyticBacklashSource, AnalyticSource, TouchSource};
+use pcmm::sweep::{GridPoint, PlanKind, SweepSpec, parse_sweep, plan_points, prepare_point, run_task};
 
 use crate::harness::{pcmm, pcmm_env, root, shipped, text};
 

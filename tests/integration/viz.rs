@@ -3,7 +3,8 @@
 use std::collections::BTreeMap;
 use std::process::Command;
 
-use pcmm::scenario::{load_scenario, run};
+use pcmm::run::run;
+use pcmm::scenario::load_scenario;
 use pcmm::viz::Recorder;
 use rerun::log::{Chunk, LogMsg};
 
@@ -252,10 +253,12 @@ fn sim_time_rows(msgs: &[LogMsg]) -> BTreeMap<String, usize> {
 /// a trigger per touch with its event; and the artifact with its stem and base.
 #[test]
 fn memory_recording_of_a_physics_run_holds_the_twin() {
-    use pcmm::scenario::{PhysicsSource, run_with};
+    use pcmm::run::run_with;
+    use pcmm::source::PhysicsSource;
     let tmp = tempfile::tempdir().unwrap();
     let s = load_scenario(&small_physics_scenario(tmp.path())).unwrap();
-    let p = PhysicsSource::new(&s).unwrap();
+    let urdf = pcmm::source::load_machine(&s).unwrap();
+    let p = PhysicsSource::new(&s, &urdf).unwrap();
     let (mut rec, storage) = Recorder::memory("physics").unwrap();
     rec.log_machine(p.machine()).unwrap();
     rec.log_artifacts(&s).unwrap();

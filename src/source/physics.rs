@@ -14,8 +14,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use rand_distr::{Distribution, StandardNormal};
 
-use super::runner::{Measured, SourceError, TouchSource, TouchTruth};
-use super::{Scenario, ScenarioError};
+use super::{Measured, Miss, SourceError, TouchSource, TouchTruth};
 use crate::identify::Touch;
 use crate::loader::spans::Seg;
 use crate::mechanism::{Mechanism, Override};
@@ -24,7 +23,8 @@ use crate::probe::{
     ArtifactStand, Cycle, CycleObserver, CycleRun, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts,
     obstacles, probe_parts, stand_in_machine,
 };
-use crate::simulate::{Miss, rng_for};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::simulate::rng_for;
 use crate::twin::{Twin, TwinConfig};
 use crate::urdf::load_urdf;
 
@@ -146,26 +146,32 @@ pub fn visiting_order(points: &[PlannedPoint]) -> Vec<usize> {
     order
 }
 
+/// The machine description of `scenario`'s twin, read from `scenario.twin.urdf` (once per
+/// command, by the caller); an unreadable file is an error of the scenario's key.
+pub fn load_machine(scenario: &Scenario) -> Result<Mechanism, ScenarioError> {
+    load_urdf(std::path::Path::new(&scenario.twin.urdf)).map_err(|e| {
+        let t = &scenario.twin;
+        if t.line(URDF_KEY) == t.line(&URDF_KEY[..1]) {
+            // Not in the file: the default, which names a path from the project folder.
+            let here = std::env::current_dir().map_or_else(|_| "?".into(), |d| d.display().to_string());
+            t.invalid(
+                &URDF_KEY[..1],
+                format!(
+                    "no `urdf` key, so the default {} relative to the working directory {here}: {e} (run from the project folder, or set [twin] urdf = \"path/to/machine.urdf\")",
+                    t.urdf
+                ),
+            )
+        } else {
+            t.invalid(URDF_KEY, e.to_string())
+        }
+    })
+}
+
 impl PhysicsSource {
-    /// The source of `scenario` (its URDF read from `scenario.twin.urdf`).
-    pub fn new(scenario: &Scenario) -> Result<Self, ScenarioError> {
-        let urdf = load_urdf(std::path::Path::new(&scenario.twin.urdf)).map_err(|e| {
-            let t = &scenario.twin;
-            if t.line(URDF_KEY) == t.line(&URDF_KEY[..1]) {
-                // Not in the file: the default, which names a path from the project folder.
-                let here = std::env::current_dir().map_or_else(|_| "?".into(), |d| d.display().to_string());
-                t.invalid(
-                    &URDF_KEY[..1],
-                    format!(
-                        "no `urdf` key, so the default {} relative to the working directory {here}: {e} (run from the project folder, or set [twin] urdf = \"path/to/machine.urdf\")",
-                        t.urdf
-                    ),
-                )
-            } else {
-                t.invalid(URDF_KEY, e.to_string())
-            }
-        })?;
-        Self::with_machine(scenario, &urdf, TwinConfig::default())
+    /// The source of `scenario` on the machine description `urdf` (as read by
+    /// [`load_machine`]), with the default twin settings.
+    pub fn new(scenario: &Scenario, urdf: &Mechanism) -> Result<Self, ScenarioError> {
+        Self::with_machine(scenario, urdf, TwinConfig::default())
     }
 
     /// The source of `scenario` on the machine description `urdf`, with twin settings `cfg`.
@@ -278,7 +284,7 @@ impl PhysicsSource {
         planned: &[PlannedPoint],
         observer: &mut dyn CycleObserver,
     ) -> Result<CycleRun, SourceError> {
-        let err = |e: crate::twin::TwinError| SourceError(format!("physics twin: {e}"));
+        let err = SourceError::Twin;
         let mut twin = Twin::with_controller(self.mech.clone(), self.cfg, scenario.nominal).map_err(err)?;
         let points = Self::nominal_plan(scenario, planned);
         let order = visiting_order(&points);
@@ -367,7 +373,10 @@ impl TouchSource for PhysicsSource {
             let threshold = (t.pretravel + self.probe.spec.repeatability * z[t.index]).max(0.0);
             let l = t
                 .latch(threshold, self.probe.spec.latency)
-                .map_err(|e| SourceError(format!("latch of touch {}: {e}", t.index)))?;
+                .map_err(|error| SourceError::Latch {
+                    index: t.index,
+                    error,
+                })?;
             touches.push(Touch {
                 q: l.q,
                 sphere: t.sphere,
@@ -384,15 +393,7 @@ impl TouchSource for PhysicsSource {
                 counts: Some(l.counts),
             });
         }
-        let mut misses: Vec<Miss> = run
-            .misses
-            .iter()
-            .map(|m| Miss {
-                index: m.index,
-                sphere: m.sphere,
-                reason: m.reason.clone(),
-            })
-            .collect();
+        let mut misses: Vec<Miss> = run.misses.iter().cloned().map(Into::into).collect();
         misses.sort_by_key(|m| m.index);
         Ok(Measured {
             touches,

@@ -13,11 +13,11 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::physics::PhysicsSource;
-use super::runner::{RunResult, SourceError, run_with};
-use super::{Scenario, ScenarioError, TwinOverride};
+use super::runner::{RunResult, run_with};
 use crate::identify::Unknown;
 use crate::mechanism::{Clearance, Mechanism, Override};
+use crate::scenario::{Scenario, ScenarioError, TwinOverride};
+use crate::source::{PhysicsSource, SourceError, URDF_KEY};
 use crate::twin::TwinConfig;
 
 /// One case of one attribution run (µm).
@@ -76,7 +76,7 @@ impl Imperfection {
 
 /// A URDF that the twin loaded but whose virtual links fail, as an error of the scenario.
 fn urdf_error(s: &Scenario, e: impl std::fmt::Display) -> ScenarioError {
-    s.twin.invalid(super::physics::URDF_KEY, e.to_string())
+    s.twin.invalid(URDF_KEY, e.to_string())
 }
 
 /// `s` with only the imperfections in `on` (the rest as on an ideal machine): zero Δq, no
@@ -129,7 +129,7 @@ fn variant(s: &Scenario, machine: &Mechanism, on: &[Imperfection]) -> Result<Sce
 /// The size of an imperfection in `s` (µm): the largest |Δq|, backlash width, clearance, or
 /// the probe's lobing amplitude plus one scatter σ.
 fn magnitude(s: &Scenario, machine: &Mechanism, what: Imperfection) -> Result<f64, ScenarioError> {
-    let m = super::physics::true_machine(s, machine)?;
+    let m = crate::source::true_machine(s, machine)?;
     let vl = m.virtual_link().map_err(|e| urdf_error(s, e))?;
     Ok(1e6
         * match what {
@@ -216,7 +216,7 @@ pub fn attribution(s: &Scenario, machine: &Mechanism) -> Result<Attribution, Sou
         runs.push((i.label().into(), vec![i], Some(i)));
     }
     runs.push(("all together (the scenario)".into(), all.to_vec(), None));
-    let err = |e: ScenarioError| SourceError(e.to_string());
+    let err = SourceError::Scenario;
     let rows: Vec<Result<AttributionRow, SourceError>> = runs
         .par_iter()
         .map(|(label, on, single)| {

@@ -1,0 +1,238 @@
+//! Runs a scenario: per case, touches from a [`TouchSource`] (the paper's analytic
+//! simulation, or the physics twin's probing cycle) → identification → verification;
+//! Monte-Carlo repeats in parallel, deterministically.
+
+use rayon::prelude::*;
+
+use super::summary::{CaseSummary, summarize};
+use crate::identify::{
+    Identification, IdentifyObserver, NoiseModelCovariance, Problem, SolverSettings, Touch,
+    predicted_covariance, solve,
+};
+use crate::plan::{PlannedPoint, sample_volume};
+use crate::scenario::{Case, ModeName, Scenario};
+use crate::simulate::{VERIFICATION_STREAM, Verification, rng_for, verify};
+use crate::source::{AnalyticSource, Measured, Miss, SourceError, TouchSource, TouchTruth};
+
+/// Observer of a scenario run; `()` observes nothing. Only the first repeat is observed.
+pub trait RunObserver {
+    /// A case starts.
+    fn case_started(&mut self, _index: usize, _case: &Case, _scenario: &Scenario) {}
+    /// The touches of a case were simulated.
+    fn touches(&mut self, _index: usize, _planned: &[PlannedPoint], _touches: &[Touch], _misses: &[Miss]) {}
+    /// The observer of the case's identification, if any.
+    fn identify_observer(&mut self) -> Option<&mut dyn IdentifyObserver> {
+        None
+    }
+    /// A case ended.
+    fn case_finished(&mut self, _index: usize, _outcome: &CaseOutcome, _scenario: &Scenario) {}
+}
+
+impl RunObserver for () {}
+
+/// Everything about one case in one repeat.
+#[derive(Debug, Clone)]
+pub struct CaseOutcome {
+    /// The case.
+    pub case: Case,
+    /// The planned points.
+    pub planned: Vec<PlannedPoint>,
+    /// The touches made.
+    pub touches: Vec<Touch>,
+    /// Planned points that could not be touched.
+    pub misses: Vec<Miss>,
+    /// The truth behind each touch (same order as `touches`).
+    pub truth: Vec<TouchTruth>,
+    /// The identification.
+    pub identification: Identification,
+    /// Uncertainty predicted from the scenario's encoder noise, when identifiable.
+    pub predicted: Option<NoiseModelCovariance>,
+    /// Verification against the truth.
+    pub verification: Option<Verification>,
+}
+
+/// The result of a scenario run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Every case of the first repeat, in full.
+    pub cases: Vec<CaseOutcome>,
+    /// Per case, statistics over the repeats (when repeats > 1).
+    pub summaries: Option<Vec<CaseSummary>>,
+}
+
+/// Identify the unknowns of `case` from `touches`, starting from (and holding the known
+/// parameters at) the scenario's nominal model.
+pub fn identify_case(
+    scenario: &Scenario,
+    case: &Case,
+    touches: Vec<Touch>,
+    observer: &mut dyn IdentifyObserver,
+) -> Identification {
+    let problem = Problem {
+        touches,
+        unknowns: case.unknowns.clone(),
+        base: scenario.nominal_model(),
+    };
+    solve(&problem, &SolverSettings::default(), observer)
+}
+
+/// Every case of one repeat. Cases that touch the same spheres share one measurement (the
+/// plan depends only on the spheres), so a physics source runs once for all their unknown sets.
+fn run_repeat(
+    scenario: &Scenario,
+    source: &dyn TouchSource,
+    repeat: usize,
+    verification_points: &[nalgebra::Vector3<f64>],
+    keep_details: bool,
+    observer: &mut dyn RunObserver,
+) -> Result<Vec<CaseOutcome>, SourceError> {
+    let mut measured: Vec<(&[usize], Measured)> = Vec::new();
+    let mut out = Vec::with_capacity(scenario.cases.len());
+    for (index, case) in scenario.cases.iter().enumerate() {
+        observer.case_started(index, case, scenario);
+        let planned = scenario.plan_for(case);
+        let m = match measured.iter().find(|(k, _)| *k == case.spheres.as_slice()) {
+            Some((_, m)) => m.clone(),
+            None => {
+                let m = source.measure(scenario, &planned, repeat as u64)?;
+                measured.push((&case.spheres, m.clone()));
+                m
+            }
+        };
+        out.push(run_case(
+            scenario,
+            case,
+            planned,
+            m,
+            verification_points,
+            keep_details,
+            observer,
+            index,
+        ));
+    }
+    Ok(out)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_case(
+    scenario: &Scenario,
+    case: &Case,
+    planned: Vec<PlannedPoint>,
+    measured: Measured,
+    verification_points: &[nalgebra::Vector3<f64>],
+    keep_details: bool,
+    observer: &mut dyn RunObserver,
+    index: usize,
+) -> CaseOutcome {
+    let Measured {
+        touches,
+        misses,
+        truth,
+    } = measured;
+    observer.touches(index, &planned, &touches, &misses);
+    let problem = Problem {
+        touches: touches.clone(),
+        unknowns: case.unknowns.clone(),
+        base: scenario.nominal_model(),
+    };
+    let identification = match observer.identify_observer() {
+        Some(o) => solve(&problem, &SolverSettings::default(), o),
+        None => solve(&problem, &SolverSettings::default(), &mut ()),
+    };
+    // σ_q is the analytic simulation's noise; the twin's readings carry their own (encoder
+    // counts, probe scatter), so no prediction from σ_q is made for them.
+    let predicted = (keep_details && scenario.sigma_q > 0.0 && scenario.mode == ModeName::Analytic)
+        .then(|| {
+            predicted_covariance(
+                &problem,
+                &identification.model,
+                scenario.sigma_q,
+                SolverSettings::default().rank_tolerance,
+            )
+        })
+        .flatten();
+    let verification = identification.converged().then(|| {
+        let mut v = verify(&scenario.truth, &identification.model.params, verification_points);
+        if !keep_details {
+            v.errors = Vec::new();
+        }
+        v
+    });
+    let mut outcome = CaseOutcome {
+        case: case.clone(),
+        planned,
+        touches,
+        misses,
+        truth,
+        identification,
+        predicted,
+        verification,
+    };
+    observer.case_finished(index, &outcome, scenario);
+    if !keep_details {
+        // A repeat only feeds the statistics: keep its memory to the estimate (repeats × touches
+        // would otherwise hold every plan, touch, residual and Jacobian of the run).
+        outcome.planned = Vec::new();
+        outcome.touches = Vec::new();
+        outcome.misses = Vec::new();
+        outcome.identification.residuals = None;
+        outcome.identification.jacobian = None;
+        outcome.identification.history = Vec::new();
+    }
+    outcome
+}
+
+/// Run every case of `scenario` on the paper's analytic simulation ([`run_with`] and
+/// [`AnalyticSource`]).
+pub fn run(scenario: &Scenario, observer: &mut dyn RunObserver) -> RunResult {
+    run_with(scenario, &AnalyticSource, observer).expect("the analytic source does not fail")
+}
+
+/// Run every case of `scenario` with touches from `source`; the first repeat is observed and
+/// kept in full, the others (in parallel, each with its own random stream, so the result does
+/// not depend on the thread count) feed the per-case statistics.
+pub fn run_with(
+    scenario: &Scenario,
+    source: &dyn TouchSource,
+    observer: &mut dyn RunObserver,
+) -> Result<RunResult, SourceError> {
+    let mut plans: Vec<Vec<PlannedPoint>> = Vec::new();
+    for c in &scenario.cases {
+        let p = scenario.plan_for(c);
+        if !plans.contains(&p) {
+            plans.push(p);
+        }
+    }
+    source.prepare(scenario, &plans)?;
+    let mut vrng = rng_for(scenario.seed, VERIFICATION_STREAM);
+    let points = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);
+    let cases = run_repeat(scenario, source, 0, &points, true, observer)?;
+    let summaries = if scenario.repeats > 1 {
+        let others: Vec<Vec<CaseOutcome>> = (1..scenario.repeats)
+            .into_par_iter()
+            .map(|r| run_repeat(scenario, source, r, &points, false, &mut ()))
+            .collect::<Result<_, _>>()?;
+        Some(
+            scenario
+                .cases
+                .iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    let runs: Vec<&CaseOutcome> = std::iter::once(&cases[i])
+                        .chain(others.iter().map(|o| &o[i]))
+                        .collect();
+                    summarize(scenario, c, &runs)
+                })
+                .collect(),
+        )
+    } else {
+        None
+    };
+    Ok(RunResult {
+        scenario: scenario.clone(),
+        cases,
+        summaries,
+    })
+}
