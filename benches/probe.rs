@@ -47,7 +47,7 @@ fn bench(c: &mut Criterion) {
             .replace("prehit_mm = 3.0\nsearch_mm = 3.0\n", "")
     });
     let shipped = scenario(|t| t);
-    assert_eq!(near.cycle, pcmm::probe::CycleSettings::default(), "default cycle");
+    assert_eq!(near.cycle, pcmm::cycle::CycleSettings::default(), "default cycle");
     let mut g = c.benchmark_group("table1_plan");
     g.sample_size(10);
     g.warm_up_time(std::time::Duration::from_secs(1));

@@ -564,7 +564,7 @@ fn ignored_in_analytic_mode(s: &Scenario) -> Vec<String> {
             keys.join(", ")
         ));
     }
-    if s.cycle != pcmm::probe::CycleSettings::default() {
+    if s.cycle != pcmm::cycle::CycleSettings::default() {
         out.push("the [cycle] settings act in physics mode only; the analytic run ignores them".into());
     }
     if s.attribution {

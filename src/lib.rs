@@ -17,6 +17,7 @@
 
 mod numerics;
 
+pub mod cycle;
 pub mod identify;
 pub mod ippdme;
 pub mod kinematics;

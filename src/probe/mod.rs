@@ -1,4 +1,5 @@
-//! The touch-trigger probe and the probing cycle on the physics twin.
+//! The touch-trigger probe: its model, its trigger draw, and the parry shapes of artifacts and
+//! probe.
 //!
 //! - [`model`]: the probe in a run (TP20 class): the description's
 //!   [`ProbeSpec`](crate::mechanism::ProbeSpec) (stylus stiffness, direction-dependent trigger
@@ -6,19 +7,17 @@
 //!   scenario's overrides, and its contact force (pure);
 //! - [`artifact`]: sphere artifacts on stems and bases, and the probe's own shapes, as parry
 //!   shapes; exact contact and move checks;
-//! - [`cycle`]: the cycle over a plan: routed moves, approach, trigger, latch, stop, retract.
+//! - [`trigger`]: the trigger draw: where in a recorded contact phase the seat opens for a
+//!   draw of the scatter (the probing cycle itself is [`crate::cycle`]).
 
 pub mod artifact;
-pub mod cycle;
-pub mod miss;
 pub mod model;
+pub mod trigger;
 
 pub use artifact::{
     ArtifactStand, FixedPart, Obstacle, Part, ProbePart, fixed_parts, obstacles, probe_parts,
     stand_in_machine,
 };
-pub use cycle::{
-    Cycle, CycleObserver, CycleRun, CycleSettings, Latched, PROBING_SPEED_RANGE_MM_S, Sample, TouchTrace,
-};
-pub use miss::{CycleMiss, CycleMissReason, StopRun, Unsensed};
+
 pub use model::ProbeModel;
+pub use trigger::{Sample, Trigger, scatter_draws, trigger_at};

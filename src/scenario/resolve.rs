@@ -12,6 +12,7 @@ use super::limits::{
     MAX_Q_SIGMA_UM, MAX_REPEATS, MAX_TOUCHES_PER_RUN, MAX_VERIFICATION_EVALUATIONS, MAX_VERIFICATION_POINTS,
     MAX_ZERO_OFFSET_UM,
 };
+use crate::cycle::{CycleSettings, PROBING_SPEED_RANGE_MM_S};
 use crate::identify::{Model, Unknown};
 use crate::kinematics::{Params, SingularityLimits, Stroke, inverse, singularity_measures};
 use crate::loader::spans::{Seg, line_of, line_of_offset, path_at};
@@ -20,7 +21,7 @@ use crate::mechanism::{
     Clearance, Mechanism, Override, ProbeSpec, STIFFNESS_RANGE_N_PER_MM, TRIGGER_FORCE_RANGE_N,
 };
 use crate::plan::{Layout, PlannedPoint, VerificationVolume, plan, sample_volume, split_evenly};
-use crate::probe::{ArtifactStand, CycleSettings, PROBING_SPEED_RANGE_MM_S};
+use crate::probe::ArtifactStand;
 use crate::simulate::rng_for;
 
 const MM: f64 = 1e-3;

@@ -1,7 +1,7 @@
 //! A planned point that gave no touch, and why: the analytic machine's reasons or the probing
 //! cycle's. `Display` gives the text `touches.csv` and `results.json` carry.
 
-use crate::probe::{CycleMiss, CycleMissReason};
+use crate::cycle::{CycleMiss, CycleMissReason};
 use crate::simulate::{AnalyticMiss, AnalyticMissReason};
 
 /// A planned touch that could not be made, with why.

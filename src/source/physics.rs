@@ -8,20 +8,20 @@
 //!
 //! A plan runs once on the twin (the machine's motion is deterministic); each Monte-Carlo
 //! repeat draws the probe's trigger scatter from its own stream and latches the recorded
-//! approaches at the drawn deflections ([`crate::probe::TouchTrace::latch`]).
+//! approaches at the drawn deflections ([`crate::cycle::TouchTrace::latch`]); the cycle's
+//! observer is shown the first repeat's latches.
 
 use std::sync::{Arc, Mutex, OnceLock};
 
-use rand_distr::{Distribution, StandardNormal};
-
 use super::{Measured, Miss, SourceError, TouchSource, TouchTruth};
+use crate::cycle::{Cycle, CycleObserver, CycleRun};
 use crate::identify::Touch;
 use crate::loader::spans::Seg;
 use crate::mechanism::{Mechanism, Override};
 use crate::plan::PlannedPoint;
 use crate::probe::{
-    ArtifactStand, Cycle, CycleObserver, CycleRun, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts,
-    obstacles, probe_parts, stand_in_machine,
+    ArtifactStand, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts, obstacles, probe_parts,
+    scatter_draws, stand_in_machine,
 };
 use crate::scenario::{Scenario, ScenarioError};
 use crate::simulate::rng_for;
@@ -288,6 +288,8 @@ impl PhysicsSource {
         let mut twin = Twin::with_controller(self.mech.clone(), self.cfg, scenario.nominal).map_err(err)?;
         let points = Self::nominal_plan(scenario, planned);
         let order = visiting_order(&points);
+        // The observer is shown the first repeat's triggers (the ones the tables print).
+        let draws = scatter_draws(&mut rng_for(scenario.seed, 0), planned.len());
         let mut cycle = Cycle {
             twin: &mut twin,
             probe: self.probe,
@@ -295,6 +297,7 @@ impl PhysicsSource {
             obstacles: &self.obstacles,
             planned_obstacles: &self.planned_obstacles,
             settings: scenario.cycle,
+            draws: &draws,
         };
         cycle.run_plan(&points, &order, observer).map_err(err)
     }
@@ -359,20 +362,14 @@ impl TouchSource for PhysicsSource {
         };
         // One standard normal per planned point, in plan order, whether touched or not.
         let mut rng = rng_for(scenario.seed, repeat);
-        let z: Vec<f64> = (0..planned.len())
-            .map(|_| StandardNormal.sample(&mut rng))
-            .collect();
+        let z = scatter_draws(&mut rng, planned.len());
         let mut traces: Vec<_> = run.traces.iter().collect();
         traces.sort_by_key(|t| t.index);
         let mut touches = Vec::with_capacity(traces.len());
         let mut truth = Vec::with_capacity(traces.len());
         for t in traces {
-            // The seat cannot open before the contact: a scatter draw that would put the
-            // trigger at a negative deflection (a very stiff stylus, pre-travel below σ)
-            // triggers at the contact's onset.
-            let threshold = (t.pretravel + self.probe.spec.repeatability * z[t.index]).max(0.0);
             let l = t
-                .latch(threshold, self.probe.spec.latency)
+                .latch(&self.probe, z[t.index])
                 .map_err(|error| SourceError::Latch {
                     index: t.index,
                     error,

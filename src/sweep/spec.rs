@@ -13,9 +13,9 @@ use crate::scenario::{Scenario, ScenarioError};
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
     /// The analytic machine: inverse kinematics, encoder noise and the flank offsets of the
-    /// backlash decided by the true machine's statics ([`super::AnalyticBacklashSource`]).
+    /// backlash decided by the true machine's statics ([`crate::source::AnalyticBacklashSource`]).
     Analytic,
-    /// The physics twin's probing cycle ([`crate::scenario::PhysicsSource`]): the twin built
+    /// The physics twin's probing cycle ([`crate::source::PhysicsSource`]): the twin built
     /// to `[machine.true]`, its TP20-class probe, the grid point's backlash, friction and
     /// clearance.
     Physics,

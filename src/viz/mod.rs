@@ -777,7 +777,7 @@ impl Recorder {
     }
 }
 
-impl crate::probe::CycleObserver for Recorder {
+impl crate::cycle::CycleObserver for Recorder {
     fn point_started(&mut self, index: usize, point: &PlannedPoint, twin: &Twin) {
         self.rec.set_duration_secs("sim_time", twin.time());
         // Free of the artifacts between touches: no deflection.
@@ -794,7 +794,7 @@ impl crate::probe::CycleObserver for Recorder {
         );
     }
 
-    fn triggered(&mut self, trace: &crate::probe::TouchTrace, twin: &Twin) {
+    fn triggered(&mut self, trace: &crate::cycle::TouchTrace, latched: &crate::cycle::Latched, twin: &Twin) {
         let Some(last) = trace.samples.last() else { return };
         // The deflection over the contact phase: the overlap of the undeflected ball with
         // the artifact, zero before the contact.
@@ -805,28 +805,15 @@ impl crate::probe::CycleObserver for Recorder {
                 &rerun::Scalars::single(s.overlap.max(0.0) * 1e6),
             );
         }
-        // The trigger at the mean pre-travel (each repeat's latch draws the repeatability
-        // around it), interpolated in the contact phase, and its contact point.
-        let near = trace
+        // The trigger that was measured: the latch of the first repeat's draw (the one the
+        // tables print), and its contact point; the normal of the step it falls in.
+        let (time, deflection) = (latched.time, latched.deflection);
+        let (tip, contact) = (Vector3::from(latched.tip), Vector3::from(latched.contact));
+        let at = trace
             .samples
             .iter()
-            .find(|s| s.overlap >= trace.pretravel)
+            .find(|s| s.overlap >= deflection)
             .unwrap_or(last);
-        let (time, deflection, tip, contact) = match trace.latch(trace.pretravel, 0.0) {
-            Ok(l) => (
-                l.time,
-                l.deflection,
-                Vector3::from(l.tip),
-                Vector3::from(l.contact),
-            ),
-            Err(_) => (
-                near.time,
-                near.overlap,
-                Vector3::from(near.tip),
-                Vector3::from(near.contact),
-            ),
-        };
-        let at = near;
         self.rec.set_duration_secs("sim_time", time);
         self.contacts.push(v3(&contact));
         let _ = self.rec.log(
@@ -872,7 +859,7 @@ impl crate::probe::CycleObserver for Recorder {
         let _ = twin;
     }
 
-    fn missed(&mut self, miss: &crate::probe::CycleMiss, twin: &Twin) {
+    fn missed(&mut self, miss: &crate::cycle::CycleMiss, twin: &Twin) {
         self.rec.set_duration_secs("sim_time", twin.time());
         self.event(
             "WARN",

@@ -5,11 +5,11 @@
 use std::sync::{Arc, Mutex};
 
 use nalgebra::Vector3;
+use pcmm::cycle::{CycleMissReason, CycleObserver};
 use pcmm::identify::Unknown;
 use pcmm::mechanism::Mechanism;
 use pcmm::mechanism::standard::{self, StandardGeometry};
 use pcmm::plan::PlannedPoint;
-use pcmm::probe::{CycleMissReason, CycleObserver};
 use pcmm::run::{RunResult, run, run_with};
 use pcmm::scenario::{Scenario, parse_scenario};
 use pcmm::source::{MissReason, PhysicsSource};

@@ -116,6 +116,32 @@ pub enum CycleMissReason {
     },
 }
 
+/// Why a routed move ([`super::Cycle::move_to`]) was not made or did not arrive.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum MoveRefusal {
+    /// Every route is blocked (what blocks it); nothing moved.
+    Blocked(String),
+    /// The target is out of reach; nothing moved.
+    TargetOutOfReach(TwinError),
+    /// A point the route goes over is out of reach.
+    RouteOutOfReach {
+        /// The point (m).
+        at: [f64; 3],
+        /// Why.
+        error: TwinError,
+    },
+    /// The ball met a sphere on the way: the machine stopped and backed off upwards.
+    UnexpectedTrigger {
+        /// Sphere (0-based).
+        sphere: usize,
+        /// Largest stylus deflection in the stop (m).
+        deflection: f64,
+        /// The probe's overtravel allowance (m).
+        allowance: f64,
+    },
+}
+
 impl CycleMissReason {
     /// Whether the cycle refused the point before its approach (the text starts `refused:`).
     #[must_use]

@@ -1,0 +1,59 @@
+//! The cycle over a whole plan: every point in the visiting order, then up to the safe height.
+
+use nalgebra::Vector3;
+
+use super::Cycle;
+use super::miss::CycleMiss;
+use super::observer::CycleObserver;
+use super::point::Probed;
+use super::trace::TouchTrace;
+use crate::plan::PlannedPoint;
+use crate::twin::TwinError;
+
+/// Everything one run of the cycle over a plan produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CycleRun {
+    /// The approaches that triggered, in the order they were made.
+    pub traces: Vec<TouchTrace>,
+    /// The planned points without a touch.
+    pub misses: Vec<CycleMiss>,
+    /// Simulated time (s).
+    pub sim_time: f64,
+    /// Twin steps taken.
+    pub steps: u64,
+}
+
+impl Cycle<'_> {
+    /// Probe every planned point (`points[i]` planned on the spheres where the user believes
+    /// them; `order` the sequence to visit them in), then return to the safe height.
+    pub fn run_plan(
+        &mut self,
+        points: &[PlannedPoint],
+        order: &[usize],
+        observer: &mut dyn CycleObserver,
+    ) -> Result<CycleRun, TwinError> {
+        let t0 = self.twin.time();
+        let s0 = self.twin.steps();
+        let mut traces = Vec::new();
+        let mut misses = Vec::new();
+        for &index in order {
+            match self.touch(index, &points[index], observer)? {
+                Probed::Touch(trace) => traces.push(*trace),
+                Probed::Miss(m) => misses.push(m),
+            }
+        }
+        // Finally up to the safe height, when that is clear and in reach.
+        let c = self.twin.commanded_tip();
+        let up = Vector3::new(c.x, c.y, self.safe_height().max(c.z));
+        if self.route(&up).is_ok() && self.twin.start_line(&up, None, None).is_ok() {
+            self.run(observer)?;
+        }
+        observer.done();
+        Ok(CycleRun {
+            traces,
+            misses,
+            sim_time: self.twin.time() - t0,
+            steps: self.twin.steps() - s0,
+        })
+    }
+}
