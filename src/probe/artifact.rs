@@ -3,7 +3,9 @@
 //! checks of straight moves (parry shape casts).
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use parry3d_f64::math::{Pose, Rot3, Vector};
+use parry3d_f64::math::{Pose, Vector};
+
+use crate::numerics::glam::{to_na, to_pose, to_vec};
 use parry3d_f64::query::{self, ShapeCastOptions};
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Shape, SharedShape};
 use serde::{Deserialize, Serialize};
@@ -84,20 +86,6 @@ impl Obstacle {
     }
 }
 
-pub(crate) fn vec(v: &Vector3<f64>) -> Vector {
-    Vector::new(v.x, v.y, v.z)
-}
-
-pub(crate) fn na(v: Vector) -> Vector3<f64> {
-    Vector3::new(v.x, v.y, v.z)
-}
-
-pub(crate) fn pose(i: &Isometry3<f64>) -> Pose {
-    let t = i.translation.vector;
-    let q = i.rotation.quaternion();
-    Pose::from_parts(vec(&t), Rot3::from_xyzw(q.i, q.j, q.k, q.w).normalize())
-}
-
 fn along(from: &Vector3<f64>, axis: &Vector3<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::rotation_between(from, axis)
         .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI))
@@ -112,7 +100,7 @@ pub fn obstacles(stands: &[ArtifactStand]) -> Vec<Obstacle> {
         out.push(Obstacle {
             artifact: k,
             part: Part::Sphere,
-            pose: Pose::from_translation(vec(&a.center)),
+            pose: Pose::from_translation(to_vec(&a.center)),
             shape: SharedShape::new(Ball::new(a.radius)),
         });
         // The stem from inside the sphere (half its radius in) to the base; parry's cylinder
@@ -123,7 +111,7 @@ pub fn obstacles(stands: &[ArtifactStand]) -> Vec<Obstacle> {
         out.push(Obstacle {
             artifact: k,
             part: Part::Stem,
-            pose: pose(&Isometry3::from_parts(
+            pose: to_pose(&Isometry3::from_parts(
                 Translation3::from(mid),
                 along(&Vector3::y(), &d),
             )),
@@ -134,7 +122,7 @@ pub fn obstacles(stands: &[ArtifactStand]) -> Vec<Obstacle> {
         out.push(Obstacle {
             artifact: k,
             part: Part::Base,
-            pose: pose(&Isometry3::from_parts(
+            pose: to_pose(&Isometry3::from_parts(
                 Translation3::from(centre),
                 along(&Vector3::z(), &(-d)),
             )),
@@ -178,7 +166,7 @@ pub fn first_collision<'a>(
     let motion = to - from;
     let mut best: Option<(&ProbePart, &Obstacle, f64)> = None;
     for part in parts {
-        let p = pose(&(Translation3::from(*from) * part.offset));
+        let p = to_pose(&(Translation3::from(*from) * part.offset));
         for o in obstacles {
             if part.is_ball && o.part == Part::Sphere && Some(o.artifact) == allowed_sphere {
                 continue;
@@ -191,7 +179,7 @@ pub fn first_collision<'a>(
             };
             let hit = query::cast_shapes(
                 &p,
-                vec(&motion),
+                to_vec(&motion),
                 part.shape.as_ref() as &dyn Shape,
                 &o.pose,
                 Vector::ZERO,
@@ -221,7 +209,7 @@ pub fn ball_contact(
 ) -> Option<(f64, Vector3<f64>, Vector3<f64>)> {
     let ball = Ball::new(ball_radius);
     let c = query::contact(
-        &Pose::from_translation(vec(ball_centre)),
+        &Pose::from_translation(to_vec(ball_centre)),
         &ball,
         &sphere.pose,
         sphere.shape.as_ref(),
@@ -229,7 +217,7 @@ pub fn ball_contact(
     )
     .ok()??;
     // normal1 points from the ball towards the artifact.
-    Some((c.dist, -na(c.normal1), na(c.point2)))
+    Some((c.dist, -to_na(c.normal1), to_na(c.point2)))
 }
 
 /// Fraction of the straight move of the ball (radius `ball_radius`) from `from` to `to` at
@@ -243,8 +231,8 @@ pub fn time_of_impact(
 ) -> Option<f64> {
     let ball = Ball::new(ball_radius);
     query::cast_shapes(
-        &Pose::from_translation(vec(from)),
-        vec(&(to - from)),
+        &Pose::from_translation(to_vec(from)),
+        to_vec(&(to - from)),
         &ball,
         &sphere.pose,
         Vector::ZERO,
@@ -305,7 +293,7 @@ pub fn fixed_parts(mech: &crate::mechanism::Mechanism) -> Vec<FixedPart> {
             out.push(FixedPart {
                 link: l,
                 name: mech.links[l].name.clone(),
-                pose: pose(&(home[l] * c.origin * extra)),
+                pose: to_pose(&(home[l] * c.origin * extra)),
                 shape,
             });
         }

@@ -21,13 +21,15 @@ pub mod exec;
 pub mod output;
 pub mod plot;
 pub mod run;
+pub mod shard;
 pub mod source;
 pub mod spec;
 pub mod store;
 pub mod summary;
 
 pub use exec::{FitRecord, PreparedPoint, TaskRecord, plan_points, run_task};
-pub use run::{Progress, Shard, SweepOptions, SweepOutcome, merge, prepare_point, run_sweep};
+pub use run::{Progress, SweepOptions, SweepOutcome, merge, prepare_point, run_sweep};
+pub use shard::Shard;
 pub use source::{point_scenario, source_for};
 pub use spec::{GridPoint, Method, Mode, PlanKind, SweepSpec, parse_sweep};
 pub use store::Manifest;

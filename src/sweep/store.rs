@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::SweepError;
 use super::exec::TaskRecord;
-use super::run::Shard;
+use super::shard::Shard;
 use super::spec::GridPoint;
 
 /// Where the results came from.

@@ -1,40 +1,13 @@
-//! Mechanism → rapier world ("describe, then insert"). The only place that converts between
-//! nalgebra (the description) and glam (rapier's public math).
+//! Mechanism → rapier world ("describe, then insert"); nalgebra (the description) goes to glam
+//! (rapier's public math) through [`crate::numerics::glam`].
 
 use nalgebra::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
-use rapier3d_f64::math::{Pose, Rotation, Vector};
+use rapier3d_f64::math::Vector;
 use rapier3d_f64::prelude::*;
 
 use super::clearance::{ClearanceJoint, PlayRegion, insert_clearance, x_onto};
 use crate::mechanism::{JointKind, Mechanism};
-
-/// nalgebra isometry → rapier pose.
-pub(crate) fn to_pose(i: &Isometry3<f64>) -> Pose {
-    let t = i.translation.vector;
-    let q = i.rotation.quaternion();
-    Pose::from_parts(
-        Vector::new(t.x, t.y, t.z),
-        Rotation::from_xyzw(q.i, q.j, q.k, q.w).normalize(),
-    )
-}
-
-/// rapier pose → nalgebra isometry.
-pub(crate) fn to_iso(p: &Pose) -> Isometry3<f64> {
-    let t = p.translation;
-    let q = p.rotation;
-    Isometry3::from_parts(
-        nalgebra::Translation3::new(t.x, t.y, t.z),
-        UnitQuaternion::new_normalize(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)),
-    )
-}
-
-pub(crate) fn to_vec(v: &Vector3<f64>) -> Vector {
-    Vector::new(v.x, v.y, v.z)
-}
-
-pub(crate) fn to_na(v: Vector) -> Vector3<f64> {
-    Vector3::new(v.x, v.y, v.z)
-}
+use crate::numerics::glam::to_pose;
 
 fn mat3(m: &Matrix3<f64>) -> rapier3d_f64::math::Matrix {
     rapier3d_f64::math::Matrix::from_cols(

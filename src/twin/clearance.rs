@@ -20,7 +20,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::*;
 
-use super::build::{to_iso, to_pose};
+use crate::numerics::glam::{to_iso, to_pose};
 
 /// Where a joint point may be relative to its socket centre, in the socket body's frame (m).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,12 +5,13 @@ use rapier3d_f64::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::build::{Built, insert, to_iso, to_na, to_vec};
+use super::build::{Built, insert};
 use super::drive::Trapezoid;
 use crate::kinematics::{KinematicsError, Params, forward, inverse, joint_jacobian};
 use crate::mechanics::rod_end_forces;
 use crate::mechanism::MassModel;
 use crate::mechanism::{Mechanism, MechanismError, VirtualLink};
+use crate::numerics::glam::{to_iso, to_na, to_vec};
 
 /// One stepping regime: step length and rapier's solver effort per step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

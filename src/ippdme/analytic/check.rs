@@ -11,7 +11,8 @@ use super::AnalyticMachine;
 use super::motion::Segment;
 use crate::ippdme::machine::MachineError;
 use crate::kinematics::{forward, inverse};
-use crate::probe::artifact::{ball_contact, first_collision, vec};
+use crate::numerics::glam::to_vec as vec;
+use crate::probe::artifact::{ball_contact, first_collision};
 
 /// Spacing of the reach checks along a path (m): the stroke and the assembly are smooth in the
 /// tip, and each end is checked exactly.
