@@ -218,10 +218,26 @@ pub struct CycleRun {
     pub steps: u64,
 }
 
+/// What the cycle is doing, for observers (cost accounting, logging): the steps after a
+/// [`CycleObserver::stage`] call belong to that stage until the next one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CycleStage {
+    /// A move to a pre-hit point (or up to the safe height at the end).
+    Move,
+    /// The approach at the probing speed, up to the trigger.
+    Approach,
+    /// The latency after a trigger and the stop.
+    Stop,
+    /// Back to the pre-hit point (or up, after an unexpected contact).
+    Retract,
+}
+
 /// Observer of the probing cycle (rerun logging implements it); also sees every twin step.
 pub trait CycleObserver: TwinObserver {
     /// The cycle goes for planned point `index`.
     fn point_started(&mut self, _index: usize, _point: &PlannedPoint, _twin: &Twin) {}
+    /// The cycle enters `stage`.
+    fn stage(&mut self, _stage: CycleStage, _twin: &Twin) {}
     /// An approach triggered.
     fn triggered(&mut self, _trace: &TouchTrace, _twin: &Twin) {}
     /// A planned point got no touch.
@@ -514,6 +530,7 @@ impl Cycle<'_> {
         let c = self.twin.commanded_tip();
         let up = Vector3::new(c.x, c.y, self.safe_height().max(c.z + self.settings.prehit));
         // Out of reach up there: the machine stays where it stopped.
+        observer.stage(CycleStage::Retract, self.twin);
         if self.twin.start_line(&up, None, None).is_ok() {
             while self.twin.moving() {
                 self.step_as(Some(0.0), false, observer)?;
@@ -565,6 +582,7 @@ impl Cycle<'_> {
                 }
             };
             let mut failed = None;
+            observer.stage(CycleStage::Move, self.twin);
             for (k, leg) in legs.iter().enumerate() {
                 match self.twin.start_line(leg, None, None) {
                     Ok(_) => {}
@@ -589,6 +607,7 @@ impl Cycle<'_> {
                     // limit along it, not the gentle probing deceleration: from a move's speed
                     // that ran millimetres into the sphere), back off upwards.
                     let a = self.twin.line_accel().unwrap_or(0.0).max(self.stop_accel());
+                    observer.stage(CycleStage::Stop, self.twin);
                     self.twin.start_stop(self.twin.time(), a);
                     let over = self.settle_stop(0.0, observer)?;
                     self.recover(observer)?;
@@ -620,6 +639,7 @@ impl Cycle<'_> {
                 Err(reason) => self.miss(index, p, reason, &mut misses, observer),
             }
             // Retract to the pre-hit point (where the approach began: in reach).
+            observer.stage(CycleStage::Retract, self.twin);
             if self.twin.start_line(&prehit, None, None).is_ok() {
                 while self.twin.moving() {
                     self.step_as(Some(0.0), false, observer)?;
@@ -630,6 +650,7 @@ impl Cycle<'_> {
         let c = self.twin.commanded_tip();
         let up = Vector3::new(c.x, c.y, self.safe_height().max(c.z));
         if self.route(&up).is_ok() && self.twin.start_line(&up, None, None).is_ok() {
+            observer.stage(CycleStage::Move, self.twin);
             self.run(observer)?;
         }
         observer.done();
@@ -733,6 +754,7 @@ impl Cycle<'_> {
         {
             return Ok(Err(format!("refused: the approach is out of reach: {e}")));
         }
+        observer.stage(CycleStage::Approach, self.twin);
         let path = self.twin.commanded_path();
         let mut samples: Vec<Sample> = Vec::new();
         let mut onset = None;
@@ -782,6 +804,7 @@ impl Cycle<'_> {
                 if let Some(reason) = self.unsensed(&c.normal) {
                     // Met from below where the plan had it sensed (the sphere is elsewhere):
                     // the seat stays shut; stop and say so.
+                    observer.stage(CycleStage::Stop, self.twin);
                     self.twin.start_stop(self.twin.time(), self.stop_accel());
                     self.settle_stop(f64::INFINITY, observer)?;
                     return Ok(Err(format!("miss: {reason}")));
@@ -800,6 +823,7 @@ impl Cycle<'_> {
             if onset.is_some() && sample.overlap >= stop_at {
                 if c.sphere != p.sphere {
                     // The stylus ball met another sphere: record the miss after stopping.
+                    observer.stage(CycleStage::Stop, self.twin);
                     self.twin.start_stop(self.twin.time(), self.stop_accel());
                     self.settle_stop(stop_at, observer)?;
                     return Ok(Err(format!(
@@ -808,6 +832,7 @@ impl Cycle<'_> {
                     )));
                 }
                 // The controller's trigger: stop after the latency, along the line.
+                observer.stage(CycleStage::Stop, self.twin);
                 let t_stop = self.twin.time() + self.probe.spec.latency;
                 while self.twin.time() + self.twin.config().transit.dt <= t_stop {
                     self.step_as(Some(stop_at), false, observer)?;

@@ -17,7 +17,7 @@ pub use artifact::{
     stand_in_machine,
 };
 pub use cycle::{
-    Cycle, CycleMiss, CycleObserver, CycleRun, CycleSettings, Latched, PROBING_SPEED_RANGE_MM_S, Sample,
-    TouchTrace,
+    Cycle, CycleMiss, CycleObserver, CycleRun, CycleSettings, CycleStage, Latched, PROBING_SPEED_RANGE_MM_S,
+    Sample, TouchTrace,
 };
 pub use model::ProbeModel;

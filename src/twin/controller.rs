@@ -434,6 +434,13 @@ impl Twin {
         self.steps
     }
 
+    /// The settings of the last rapier step: the phase of the last [`Twin::step`], or one
+    /// substep of it (its `dt / substeps` and one substep) when that phase is split.
+    #[must_use]
+    pub fn last_world_phase(&self) -> Phase {
+        self.last_phase
+    }
+
     /// World pose of link `l` (its URDF frame).
     #[must_use]
     pub fn link_pose(&self, l: usize) -> Isometry3<f64> {

@@ -9,7 +9,7 @@ use pcmm::identify::Unknown;
 use pcmm::mechanism::Mechanism;
 use pcmm::mechanism::standard::{self, StandardGeometry};
 use pcmm::plan::PlannedPoint;
-use pcmm::probe::CycleObserver;
+use pcmm::probe::{CycleObserver, CycleStage};
 use pcmm::scenario::{PhysicsSource, RunResult, Scenario, parse_scenario, run, run_with};
 use pcmm::twin::{Twin, TwinConfig, TwinObserver};
 
@@ -438,6 +438,83 @@ fn heights_of_plan(s: &Scenario, touches: usize) -> (Vec<PlannedPoint>, Vec<usiz
     let order = pcmm::scenario::visiting_order(&plan);
     let log = heights.0.lock().unwrap().clone();
     (plan, order, log)
+}
+
+/// What the cycle reports to an observer: the events in order, each with the number of steps
+/// since the previous one, and the steps since the last event.
+type StageLog = (Vec<(String, usize)>, usize);
+
+#[derive(Clone, Default)]
+struct Stages(Arc<Mutex<StageLog>>);
+
+impl TwinObserver for Stages {
+    fn observe_step(&mut self, _twin: &Twin) {
+        self.0.lock().unwrap().1 += 1;
+    }
+}
+
+impl Stages {
+    fn event(&self, what: String) {
+        let mut g = self.0.lock().unwrap();
+        let n = std::mem::take(&mut g.1);
+        g.0.push((what, n));
+    }
+}
+
+impl CycleObserver for Stages {
+    fn point_started(&mut self, index: usize, _point: &PlannedPoint, _twin: &Twin) {
+        self.event(format!("point {index}"));
+    }
+    fn stage(&mut self, stage: CycleStage, _twin: &Twin) {
+        self.event(format!("{stage:?}"));
+    }
+    fn triggered(&mut self, t: &pcmm::probe::TouchTrace, _twin: &Twin) {
+        self.event(format!("triggered {}", t.index));
+    }
+    fn done(&mut self) {
+        self.event("done".into());
+    }
+}
+
+/// The stages the cycle reports to its observer ([`CycleStage`], used to account the cost of a
+/// touch by stage): per point a move (of one or more legs), the approach, the stop after the trigger
+/// (the trigger reported after it), the retract; each stage takes steps; a last move up.
+#[test]
+fn the_cycle_reports_its_stages_in_order() {
+    let s = scenario(&table1(3, ""));
+    let source = PhysicsSource::with_machine(&s, &urdf(), TwinConfig::default()).unwrap();
+    let stages = Stages::default();
+    source.set_observer(Box::new(stages.clone()));
+    let plan = s.plan_for(&s.cases[0]);
+    let measured = pcmm::scenario::TouchSource::measure(&source, &s, &plan, 0).unwrap();
+    assert_eq!(measured.touches.len(), 3, "{:?}", measured.misses);
+    let log = stages.0.lock().unwrap().0.clone();
+    let names: Vec<&str> = log.iter().map(|(w, _)| w.as_str()).collect();
+    let order = pcmm::scenario::visiting_order(&plan);
+    let mut expected = Vec::new();
+    for i in &order {
+        expected.extend([
+            format!("point {i}"),
+            "Move".into(),
+            "Approach".into(),
+            "Stop".into(),
+        ]);
+        expected.extend([format!("triggered {i}"), "Retract".into()]);
+    }
+    expected.extend(["Move".to_string(), "done".into()]);
+    assert_eq!(names, expected.iter().map(String::as_str).collect::<Vec<_>>());
+    // Each stage's steps are counted at the next event: every move, approach, stop, retract
+    // and the last move up took steps; nothing happens between a trigger and its retract.
+    for (k, (what, _)) in log.iter().enumerate().skip(1) {
+        let steps_of_previous = log[k].1;
+        let previous = log[k - 1].0.as_str();
+        match previous {
+            "Move" | "Approach" | "Stop" | "Retract" => {
+                assert!(steps_of_previous > 0, "{previous} took no step (before {what})");
+            }
+            _ => assert_eq!(steps_of_previous, 0, "{steps_of_previous} steps after {previous}"),
+        }
+    }
 }
 
 /// Two spheres probed with a third one between them at the same height: the straight move from
