@@ -628,7 +628,10 @@ impl Twin {
         let tip_world = self.tip();
         let eff = self.built.body_of_link[self.vl.effector];
         if let Some(b) = self.world.bodies.get_mut(eff) {
+            // The tip force of the last step goes, its moment about the centre of mass too
+            // (rapier keeps a body's user torque until `reset_torques`).
             b.reset_forces(false);
+            b.reset_torques(false);
             if self.tip_force != Vector3::zeros() {
                 b.add_force_at_point(to_vec(&self.tip_force), to_vec(&tip_world), true);
             }
@@ -1007,6 +1010,34 @@ impl Twin {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn shipped_twin() -> Twin {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
+        let m = crate::urdf::load_urdf(&path).unwrap();
+        Twin::new(m, TwinConfig::default()).unwrap()
+    }
+
+    /// A tip force acts for the step it is set for and no longer: neither its force nor its
+    /// moment about the effector's centre of mass stays on the effector (rapier keeps a user
+    /// torque until it is reset; the moment of every contact force used to pile up on the
+    /// effector, 0.19 N·m after a few touches of the Table 1 plan).
+    #[test]
+    fn a_tip_force_leaves_nothing_on_the_effector() {
+        let mut t = shipped_twin();
+        let cfg = *t.config();
+        let eff = t.built.body_of_link[t.vl.effector];
+        t.set_tip_force(Vector3::new(0.05, -0.03, 0.02));
+        for _ in 0..4 {
+            t.step(cfg.fine, &mut ()).unwrap();
+        }
+        let b = &t.world.bodies[eff];
+        assert!(b.user_torque().length() > 1e-4, "{:?}", b.user_torque());
+        t.set_tip_force(Vector3::zeros());
+        t.step(cfg.fine, &mut ()).unwrap();
+        let b = &t.world.bodies[eff];
+        assert_eq!(b.user_force(), rapier3d_f64::math::Vector::ZERO);
+        assert_eq!(b.user_torque(), rapier3d_f64::math::Vector::ZERO);
+    }
 
     /// Physics that became non-finite is reported as `Unstable` with the time, not carried on
     /// into NaN readings. (rapier clamps infinite forces and velocities, so the state is broken
