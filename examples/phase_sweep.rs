@@ -8,7 +8,9 @@
 //!
 //! `cargo run --release --example phase_sweep -- [near|shipped|test] SETTINGS...`, each
 //! SETTINGS `transit_dt_us,substeps,iterations[;fine_dt_us,substeps,iterations[;fine_distance_um]]`,
-//! e.g. `500,4,24` (the default transit) or `1000,1,24;250,8,16;30`.
+//! e.g. `500,4,24` (the default transit) or `1000,1,24;250,8,16;30`, and `@noff` at the end
+//! for the settings without [`TwinConfig::feedforward`]. The reference is the default with both
+//! steps halved, without the feed-forward unless `REF_FF=1` is set.
 
 use std::time::Instant;
 
@@ -122,11 +124,13 @@ fn main() {
     let s = parse_scenario(&text, "sweep.toml").unwrap();
     let base = TwinConfig::default();
     let mut half = base;
+    half.feedforward = std::env::var("REF_FF").is_ok_and(|v| v == "1");
     half.transit.dt /= 2.0;
     half.fine.dt /= 2.0;
     let reference = run(&s, half, None);
     println!(
-        "reference (default, both steps halved): {} touches, {:.2} s simulated, {:.1} s",
+        "reference (default, both steps halved, feed-forward {}): {} touches, {:.2} s simulated, {:.1} s",
+        half.feedforward,
         reference.counts.len(),
         reference.sim,
         reference.cpu
@@ -136,8 +140,13 @@ fn main() {
         "settings", "dcount", "dflank_um", "flank_flip", "dtip_nm", "cpu_s", "ms/sim_s"
     );
     for a in &args[2..] {
-        let parts: Vec<&str> = a.split(';').collect();
+        let (settings, noff) = match a.strip_suffix("@noff") {
+            Some(s) => (s, true),
+            None => (a.as_str(), false),
+        };
+        let parts: Vec<&str> = settings.split(';').collect();
         let mut cfg = base;
+        cfg.feedforward = !noff;
         cfg.transit = parse_phase(parts[0], false);
         if let Some(f) = parts.get(1) {
             cfg.fine = parse_phase(f, true);

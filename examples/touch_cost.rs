@@ -2,7 +2,7 @@
 //! twin steps, rapier steps and solver substeps, wall time, and wall per simulated second and
 //! per substep (the wall figures are this thread's CPU time). The source of the cost model in docs/twin.md ("Cost of a touch").
 //!
-//! `cargo run --release --example touch_cost -- [near|shipped] [POINTS]`
+//! `cargo run --release --example touch_cost -- [near|shipped] [POINTS] [noff]`
 //!
 //! - `near` (default): the machine of `scenarios/paper_table1_physics.toml` (true rods, 10 µm
 //!   backlash, 8/4 µm clearance, TP20-class probe) with its sphere where the controller expects
@@ -11,7 +11,7 @@
 //! - `shipped`: the scenario as shipped (Δq uncalibrated, 3 mm pre-hit and search).
 //!
 //! `POINTS` (default 36) runs the first points of the plan only (a short workload for
-//! `valgrind --tool=callgrind`).
+//! `valgrind --tool=callgrind`); `noff` turns [`TwinConfig::feedforward`] off.
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -133,7 +133,10 @@ fn main() {
     };
     let s = parse_scenario(&text, "paper_table1_physics.toml").expect("scenario");
     let urdf = load_urdf(&root.join("urdf/pcmm.urdf")).expect("URDF");
-    let cfg = TwinConfig::default();
+    let cfg = TwinConfig {
+        feedforward: args.get(3).is_none_or(|a| a != "noff"),
+        ..TwinConfig::default()
+    };
 
     // Homing and the first settle, on a twin of its own (the cycle's twin homes unobserved).
     let wall = cpu_now();

@@ -60,6 +60,15 @@ pub struct TwinConfig {
     pub gravity: f64,
     /// Longest move the controller accepts (s of simulated time).
     pub max_move_time: f64,
+    /// Feed the statics' rod-end forces forward: before every rapier step each closure
+    /// joint's load from the statics of the true machine at the current tip position and
+    /// force (the effector's and rods' weights, the tip force) is applied as an equal and
+    /// opposite pair of forces on the rod and the effector at the joint point. A bilateral
+    /// joint takes any such internal pair, so the motion is the same; the solver only has to
+    /// find the rest (the inertial loads). rapier does not warm-start joints on multibody links,
+    /// and its solver starts every substep from zero impulses: without this, the loop closures
+    /// sag under the gravity load by ~3.5·g·h² per PGS shortfall (docs/rapier-facts.md).
+    pub feedforward: bool,
 }
 
 impl Default for TwinConfig {
@@ -82,6 +91,7 @@ impl Default for TwinConfig {
             settle_max: 0.1,
             gravity: 9.81,
             max_move_time: 30.0,
+            feedforward: true,
         }
     }
 }
@@ -306,8 +316,14 @@ pub struct Twin {
     last_phase: Phase,
     /// Nut loads over the last step (N).
     screw: [f64; 3],
-    /// The machine's masses, when some joint has play: the statics that load the play.
+    /// The machine's masses, when the description gives them (always when some joint has
+    /// play): the statics that load the play and that [`TwinConfig::feedforward`] applies.
     mass: Option<MassModel>,
+    /// Some joint has free play (its joint point moves under the statics' load).
+    has_play: bool,
+    /// The force fed forward at each joint with clearance over the last rapier step (N, world,
+    /// on the socket body; zero where none was): part of the joint's load.
+    fed_forward: Vec<Vector3<f64>>,
     /// For each joint with clearance, the rod ([`VirtualLink::rods`]) whose effector end it is.
     rod_of_clearance: Vec<Option<usize>>,
     /// Mass of the effector and what is rigidly attached to it (kg; 0 when unknown).
@@ -379,14 +395,20 @@ impl Twin {
             last_phase: cfg.transit,
             screw: [0.0; 3],
             mass: None,
+            has_play: false,
+            fed_forward: Vec::new(),
             rod_of_clearance: Vec::new(),
             effector_mass: 0.0,
         };
         twin.effector_mass = twin.mech.mass_model(cfg.gravity).map_or(0.0, |m| m.effector_mass);
         twin.rod_of_clearance = twin.rods_of_clearances();
-        if twin.built.clearance.iter().any(|c| !c.region.is_point()) {
-            twin.mass = Some(twin.mech.mass_model(cfg.gravity)?);
-        }
+        twin.has_play = twin.built.clearance.iter().any(|c| !c.region.is_point());
+        twin.mass = if twin.has_play {
+            Some(twin.mech.mass_model(cfg.gravity)?)
+        } else {
+            twin.mech.mass_model(cfg.gravity).ok()
+        };
+        twin.fed_forward = vec![Vector3::zeros(); twin.built.clearance.len()];
         twin.home(&mut ())?;
         Ok(twin)
     }
@@ -612,16 +634,20 @@ impl Twin {
                 b.set_next_kinematic_translation(to_vec(&target));
             }
         }
-        // The joint points with play move under the rods' loads of the statics at the current
-        // pose and tip force (quasi-static: the rods' and effector's inertia is left out).
-        if let Some(mass) = &self.mass {
-            let tip = self.tip();
-            if let Ok(loads) = rod_end_forces(mass, &self.vl.params, &tip, &self.tip_force) {
-                for (c, k) in self.built.clearance.iter_mut().zip(&self.rod_of_clearance) {
-                    if let Some(f) = k.and_then(|k| loads.get(k)) {
-                        let socket = to_iso(self.world.bodies[c.socket].position()).rotation;
-                        c.update(&mut self.world.impulse_joints, &(socket.inverse() * f), phase.dt);
-                    }
+        // The rods' loads by the statics at the current pose and tip force (quasi-static: the
+        // rods' and effector's inertia is left out).
+        let loads = self
+            .mass
+            .as_ref()
+            .filter(|_| self.has_play || self.cfg.feedforward)
+            .and_then(|mass| rod_end_forces(mass, &self.vl.params, &self.tip(), &self.tip_force).ok());
+        let load_of = |k: &Option<usize>| k.and_then(|k| loads.as_ref()?.get(k).copied());
+        // The joint points with play move under them.
+        if self.has_play {
+            for (c, k) in self.built.clearance.iter_mut().zip(&self.rod_of_clearance) {
+                if let Some(f) = load_of(k) {
+                    let socket = to_iso(self.world.bodies[c.socket].position()).rotation;
+                    c.update(&mut self.world.impulse_joints, &(socket.inverse() * f), phase.dt);
                 }
             }
         }
@@ -634,6 +660,30 @@ impl Twin {
             b.reset_torques(false);
             if self.tip_force != Vector3::zeros() {
                 b.add_force_at_point(to_vec(&self.tip_force), to_vec(&tip_world), true);
+            }
+        }
+        // The closures' loads fed forward (`TwinConfig::feedforward`): on the socket (the
+        // effector) the rod's force, on the rod its reaction, both at the rod's joint point.
+        for c in &self.built.clearance {
+            if let Some(b) = self.world.bodies.get_mut(c.ball) {
+                b.reset_forces(false);
+                b.reset_torques(false);
+            }
+        }
+        for (i, (c, k)) in self
+            .built
+            .clearance
+            .iter()
+            .zip(&self.rod_of_clearance)
+            .enumerate()
+        {
+            self.fed_forward[i] = Vector3::zeros();
+            if let Some(f) = load_of(k).filter(|_| self.cfg.feedforward) {
+                let ball = to_iso(self.world.bodies[c.ball].position());
+                let at = to_vec(&(ball * Point3::from(c.ball_anchor)).coords);
+                self.world.bodies[c.socket].add_force_at_point(to_vec(&f), at, true);
+                self.world.bodies[c.ball].add_force_at_point(to_vec(&-f), at, true);
+                self.fed_forward[i] = f;
             }
         }
         let ip = &mut self.world.integration_parameters;
@@ -973,8 +1023,9 @@ impl Twin {
     }
 
     /// Load (N, world) each joint with clearance carried over the last substep, read from its
-    /// impulses: the force its ball presses the socket with, in the order of the joints (for
-    /// checks and logging).
+    /// impulses plus the statics' force fed forward at it ([`TwinConfig::feedforward`]): the
+    /// force its ball presses the socket with, in the order of the joints (for checks and
+    /// logging).
     #[must_use]
     pub fn clearance_forces(&self) -> Vec<Vector3<f64>> {
         let ip = &self.world.integration_parameters;
@@ -982,16 +1033,17 @@ impl Twin {
         self.built
             .clearance
             .iter()
-            .map(|c| {
+            .zip(&self.fed_forward)
+            .map(|(c, fed)| {
                 let socket = to_iso(self.world.bodies[c.socket].position());
-                socket.rotation * c.load(&self.world.impulse_joints, h)
+                socket.rotation * c.load(&self.world.impulse_joints, h) + fed
             })
             .collect()
     }
 
     /// Load (N, world) the joint at each rod's effector end carried over the last substep, read
-    /// from its impulses, in the order of [`VirtualLink::rods`] (`None`: that end has no joint
-    /// with clearance).
+    /// from its impulses and the force fed forward ([`Twin::clearance_forces`]), in the order of
+    /// [`VirtualLink::rods`] (`None`: that end has no joint with clearance).
     #[must_use]
     pub fn rod_end_loads(&self) -> Vec<Option<Vector3<f64>>> {
         let loads = self.clearance_forces();
@@ -1011,19 +1063,23 @@ impl Twin {
 mod tests {
     use super::*;
 
-    fn shipped_twin() -> Twin {
+    fn shipped_twin(cfg: TwinConfig) -> Twin {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
         let m = crate::urdf::load_urdf(&path).unwrap();
-        Twin::new(m, TwinConfig::default()).unwrap()
+        Twin::new(m, cfg).unwrap()
     }
 
     /// A tip force acts for the step it is set for and no longer: neither its force nor its
     /// moment about the effector's centre of mass stays on the effector (rapier keeps a user
     /// torque until it is reset; the moment of every contact force used to pile up on the
-    /// effector, 0.19 N·m after a few touches of the Table 1 plan).
+    /// effector, 0.19 N·m after a few touches of the Table 1 plan). Without the statics fed
+    /// forward, which put the rods' forces on the effector too.
     #[test]
     fn a_tip_force_leaves_nothing_on_the_effector() {
-        let mut t = shipped_twin();
+        let mut t = shipped_twin(TwinConfig {
+            feedforward: false,
+            ..TwinConfig::default()
+        });
         let cfg = *t.config();
         let eff = t.built.body_of_link[t.vl.effector];
         t.set_tip_force(Vector3::new(0.05, -0.03, 0.02));

@@ -42,6 +42,46 @@ fn zero_imperfections_agree_with_the_analytic_model() {
     assert!(z.errors.iter().all(|e| e.is_finite()));
 }
 
+/// The statics fed forward at the loop closures ([`TwinConfig::feedforward`]) take the sag out
+/// of rapier's soft joints: with the ideal machine at rest, stepped 50 ms at each pose with
+/// coarse settings (0.5 ms steps of one substep of 8 PGS iterations), the tip agrees with FK of
+/// the encoders to 1 nm (measured 0.0 nm); without it the same stepping leaves it far off
+/// (measured 0.4-3.0 µm: the solver starts every substep from zero impulses and does not converge
+/// the gravity load in 8 iterations).
+#[test]
+fn feedforward_takes_the_sag_out_of_the_closures() {
+    let coarse = pcmm::twin::Phase {
+        dt: 0.5e-3,
+        substeps: 1,
+        iterations: 8,
+        split: false,
+    };
+    let errors = |feedforward: bool| -> Vec<f64> {
+        let cfg = TwinConfig {
+            feedforward,
+            ..TwinConfig::default()
+        };
+        let mut twin = Twin::new(machine().without_imperfections(), cfg).unwrap();
+        let p = twin.virtual_link().params;
+        five()[..3]
+            .iter()
+            .map(|at| {
+                twin.move_to(at, &mut ()).unwrap();
+                for _ in 0..100 {
+                    twin.step(coarse, &mut ()).unwrap();
+                }
+                let r = twin.reading();
+                (forward(&p, &r.q).unwrap() - Vector3::from(r.tip)).norm()
+            })
+            .collect()
+    };
+    let with = errors(true);
+    let without = errors(false);
+    eprintln!("with {with:?}, without {without:?}");
+    assert!(with.iter().all(|e| *e <= 1e-9), "with: {with:?}");
+    assert!(without.iter().all(|e| *e >= 0.2e-6), "without: {without:?}");
+}
+
 /// The axial force each nut carries, against hand statics of the virtual link model (written
 /// out here, independently of the library's statics): the effector side weighs the effector
 /// group (150 + 50 + 2 + 0.3 g) plus half of each of the six 30 g rods; the three virtual rod
