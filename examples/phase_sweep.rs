@@ -7,8 +7,9 @@
 //! and whether any carriage changed the flank it bears on.
 //!
 //! `cargo run --release --example phase_sweep -- [near|shipped|test] SETTINGS...`, each
-//! SETTINGS `transit_dt_us,substeps,iterations[;fine_dt_us,substeps,iterations[;fine_distance_um]]`,
-//! e.g. `500,4,24` (the default transit) or `1000,1,24;250,8,16;30`, and `@noff` at the end
+//! SETTINGS `transit[;fine[;fine_distance_um[;approach]]]`, each phase
+//! `dt_us,substeps,iterations` (empty: the default), e.g. `500,4,24` (a transit) or
+//! `1000,1,24;250,8,16;30;500,2,16`, and `@noff` at the end
 //! for the settings without [`TwinConfig::feedforward`]. The reference is the default with both
 //! steps halved, without the feed-forward unless `REF_FF=1` is set.
 
@@ -126,6 +127,7 @@ fn main() {
     let mut half = base;
     half.feedforward = std::env::var("REF_FF").is_ok_and(|v| v == "1");
     half.transit.dt /= 2.0;
+    half.approach.dt /= 2.0;
     half.fine.dt /= 2.0;
     let reference = run(&s, half, None);
     println!(
@@ -147,11 +149,19 @@ fn main() {
         let parts: Vec<&str> = settings.split(';').collect();
         let mut cfg = base;
         cfg.feedforward = !noff;
-        cfg.transit = parse_phase(parts[0], false);
-        if let Some(f) = parts.get(1) {
+        if !parts[0].is_empty() {
+            cfg.transit = parse_phase(parts[0], false);
+        }
+        if let Some(f) = parts.get(1).filter(|f| !f.is_empty()) {
             cfg.fine = parse_phase(f, true);
         }
-        let fd = parts.get(2).map(|x| x.parse::<f64>().unwrap() * 1e-6);
+        let fd = parts
+            .get(2)
+            .filter(|x| !x.is_empty())
+            .map(|x| x.parse::<f64>().unwrap() * 1e-6);
+        if let Some(a) = parts.get(3) {
+            cfg.approach = parse_phase(a, false);
+        }
         let r = run(&s, cfg, fd);
         let mut dc = 0i64;
         let mut df: f64 = 0.0;

@@ -73,6 +73,8 @@ impl TwinObserver for Recorder {
         let same = |q: &pcmm::twin::Phase| q.dt == p.dt && q.substeps == p.substeps;
         let (settings, world_steps, substeps) = if same(&s.cfg.transit) {
             ("transit", 1, p.substeps as u64)
+        } else if same(&s.cfg.approach) {
+            ("approach", 1, p.substeps as u64)
         } else if same(&s.cfg.fine) {
             ("fine", 1, p.substeps as u64)
         } else {

@@ -362,20 +362,23 @@ impl Cycle<'_> {
                 !(m > 0.0 && k * dt * dt / m <= MAX_EXPLICIT_OMEGA_DT * MAX_EXPLICIT_OMEGA_DT)
             }
         });
-        let fine = (fine_near && near.is_some_and(|c| c.distance <= fine_distance)) || stiff;
-        let phase: Phase = if fine {
-            let mut p = self.twin.config().fine;
-            // Each substep a rapier step of its own (the contact force follows the overlap,
-            // the nut's load is averaged) only from a few steps before the contact on: before
-            // it there is no force to follow and no reading to take, and a split step costs
-            // ~1.4× an unsplit one with the same substeps (same substep, same sag: no switch).
-            let split_from = (SPLIT_STEPS * self.settings.probing_speed * p.dt).max(SPLIT_DISTANCE);
+        // Near an artifact: the approach settings, then from a few steps before the contact the
+        // fine ones, each substep a rapier step of its own (the contact force follows the
+        // overlap, the nut's load is averaged). A stiff contact away from that (fine settings,
+        // not split) steps fine too.
+        let cfg = *self.twin.config();
+        let split_from = self.split_distance();
+        let within = |d: f64| fine_near && near.is_some_and(|c| c.distance <= d);
+        let phase: Phase = if within(split_from) || stiff {
+            let mut p = cfg.fine;
             if near.is_some_and(|c| c.distance > split_from) {
                 p.split = false;
             }
             p
+        } else if within(fine_distance) {
+            cfg.approach
         } else {
-            self.twin.config().transit
+            cfg.transit
         };
         let (probe, obstacles) = (&self.probe, self.obstacles);
         // Within the step the seat opens where the controller stops at the latest (six σ past
@@ -396,17 +399,30 @@ impl Cycle<'_> {
         Ok(self.contact(prediction))
     }
 
-    /// Where the fine phase begins (m): `fine_distance`, but at least a transit and a fine
-    /// step's travel at the probing speed, so that the approach can never step from beyond it
-    /// into the contact: the last step before the contact is then a fine one and recorded, and
-    /// the trigger is interpolated between it and the first step in contact (a smaller
-    /// `fine_distance_um` latched past the drawn trigger deflection, by up to a transit step's
-    /// travel).
+    /// Where the approach settings begin (m), and the steps are recorded: `fine_distance`, but
+    /// not after the fine steps begin ([`Cycle::split_distance`]) and at least a transit and an
+    /// approach step's travel at the probing speed out.
     fn fine_distance(&self) -> f64 {
         let c = self.twin.config();
         self.settings
             .fine_distance
-            .max(self.settings.probing_speed * (c.transit.dt + c.fine.dt))
+            .max(self.split_distance())
+            .max(self.settings.probing_speed * (c.transit.dt + c.approach.dt))
+    }
+
+    /// Where the fine steps of an approach begin, each substep a rapier step of its own (m):
+    /// [`SPLIT_STEPS`] fine steps' travel at the probing speed, at least [`SPLIT_DISTANCE`], and
+    /// at least an approach and a fine step's travel, so that the approach can never step from
+    /// beyond it into the contact: the last step before the contact is then a fine one and
+    /// recorded, and the trigger is interpolated between it and the first step in contact (a
+    /// fine phase that began closer latched past the drawn trigger deflection, by up to a
+    /// transit step's travel).
+    fn split_distance(&self) -> f64 {
+        let c = self.twin.config();
+        let v = self.settings.probing_speed;
+        (SPLIT_STEPS * v * c.fine.dt)
+            .max(SPLIT_DISTANCE)
+            .max(v * (c.approach.dt + c.fine.dt))
     }
 
     /// Run the current motion to its end with contact forces, watching for an unexpected

@@ -47,6 +47,11 @@ impl Phase {
 pub struct TwinConfig {
     /// While the axes move.
     pub transit: Phase,
+    /// The last stretch of a probing approach before its fine steps (from
+    /// `CycleSettings::fine_distance` on): a substep between the transit's and the fine one, so
+    /// that neither switch of settings is too large a step for a carriage held by its guide
+    /// friction inside its backlash dead band (docs/twin.md).
+    pub approach: Phase,
     /// Where readings are taken: settling at a pose, the last stretch of a probing approach.
     pub fine: Phase,
     /// Settling ends when the tip has moved less than this per second over the last
@@ -78,6 +83,12 @@ impl Default for TwinConfig {
                 dt: 0.5e-3,
                 substeps: 4,
                 iterations: 24,
+                split: false,
+            },
+            approach: Phase {
+                dt: 0.25e-3,
+                substeps: 8,
+                iterations: 16,
                 split: false,
             },
             fine: Phase {

@@ -240,8 +240,8 @@ fn every_trigger_is_on_the_sphere_within_the_pretravel_band() {
 /// `[cycle] fine_distance_um` is: with 1 nm the approach stepped from beyond it straight into
 /// the contact with the transit step (2.5 µm at 5 mm/s), so no step before the contact was
 /// recorded and the touch latched at the first step in contact, up to 1.6 µm past the drawn
-/// deflection (2 counts). The fine phase now begins a transit and a fine step's travel out at
-/// the least.
+/// deflection (2 counts). The fine steps now begin an approach and a fine step's travel out at
+/// the least, and never after the approach settings.
 #[test]
 fn a_tiny_fine_distance_latches_at_the_drawn_deflection() {
     let deflections = |extra: &str| -> Vec<(usize, f64)> {
@@ -269,12 +269,13 @@ fn a_tiny_fine_distance_latches_at_the_drawn_deflection() {
     }
 }
 
-/// The largest change of a latched encoder count (counts of 0.625 µm) when the step of both
-/// phases (transit and fine) is halved, over the touches of `s` on `m`.
+/// The largest change of a latched encoder count (counts of 0.625 µm) when the step of every
+/// phase (transit, approach and fine) is halved, over the touches of `s` on `m`.
 fn count_change_on_halving(s: &Scenario, m: &Mechanism) -> i64 {
     let base = TwinConfig::default();
     let mut half = base;
     half.transit.dt /= 2.0;
+    half.approach.dt /= 2.0;
     half.fine.dt /= 2.0;
     let (a, b) = (physics(s, m, base), physics(s, m, half));
     let counts = |r: &RunResult| -> Vec<(usize, [i64; 3])> {
