@@ -2,7 +2,7 @@
 //! twin steps, rapier steps and solver substeps, wall time, and wall per simulated second and
 //! per substep (the wall figures are this thread's CPU time). The source of the cost model in docs/twin.md ("Cost of a touch").
 //!
-//! `cargo run --release --example touch_cost -- [near|shipped] [POINTS] [noff]`
+//! `cargo run --release --example touch_cost -- [near|shipped] [POINTS] [noff|old]`
 //!
 //! - `near` (default): the machine of `scenarios/paper_table1_physics.toml` (true rods, 10 µm
 //!   backlash, 8/4 µm clearance, TP20-class probe) with its sphere where the controller expects
@@ -11,7 +11,9 @@
 //! - `shipped`: the scenario as shipped (Δq uncalibrated, 3 mm pre-hit and search).
 //!
 //! `POINTS` (default 36) runs the first points of the plan only (a short workload for
-//! `valgrind --tool=callgrind`); `noff` turns [`TwinConfig::feedforward`] off.
+//! `valgrind --tool=callgrind`); `noff` turns [`TwinConfig::feedforward`] off, `old` runs the
+//! settings of commit 56360e9 (no feed-forward; transit 0.5 ms × 4 × 24; the approach's last
+//! 100 µm with the fine settings unsplit, 0.25 ms × 8 × 16) for a comparison in one build.
 
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -135,10 +137,24 @@ fn main() {
     };
     let s = parse_scenario(&text, "paper_table1_physics.toml").expect("scenario");
     let urdf = load_urdf(&root.join("urdf/pcmm.urdf")).expect("URDF");
-    let cfg = TwinConfig {
-        feedforward: args.get(3).is_none_or(|a| a != "noff"),
+    let variant = args.get(3).map_or("", String::as_str);
+    let mut cfg = TwinConfig {
+        feedforward: variant.is_empty(),
         ..TwinConfig::default()
     };
+    let mut s = s;
+    if variant == "old" {
+        let p = |dt: f64, substeps: usize, iterations: usize, split: bool| pcmm::twin::Phase {
+            dt,
+            substeps,
+            iterations,
+            split,
+        };
+        cfg.transit = p(0.5e-3, 4, 24, false);
+        cfg.approach = p(0.25e-3, 8, 16, false);
+        cfg.fine = p(0.25e-3, 8, 16, true);
+        s.cycle.fine_distance = 100e-6;
+    }
 
     // Homing and the first settle, on a twin of its own (the cycle's twin homes unobserved).
     let wall = cpu_now();
