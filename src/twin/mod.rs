@@ -6,15 +6,30 @@
 //!
 //! Stepping: coarse solver settings while the axes move, fine ones where readings are taken
 //! ([`Phase`], [`TwinConfig`]).
+//!
+//! Files, bottom to top: `error` (why the twin cannot go on), `config` (phases and settings),
+//! `drive` (trapezoid profiles), `profile` (the servos' motions and the commanded path),
+//! `build` and `clearance` (the rapier world, the ball-in-socket play), `state` (the twin:
+//! its state and construction), `readings` (encoders, readings, the nuts' loads), `stepping`
+//! (the stepping loop, settling, homing), `moves` (starting and running motions), `play`
+//! (clearance queries), `fidelity` (the checks).
 
 mod build;
 mod clearance;
-mod controller;
+mod config;
 mod drive;
+mod error;
 mod fidelity;
+mod moves;
+mod play;
+mod profile;
+mod readings;
+mod state;
+mod stepping;
 
-pub use controller::{CommandedPath, Phase, Reading, Twin, TwinConfig, TwinError, TwinObserver};
+pub use config::{Phase, TwinConfig};
 pub use drive::Trapezoid;
+pub use error::TwinError;
 pub use fidelity::{
     BACKLASH_RATIO_TOLERANCE, BACKLASH_TIP_TOLERANCE, BacklashCheck, BacklashPose, CLEARANCE_ABSOLUTE_BAND,
     CLEARANCE_MIN_AXIAL_FORCE, CLEARANCE_RELATIVE_BAND, ClearanceCheck, ClearancePose, FidelityOptions,
@@ -22,3 +37,7 @@ pub use fidelity::{
     backlash_check, clearance_check, clearance_prediction, fidelity_poses, fidelity_report, preload_check,
     with_backlash, with_clearance, zero_check,
 };
+pub use profile::CommandedPath;
+pub use readings::Reading;
+pub use state::Twin;
+pub use stepping::TwinObserver;
