@@ -5,14 +5,14 @@
 //! clearance in the six effector joints), without the zero-offset errors.
 //!
 //! - `move`: coordinated line moves of 20 mm back and forth at the drives' limits with the
-//!   transit settings (the cycle's moves, retracts and stops);
-//! - `approach`: line moves at the probing speed (5 mm/s) with the transit settings (an
-//!   approach until 100 µm before the contact);
-//! - `fine`: the same with the fine settings (the approach's last 100 µm);
-//! - `contact`: the same with the fine settings split, each substep a rapier step of its own,
+//!   transit settings (the cycle's moves, and its stops and retracts, which step transit too);
+//! - `approach_transit`: line moves at the probing speed (5 mm/s) with the transit settings
+//!   (an approach until `CycleSettings::fine_distance` before the contact);
+//! - `approach`: the same with the approach settings (from there to the fine steps);
+//! - `fine`: the same with the fine settings split, each substep a rapier step of its own,
 //!   and a contact force of 0.1 N on the tip re-evaluated before every substep (the approach
-//!   from ~10 µm before the contact to the stop);
-//! - `settle`: the fine settings at rest (homing, `Twin::settle`, `pcmm twin check`).
+//!   from ~10 µm before the contact to the trigger);
+//! - `settle`: the fine settings unsplit at rest (homing, `Twin::settle`, `pcmm twin check`).
 //!
 //! `cargo bench --bench phases`
 
@@ -87,9 +87,9 @@ fn bench(c: &mut Criterion) {
     fine.split = false;
     let regimes = [
         ("move", cfg.transit, 20e-3, None, 0.0),
-        ("approach", cfg.transit, 1e-3, Some(5e-3), 0.0),
-        ("fine", fine, 1e-3, Some(5e-3), 0.0),
-        ("contact", contact, 1e-3, Some(5e-3), 0.1),
+        ("approach_transit", cfg.transit, 1e-3, Some(5e-3), 0.0),
+        ("approach", cfg.approach, 1e-3, Some(5e-3), 0.0),
+        ("fine", contact, 1e-3, Some(5e-3), 0.1),
         ("settle", fine, 0.0, Some(0.0), 0.0),
     ];
     let mut g = c.benchmark_group("wall_per_simulated_ms");

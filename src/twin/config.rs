@@ -30,10 +30,11 @@ impl Phase {
 /// Twin settings.
 ///
 /// The static error of rapier's soft constraints under gravity grows with the substep length
-/// squared and falls with the PGS iterations; the cost is ~17 µs per substep plus ~0.6 µs per
-/// iteration here. So moves run coarse (`transit`, a few hundred nm of closure error) and
-/// readings are taken fine (`fine`, ≈ 10-30 nm); after a switch to fine the error settles in
-/// about 2 ms. Measured figures: README, "Fidelity versus speed".
+/// squared and falls with the PGS iterations; [`TwinConfig::feedforward`] takes the statics'
+/// load off the solver, so the coarse settings hold the state where no reading is taken:
+/// moves run coarse (`transit`, 1 ms × 2), the stretch before a contact at 0.5 ms × 2
+/// (`approach`), readings are taken fine (`fine`, 0.25 ms × 8). The cost is ~30-40 µs per
+/// substep (docs/twin.md, "Cost of a touch").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TwinConfig {
     /// While the axes move.
@@ -71,14 +72,14 @@ impl Default for TwinConfig {
     fn default() -> Self {
         Self {
             transit: Phase {
-                dt: 0.5e-3,
-                substeps: 4,
-                iterations: 24,
+                dt: 1e-3,
+                substeps: 2,
+                iterations: 16,
                 split: false,
             },
             approach: Phase {
-                dt: 0.25e-3,
-                substeps: 8,
+                dt: 0.5e-3,
+                substeps: 2,
                 iterations: 16,
                 split: false,
             },
