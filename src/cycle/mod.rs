@@ -30,7 +30,7 @@ mod settings;
 mod trace;
 
 pub use miss::{CycleMiss, CycleMissReason, MoveRefusal, StopRun, Unsensed};
-pub use observer::CycleObserver;
+pub use observer::{CycleObserver, CycleStage};
 pub use plan::CycleRun;
 pub use point::Probed;
 pub use settings::{CycleSettings, PROBING_SPEED_RANGE_MM_S};

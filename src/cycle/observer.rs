@@ -5,10 +5,26 @@ use super::trace::{Latched, TouchTrace};
 use crate::plan::PlannedPoint;
 use crate::twin::{Twin, TwinObserver};
 
+/// What the cycle is doing, for observers (cost accounting, logging): the steps after a
+/// [`CycleObserver::stage`] call belong to that stage until the next one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum CycleStage {
+    /// A move to a pre-hit point (or up to the safe height at the end).
+    Move,
+    /// The approach at the probing speed, up to the trigger.
+    Approach,
+    /// The latency after a trigger and the stop.
+    Stop,
+    /// Back to the pre-hit point (or up, after an unexpected contact).
+    Retract,
+}
+
 /// Observer of the probing cycle (rerun logging implements it); also sees every twin step.
 pub trait CycleObserver: TwinObserver {
     /// The cycle goes for planned point `index`.
     fn point_started(&mut self, _index: usize, _point: &PlannedPoint, _twin: &Twin) {}
+    /// The cycle enters `stage`.
+    fn stage(&mut self, _stage: CycleStage, _twin: &Twin) {}
     /// An approach triggered; `latched` is its latch for the cycle's observed draw of the
     /// trigger scatter ([`super::Cycle::draws`]: the first repeat's, the one the tables print).
     fn triggered(&mut self, _trace: &TouchTrace, _latched: &Latched, _twin: &Twin) {}

@@ -46,6 +46,7 @@ impl Cycle<'_> {
         let c = self.twin.commanded_tip();
         let up = Vector3::new(c.x, c.y, self.safe_height().max(c.z));
         if self.route(&up).is_ok() && self.twin.start_line(&up, None, None).is_ok() {
+            observer.stage(super::CycleStage::Move, self.twin);
             self.run(observer)?;
         }
         observer.done();

@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use super::Cycle;
 use super::miss::{CycleMiss, CycleMissReason, MoveRefusal, StopRun, Unsensed};
 use super::observer::CycleObserver;
+use super::observer::CycleStage;
 use super::trace::TouchTrace;
 use crate::plan::PlannedPoint;
 use crate::probe::artifact::{first_collision, time_of_impact};
@@ -37,6 +38,7 @@ impl Cycle<'_> {
             Ok(l) => l,
             Err(why) => return Ok(Err(MoveRefusal::Blocked(why))),
         };
+        observer.stage(CycleStage::Move, self.twin);
         for (k, leg) in legs.iter().enumerate() {
             match self.twin.start_line(leg, None, None) {
                 Ok(_) => {}
@@ -58,6 +60,7 @@ impl Cycle<'_> {
                 // limit along it, not the gentle probing deceleration: from a move's speed
                 // that ran millimetres into the sphere), back off upwards.
                 let a = self.twin.line_accel().unwrap_or(0.0).max(self.stop_accel());
+                observer.stage(CycleStage::Stop, self.twin);
                 self.twin.start_stop(self.twin.time(), a);
                 let over = self.settle_stop(0.0, observer)?;
                 self.recover(observer)?;
@@ -125,6 +128,7 @@ impl Cycle<'_> {
             Err(reason) => self.miss(index, p, reason, observer),
         };
         // Retract to the pre-hit point (where the approach began: in reach).
+        observer.stage(CycleStage::Retract, self.twin);
         if self.twin.start_line(&prehit, None, None).is_ok() {
             while self.twin.moving() {
                 self.step_as(Some(0.0), false, observer)?;
@@ -155,6 +159,7 @@ impl Cycle<'_> {
         let c = self.twin.commanded_tip();
         let up = Vector3::new(c.x, c.y, self.safe_height().max(c.z + self.settings.prehit));
         // Out of reach up there: the machine stays where it stopped.
+        observer.stage(CycleStage::Retract, self.twin);
         if self.twin.start_line(&up, None, None).is_ok() {
             while self.twin.moving() {
                 self.step_as(Some(0.0), false, observer)?;
@@ -254,6 +259,7 @@ impl Cycle<'_> {
         {
             return Ok(Err(CycleMissReason::ApproachOutOfReach(e)));
         }
+        observer.stage(CycleStage::Approach, self.twin);
         let path = self.twin.commanded_path();
         let mut samples: Vec<Sample> = Vec::new();
         let mut onset = None;
