@@ -1,6 +1,5 @@
 //! Argument parsing (clap, validation only) and dispatch to the library.
 
-use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -8,15 +7,10 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 use nalgebra::Vector3;
 
-use pcmm::identify::{Touch, predicted_covariance};
+use pcmm::command;
+use pcmm::report::Console;
 
 /// Print to stdout; a closed pipe (`pcmm run … | head`) is not an error worth a panic.
-macro_rules! say {
-    ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        let _ = write!(std::io::stdout(), $($arg)*);
-    }};
-}
 macro_rules! sayln {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
@@ -24,8 +18,7 @@ macro_rules! sayln {
     }};
 }
 use pcmm::kinematics::{self, Params};
-use pcmm::report;
-use pcmm::scenario::{self, Scenario};
+use pcmm::scenario;
 
 /// Digital twin and kinematic calibration of a 3-DOF parallel CMM (linear delta).
 #[derive(Debug, Parser)]
@@ -179,6 +172,15 @@ enum ModeArg {
     Physics,
 }
 
+impl From<ModeArg> for pcmm::scenario::Mode {
+    fn from(m: ModeArg) -> Self {
+        match m {
+            ModeArg::Analytic => Self::Analytic,
+            ModeArg::Physics => Self::Physics,
+        }
+    }
+}
+
 /// Where to send a rerun recording (none of these: nothing is logged).
 #[derive(Debug, Args)]
 #[group(multiple = false)]
@@ -288,41 +290,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run(a) => run_scenario(&a),
         Command::Check { scenario } => {
-            let s = scenario::load_scenario(&scenario)?;
-            if s.mode == pcmm::scenario::ModeName::Physics || !s.twin.overrides.is_empty() {
-                // The twin's overrides and the probe are checked against the URDF as a physics
-                // run would (an unknown joint, a probe without pre-travel, an unreadable URDF).
-                pcmm::scenario::PhysicsSource::new(&s)?;
-            }
-            sayln!(
-                "{}: ok — scenario `{}`, {} artifact(s), {} case(s), {} repeat(s)",
-                scenario.display(),
-                s.name,
-                s.artifacts.len(),
-                s.cases.len(),
-                s.repeats
-            );
-            if s.mode == pcmm::scenario::ModeName::Physics || !s.twin.overrides.is_empty() {
-                sayln!(
-                    "  physics: the twin's overrides and the probe are valid on {}",
-                    s.twin.urdf
-                );
-            }
-            for note in ignored_in_analytic_mode(&s) {
-                sayln!("  note: {note}");
-            }
-            let text = fs::read_to_string(&scenario)?;
-            if let Some(sw) = pcmm::sweep::parse_sweep(&text, &scenario.display().to_string(), &s)? {
-                sayln!(
-                    "  [sweep]: {} grid points × {} repeats ({} × {} with --quick), {} case(s) × {} fit method(s)",
-                    sw.full.points().len(),
-                    sw.full.repeats,
-                    sw.quick.points().len(),
-                    sw.quick.repeats,
-                    sw.cases.len(),
-                    sw.methods.len()
-                );
-            }
+            command::check(&scenario, &mut Console::stdio())?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Kin { command } => kin(command),
@@ -513,298 +481,46 @@ fn kin(command: KinCommand) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The output folder, created, and an exclusive lock on it held until the returned file is
-/// dropped: two runs into one folder would otherwise leave files of different runs side by side
-/// (each whole, but results.json of one and touches.csv of the other). The lock is the
-/// operating system's (released when the process ends, however it ends) on `.pcmm.lock`.
-fn out_dir(explicit: Option<&Path>, default: String) -> Result<(PathBuf, fs::File)> {
-    let dir = explicit.map_or_else(|| PathBuf::from("out").join(default), Path::to_path_buf);
-    fs::create_dir_all(&dir).with_context(|| format!("cannot create output folder {}", dir.display()))?;
-    let path = dir.join(".pcmm.lock");
-    let lock = fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .with_context(|| format!("cannot create {}", path.display()))?;
-    match lock.try_lock() {
-        Ok(()) => Ok((dir, lock)),
-        Err(fs::TryLockError::WouldBlock) => anyhow::bail!(
-            "another pcmm run is writing to {} (its files and this run's would mix): wait for it to end, or give this run another --out",
-            dir.display()
-        ),
-        Err(fs::TryLockError::Error(e)) => Err(e).with_context(|| format!("cannot lock {}", path.display())),
-    }
-}
-
-/// Write an output file atomically: a reader (or another run into the same folder) sees the
-/// old file or the new one, never a partial one.
-fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
-    pcmm::loader::write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
-}
-
-/// What a run of `s` in its mode leaves out that the file asks for: physics-mode settings in an
-/// analytic run, the analytic reading noise in a physics run.
-fn ignored_in_analytic_mode(s: &Scenario) -> Vec<String> {
-    let mut out = Vec::new();
-    if s.mode != pcmm::scenario::ModeName::Analytic {
-        if s.sigma_q > 0.0 {
-            out.push(format!(
-                "[noise] q_sigma_um = {} acts in analytic mode only; in physics mode the readings are the twin's encoders and probe",
-                s.sigma_q * 1e6
-            ));
-        }
-        return out;
-    }
-    if !s.twin.overrides.is_empty() {
-        let keys: Vec<&str> = s.twin.overrides.iter().map(|o| o.key.as_str()).collect();
-        out.push(format!(
-            "the [twin] imperfections ({}) act in physics mode only (`--mode physics`); the analytic run ignores them",
-            keys.join(", ")
-        ));
-    }
-    if s.cycle != pcmm::probe::CycleSettings::default() {
-        out.push("the [cycle] settings act in physics mode only; the analytic run ignores them".into());
-    }
-    if s.attribution {
-        out.push("`attribution = true` acts in physics mode only; the analytic run makes none".into());
-    }
-    out
-}
-
 fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
-    use pcmm::scenario::{AnalyticSource, ModeName, PhysicsSource, TouchSource};
-    let mut s: Scenario = scenario::load_scenario(&a.scenario)?;
-    if let Some(seed) = a.seed {
-        s.seed = seed;
-    }
-    if let Some(m) = a.mode {
-        s.mode = match m {
-            ModeArg::Analytic => ModeName::Analytic,
-            ModeArg::Physics => ModeName::Physics,
-        };
-    }
-    for note in ignored_in_analytic_mode(&s) {
-        eprintln!("note: {note}");
-    }
-    let (dir, _lock) = out_dir(a.out.as_deref(), s.name.clone())?;
-    let physics = match s.mode {
-        ModeName::Physics => Some(PhysicsSource::new(&s)?),
-        ModeName::Analytic => None,
+    let req = command::RunRequest {
+        scenario: a.scenario.clone(),
+        out: a.out.clone(),
+        seed: a.seed,
+        mode: a.mode.map(Into::into),
+        viz: a.viz.target(),
     };
-    let source: &dyn TouchSource = match &physics {
-        Some(p) => p,
-        None => &AnalyticSource,
-    };
-    let t0 = std::time::Instant::now();
-    let result = match a.viz.target() {
-        None => scenario::run_with(&s, source, &mut ())?,
-        Some(target) => {
-            let layout = pcmm::viz::ViewerLayout::of(&s, physics.is_some());
-            let mut rec = pcmm::viz::Recorder::open(&target, &s.name, &layout)?;
-            let machine = match &physics {
-                Some(p) => Ok(p.machine().clone()),
-                None => pcmm::urdf::load_urdf(Path::new(&s.twin.urdf)),
-            };
-            match machine {
-                Ok(m) => rec.log_machine(&m)?,
-                Err(e) => eprintln!("warning: the machine is not drawn: {e}"),
-            }
-            rec.log_artifacts(&s)?;
-            if let Some(p) = &physics {
-                p.set_observer(Box::new(rec.twin_recorder()));
-            }
-            let r = scenario::run_with(&s, source, &mut rec);
-            if let Some(twin_rec) = physics.as_ref().and_then(PhysicsSource::take_observer) {
-                drop(twin_rec);
-            }
-            rec.finish()?;
-            if let Some(p) = &a.viz.rrd {
-                sayln!("wrote {}", p.display());
-            }
-            r?
-        }
-    };
-    let wall = t0.elapsed().as_secs_f64();
-    say!("{}", report::run_table(&result));
-    if physics.is_some() {
-        say!("{}", report::physics_touch_lines(&result, wall));
-    }
-    let mut results = serde_json::to_value(report::results_json(&result))?;
-    if s.attribution && physics.is_some() {
-        let urdf = pcmm::urdf::load_urdf(Path::new(&s.twin.urdf))?;
-        let t = std::time::Instant::now();
-        let a = scenario::attribution(&s, &urdf)?;
-        say!("{}", report::attribution_text(&a, &s));
-        sayln!("  ({} runs in {:.1} s)", a.rows.len(), t.elapsed().as_secs_f64());
-        results["attribution"] = serde_json::to_value(&a)?;
-    }
-    let json = serde_json::to_string_pretty(&results)?;
-    write_file(&dir.join("results.json"), json.as_bytes())?;
-    let rows = report::touch_rows(&result);
-    let mut csv = Vec::new();
-    report::write_touches(&mut csv, &rows, physics.is_some())?;
-    write_file(&dir.join("touches.csv"), &csv)?;
-    sayln!(
-        "\nwrote {} and {}",
-        dir.join("results.json").display(),
-        dir.join("touches.csv").display()
-    );
-    // As `identify`: exit 1 when the identification a case reports (its first repeat, the one
-    // in the tables) did not converge, or converged on data that cannot see every unknown (its
-    // numbers are not the machine's). Monte-Carlo repeats are counted in "converged k/N".
-    let failed: Vec<String> = result
-        .cases
-        .iter()
-        .filter(|c| {
-            let id = &c.identification;
-            !id.converged() || !id.statistics.as_ref().is_some_and(|s| s.identifiable)
-        })
-        .map(|c| format!("`{}`", c.case.name))
-        .collect();
-    if failed.is_empty() {
-        Ok(ExitCode::SUCCESS)
-    } else {
-        eprintln!(
-            "{}: the identification of case(s) {} did not converge or is not identifiable (see NOT CONVERGED / identifiable no above): exit status 1",
-            a.scenario.display(),
-            failed.join(", ")
-        );
-        Ok(ExitCode::from(1))
-    }
+    let report = command::run_scenario(&req, &mut Console::stdio())?;
+    Ok(exit_status(report.failed_cases.is_empty()))
 }
 
 fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
-    let s = scenario::load_scenario(&a.scenario)?;
-    let case = match &a.case {
-        None => &s.cases[0],
-        Some(name) => match s.cases.iter().find(|c| &c.name == name) {
-            Some(c) => c,
-            None => {
-                let names: Vec<&str> = s.cases.iter().map(|c| c.name.as_str()).collect();
-                bail!(
-                    "{}: no case named `{name}` (cases: {})",
-                    a.scenario.display(),
-                    names.join(", ")
-                )
-            }
-        },
+    let req = command::IdentifyRequest {
+        touches: a.touches.clone(),
+        scenario: a.scenario.clone(),
+        case: a.case.clone(),
+        out: a.out.clone(),
     };
-    let file = a.touches.display().to_string();
-    let rows = report::load_touch_lines(&a.touches, Some(&case.name), s.artifacts.len())?;
-    if let Ok(text) = fs::read_to_string(&a.touches) {
-        for name in report::case_names(&text) {
-            if !s.cases.iter().any(|c| c.name == name) {
-                eprintln!(
-                    "note: {}: the rows of case `{name}` are not used: the scenario has no case of that name",
-                    a.touches.display()
-                );
-            }
-        }
-    }
-    for (line, t) in &rows {
-        if !case.spheres.contains(&t.sphere) {
-            bail!(
-                "{file}:{line}: the touch is on sphere {}, which case `{}` does not use",
-                t.sphere + 1,
-                case.name
-            );
-        }
-    }
-    report::check_readings(&rows, &file, &s.nominal, &s.stroke)?;
-    let touches: Vec<Touch> = rows.into_iter().map(|(_, t)| t).collect();
-    let n = touches.len();
-    let problem = pcmm::identify::Problem {
-        touches,
-        unknowns: case.unknowns.clone(),
-        base: s.nominal_model(),
-    };
-    let settings = pcmm::identify::SolverSettings::default();
-    let id = pcmm::identify::solve(&problem, &settings, &mut ());
-    say!("{}", report::identify_table(&s, &case.name, &id, &file));
-    let predicted = (s.sigma_q > 0.0)
-        .then(|| predicted_covariance(&problem, &id.model, s.sigma_q, settings.rank_tolerance))
-        .flatten();
-    let case_json = report::case_json(&report::CaseInput {
-        case,
-        touches: n,
-        misses: &[],
-        id: &id,
-        truth: None,
-        predicted: predicted.as_ref(),
-        verification: None,
-        summary: None,
-    });
-    let json = report::ResultsJson {
-        scenario: s.name.clone(),
-        description: s.description.clone(),
-        source: format!("measured: {file}"),
-        seed: s.seed,
-        repeats: 1,
-        q_sigma_um: s.sigma_q * 1e6,
-        cases: vec![case_json],
-    };
-    let (dir, _lock) = out_dir(a.out.as_deref(), format!("{}-identify", s.name))?;
-    write_file(
-        &dir.join("results.json"),
-        serde_json::to_string_pretty(&json)?.as_bytes(),
-    )?;
-    sayln!("\nwrote {}", dir.join("results.json").display());
-    Ok(if id.converged() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    let report = command::identify_measured(&req, &mut Console::stdio())?;
+    Ok(exit_status(report.identification.converged()))
 }
 
 fn twin_check(a: &TwinCheckArgs) -> Result<ExitCode> {
-    use pcmm::twin::{FidelityOptions, TwinConfig, fidelity_report};
-    let scenario = a.scenario.as_deref().map(scenario::load_scenario).transpose()?;
-    let urdf = a
-        .urdf
-        .clone()
-        .or_else(|| scenario.as_ref().map(|s| PathBuf::from(&s.twin.urdf)))
-        .unwrap_or_else(|| PathBuf::from("urdf/pcmm.urdf"));
-    let mut mech = pcmm::urdf::load_urdf(&urdf)?;
-    if let Some(s) = &scenario {
-        s.twin.apply(&mut mech)?;
-    }
-    for (name, v) in [
-        ("--backlash-um", a.backlash_um),
-        ("--clearance-um", a.clearance_um),
-    ] {
-        if !(v.is_finite() && v > 0.0 && v <= 1000.0) {
-            bail!("{name} must be a positive number of µm up to 1000, found {v}");
-        }
-    }
-    let opts = FidelityOptions {
-        zero_poses: usize::from(a.poses),
+    let req = command::TwinCheckRequest {
+        urdf: a.urdf.clone(),
+        scenario: a.scenario.clone(),
+        json: a.json,
+        poses: usize::from(a.poses),
         check_poses: usize::from(a.check_poses),
-        default_backlash: a.backlash_um * 1e-6,
-        default_clearance: a.clearance_um * 1e-6,
-        ..FidelityOptions::default()
+        backlash_um: a.backlash_um,
+        clearance_um: a.clearance_um,
+        viz: a.viz.target(),
     };
-    let cfg = TwinConfig::default();
-    let name = urdf.display().to_string();
-    let report = match a.viz.target() {
-        None => fidelity_report(&mech, &name, cfg, &opts, &mut ())?,
-        Some(target) => {
-            let mut rec =
-                pcmm::viz::Recorder::open(&target, "twin check", &pcmm::viz::ViewerLayout::default())?;
-            rec.log_machine(&mech)?;
-            let r = fidelity_report(&mech, &name, cfg, &opts, &mut rec)?;
-            rec.finish()?;
-            r
-        }
-    };
-    if a.json {
-        sayln!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        say!("{}", report::twin_check_text(&report));
-    }
-    Ok(if report.passed() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    let report = command::twin_check(&req, &mut Console::stdio())?;
+    Ok(exit_status(report.passed()))
+}
+
+/// Success, or exit status 1: the command ran, but its result failed (a fit that did not
+/// converge, a fidelity check out of bounds).
+fn exit_status(ok: bool) -> ExitCode {
+    if ok { ExitCode::SUCCESS } else { ExitCode::from(1) }
 }

@@ -34,3 +34,6 @@ pub mod twin;
 pub mod urdf;
 #[cfg(feature = "viz")]
 pub mod viz;
+
+#[cfg(feature = "viz")]
+pub mod command;

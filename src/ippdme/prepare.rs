@@ -6,7 +6,7 @@ use thiserror::Error;
 
 use super::analytic::{AnalyticConfig, AnalyticMachine, DriveLimits};
 use super::calibration::{CalibrationError, calibrated_model};
-use crate::scenario::{ModeName, ScenarioError, load_scenario};
+use crate::scenario::{Mode, ScenarioError, load_scenario};
 use crate::urdf::load_urdf;
 
 /// Why there is no machine to serve.
@@ -56,7 +56,7 @@ pub fn prepare(
     let file = scenario.display().to_string();
     let s = load_scenario(scenario)?;
     let mut notes = Vec::new();
-    if s.mode == ModeName::Physics {
+    if s.mode == Mode::Physics {
         notes.push(format!(
             "{file} is a physics-mode scenario: it is served by the analytic model of its machine (true parameters, stands, encoder counts; an ideal probe) until the physics twin is available behind the protocol"
         ));

@@ -5,7 +5,7 @@ use serde::Serialize;
 use serde_json::{Map, Value};
 
 use crate::identify::{Identification, Model, NoiseModelCovariance};
-use crate::scenario::{Case, CaseSummary, Scenario};
+use crate::scenario::{Attribution, Case, CaseSummary, Scenario};
 use crate::simulate::{Miss, Verification};
 
 /// A planned touch that was not made.
@@ -36,6 +36,9 @@ pub struct ResultsJson {
     pub q_sigma_um: f64,
     /// One entry per case.
     pub cases: Vec<CaseJson>,
+    /// Which imperfection produces what (a physics run with `attribution = true`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attribution: Option<Attribution>,
 }
 
 /// Verification figures.
@@ -256,10 +259,7 @@ pub fn results_json(result: &crate::scenario::RunResult) -> ResultsJson {
     ResultsJson {
         scenario: s.name.clone(),
         description: s.description.clone(),
-        source: match s.mode {
-            crate::scenario::ModeName::Analytic => "analytic".into(),
-            crate::scenario::ModeName::Physics => "physics".into(),
-        },
+        source: s.mode.name().into(),
         seed: s.seed,
         repeats: s.repeats,
         q_sigma_um: s.sigma_q * 1e6,
@@ -280,5 +280,6 @@ pub fn results_json(result: &crate::scenario::RunResult) -> ResultsJson {
                 })
             })
             .collect(),
+        attribution: None,
     }
 }

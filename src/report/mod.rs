@@ -5,16 +5,20 @@
 mod attribution;
 mod csv_touches;
 mod json;
+pub mod output;
 mod physics;
+mod run;
 mod table;
 mod twin;
 
 pub use attribution::attribution_text;
 pub use csv_touches::{
-    TRUTH_COLUMNS, TouchRow, case_names, check_readings, load_touch_lines, load_touches, read_touch_lines,
-    read_touches, write_touches,
+    TRUTH_COLUMNS, TouchCsvError, TouchRow, case_names, check_readings, load_touch_lines, load_touches,
+    read_touch_lines, read_touches, write_touches,
 };
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
+pub use output::{Console, OutDir, OutputError, to_json};
 pub use physics::{physics_touch_lines, touch_rows};
+pub use run::RunReport;
 pub use table::{identify_table, run_table};
 pub use twin::twin_check_text;

@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use crate::identify::{Identification, Model, Unknown};
-use crate::scenario::{CaseOutcome, ModeName, RunResult, Scenario};
+use crate::scenario::{CaseOutcome, Mode, RunResult, Scenario};
 use crate::simulate::Verification;
 
 fn order_key(u: &Unknown) -> (u8, usize, u8) {
@@ -255,7 +255,7 @@ fn verification_notes(v: &Verification) -> Vec<String> {
 pub fn run_table(result: &RunResult) -> String {
     let s: &Scenario = &result.scenario;
     let mut out = String::new();
-    let physics = s.mode == ModeName::Physics;
+    let physics = s.mode == Mode::Physics;
     let _ = writeln!(
         out,
         "Scenario `{}` — {}",

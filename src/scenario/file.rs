@@ -39,7 +39,7 @@ pub struct ScenarioFile {
     pub twin: Option<TwinFile>,
     /// Where the touches come from (default "analytic").
     #[serde(default)]
-    pub mode: ModeName,
+    pub mode: super::Mode,
     /// The probing cycle of physics mode.
     #[serde(default)]
     pub cycle: CycleFile,
@@ -154,17 +154,6 @@ pub struct ProbeFile {
     /// Largest stylus deflection after the trigger (mm).
     #[serde(default)]
     pub overtravel_mm: Option<f64>,
-}
-
-/// Simulation mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum ModeName {
-    /// The paper's analytic simulation (IK + noise).
-    #[default]
-    Analytic,
-    /// The physics twin's probing cycle.
-    Physics,
 }
 
 /// The probing cycle (physics mode).

@@ -8,13 +8,17 @@ mod attribution;
 mod error;
 mod file;
 pub mod limits;
+mod machine;
+mod mode;
+mod notes;
 mod physics;
 mod resolve;
 pub(crate) mod runner;
 
 pub use attribution::{Attribution, AttributionCase, AttributionRow, attribution};
 pub use error::ScenarioError;
-pub use file::{ModeName, ScenarioFile};
+pub use file::ScenarioFile;
+pub use mode::Mode;
 pub use physics::{PhysicsSource, true_machine, visiting_order};
 pub use resolve::{
     Artifact, Case, ProbeOverrides, Scenario, TwinOverride, TwinSettings, load_params_file, load_scenario,

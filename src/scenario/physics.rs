@@ -26,10 +26,8 @@ use crate::probe::{
 };
 use crate::simulate::{Miss, rng_for};
 use crate::twin::{Twin, TwinConfig};
-use crate::urdf::load_urdf;
 
-/// The scenario's key of the URDF.
-pub(crate) const URDF_KEY: &[Seg<'static>] = &[Seg::Key("twin"), Seg::Key("urdf")];
+pub(crate) use super::machine::URDF_KEY;
 
 /// A plan's run, made once (concurrent callers wait for it) and kept for the repeats.
 type Cached = (Vec<u64>, Arc<OnceLock<Result<CycleRun, SourceError>>>);
@@ -149,23 +147,7 @@ pub fn visiting_order(points: &[PlannedPoint]) -> Vec<usize> {
 impl PhysicsSource {
     /// The source of `scenario` (its URDF read from `scenario.twin.urdf`).
     pub fn new(scenario: &Scenario) -> Result<Self, ScenarioError> {
-        let urdf = load_urdf(std::path::Path::new(&scenario.twin.urdf)).map_err(|e| {
-            let t = &scenario.twin;
-            if t.line(URDF_KEY) == t.line(&URDF_KEY[..1]) {
-                // Not in the file: the default, which names a path from the project folder.
-                let here = std::env::current_dir().map_or_else(|_| "?".into(), |d| d.display().to_string());
-                t.invalid(
-                    &URDF_KEY[..1],
-                    format!(
-                        "no `urdf` key, so the default {} relative to the working directory {here}: {e} (run from the project folder, or set [twin] urdf = \"path/to/machine.urdf\")",
-                        t.urdf
-                    ),
-                )
-            } else {
-                t.invalid(URDF_KEY, e.to_string())
-            }
-        })?;
-        Self::with_machine(scenario, &urdf, TwinConfig::default())
+        Self::with_machine(scenario, &scenario.load_machine()?, TwinConfig::default())
     }
 
     /// The source of `scenario` on the machine description `urdf`, with twin settings `cfg`.

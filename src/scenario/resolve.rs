@@ -5,8 +5,9 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
+use super::Mode;
 use super::ScenarioError;
-use super::file::{LayoutName, ModeName, ParamsFile, ScenarioFile};
+use super::file::{LayoutName, ParamsFile, ScenarioFile};
 use super::limits::{
     MAX_ARTIFACTS, MAX_CASES, MAX_FORCE_N, MAX_LENGTH_MM, MAX_NAME_CHARS, MAX_PLAY_UM, MAX_POINTS_PER_CASE,
     MAX_Q_SIGMA_UM, MAX_REPEATS, MAX_TOUCHES_PER_RUN, MAX_VERIFICATION_EVALUATIONS, MAX_VERIFICATION_POINTS,
@@ -133,7 +134,7 @@ pub struct Scenario {
     /// The physics twin's description and overrides.
     pub twin: TwinSettings,
     /// Where the touches come from.
-    pub mode: ModeName,
+    pub mode: Mode,
     /// The scenario's changes to the URDF's probe.
     pub probe: ProbeOverrides,
     /// The probing cycle (physics mode).

@@ -294,7 +294,7 @@ fn run_case(
     };
     // σ_q is the analytic simulation's noise; the twin's readings carry their own (encoder
     // counts, probe scatter), so no prediction from σ_q is made for them.
-    let predicted = (keep_details && scenario.sigma_q > 0.0 && scenario.mode == super::ModeName::Analytic)
+    let predicted = (keep_details && scenario.sigma_q > 0.0 && scenario.mode == super::Mode::Analytic)
         .then(|| {
             predicted_covariance(
                 &problem,

@@ -15,7 +15,8 @@ use crate::scenario::{Case, Measured, Scenario, TouchSource, TouchTruth};
 use crate::simulate::{Miss, verify};
 
 use super::SweepError;
-use super::spec::{GridPoint, Method, Mode, PlanKind, SweepSpec};
+use super::spec::{GridPoint, Method, PlanKind, SweepSpec};
+use crate::scenario::Mode;
 
 /// One fit (case × method) in one repeat. Lengths in µm or mm as the names say.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -23,7 +24,7 @@ pub struct FitRecord {
     /// Case name (the unknown set as written).
     pub case: String,
     /// Fit method: `none` (the case as written) or the flank model of the aware fit.
-    pub method: String,
+    pub method: Method,
     /// Touches measured.
     pub touches: usize,
     /// Touches left out because the flank model was not certain of them.
@@ -209,7 +210,7 @@ fn fit(
         .unwrap_or_default();
     Ok(FitRecord {
         case: case.name.clone(),
-        method: method.name().to_string(),
+        method,
         touches: m.touches.len(),
         dropped,
         flank_right_share,

@@ -29,7 +29,7 @@ pub mod summary;
 pub use exec::{FitRecord, PreparedPoint, TaskRecord, plan_points, run_task};
 pub use run::{Progress, Shard, SweepOptions, SweepOutcome, merge, prepare_point, run_sweep};
 pub use source::{AnalyticBacklashSource, point_scenario, source_for};
-pub use spec::{GridPoint, Method, Mode, PlanKind, SweepSpec, parse_sweep};
+pub use spec::{GridPoint, Method, PlanKind, SweepSpec, parse_sweep};
 pub use store::Manifest;
 
 use thiserror::Error;

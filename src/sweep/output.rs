@@ -124,7 +124,7 @@ fn sweep_csv(
                     format!("{}", um(p.backlash[1])),
                     format!("{}", um(p.backlash[2])),
                     f.case.clone(),
-                    f.method.clone(),
+                    f.method.name().to_string(),
                     f.touches.to_string(),
                     f.dropped.to_string(),
                     opt(f.flank_right_share),
@@ -313,7 +313,7 @@ fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
             .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
         row.extend([
             s.case.clone(),
-            s.method.clone(),
+            s.method.name().to_string(),
             pm(s.rod_error_um),
             b_err.map_or_else(|| "—".into(), |x| format!("{x:.2}")),
             pm(s.verification_max_um),

@@ -11,9 +11,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::SweepError;
-use super::spec::GridPoint;
+use super::spec::{GridPoint, Method};
 use super::store::Manifest;
 use super::summary::{PointSummary, Stat};
+use crate::mechanics::FlankModel;
 
 /// A quantity swept along the x axis.
 struct XAxis {
@@ -69,7 +70,7 @@ const QUANTITIES: [Quantity; 2] = [
 
 /// One curve: a fit method's mean ± std against x.
 struct Curve {
-    method: String,
+    method: Method,
     /// (x, mean, std)
     points: Vec<(f64, f64, f64)>,
 }
@@ -87,26 +88,24 @@ struct Figure {
     rows: usize,
     cols: usize,
     panels: Vec<Panel>,
-    methods: Vec<String>,
+    methods: Vec<Method>,
 }
 
-fn method_color(m: &str) -> RGBColor {
+fn method_color(m: Method) -> RGBColor {
     match m {
-        "none" => RGBColor(200, 30, 30),
-        "direction" => RGBColor(230, 140, 0),
-        "load" => RGBColor(30, 80, 200),
-        "truth" => RGBColor(20, 150, 60),
-        _ => RGBColor(90, 90, 90),
+        Method::Paper => RGBColor(200, 30, 30),
+        Method::Aware(FlankModel::Direction) => RGBColor(230, 140, 0),
+        Method::Aware(FlankModel::Load) => RGBColor(30, 80, 200),
+        Method::Aware(FlankModel::Truth) => RGBColor(20, 150, 60),
     }
 }
 
-fn method_label(m: &str) -> &str {
+fn method_label(m: Method) -> &'static str {
     match m {
-        "none" => "paper's unknowns (no backlash)",
-        "direction" => "aware, flanks from the motion",
-        "load" => "aware, flanks from the nut load",
-        "truth" => "aware, true flanks (oracle)",
-        other => other,
+        Method::Paper => "paper's unknowns (no backlash)",
+        Method::Aware(FlankModel::Direction) => "aware, flanks from the motion",
+        Method::Aware(FlankModel::Load) => "aware, flanks from the nut load",
+        Method::Aware(FlankModel::Truth) => "aware, true flanks (oracle)",
     }
 }
 
@@ -165,7 +164,7 @@ fn figures(manifest: &Manifest, summaries: &[PointSummary], x: &XAxis, q: &Quant
         match panel.curves.iter_mut().find(|c| c.method == s.method) {
             Some(c) => c.points.push(pt),
             None => panel.curves.push(Curve {
-                method: s.method.clone(),
+                method: s.method,
                 points: vec![pt],
             }),
         }
@@ -197,7 +196,7 @@ fn draw<DB: DrawingBackend>(
     let (legend, body) = root.split_vertically(30);
     let mut lx = 20;
     for m in &fig.methods {
-        let c = method_color(m);
+        let c = method_color(*m);
         legend
             .draw(&PathElement::new(
                 vec![(lx, 15), (lx + 30, 15)],
@@ -207,7 +206,7 @@ fn draw<DB: DrawingBackend>(
         legend
             .draw(&Circle::new((lx + 15, 15), 4, c.filled()))
             .map_err(e)?;
-        let label = method_label(m);
+        let label = method_label(*m);
         legend
             .draw(&Text::new(label, (lx + 38, 7), ("sans-serif", 15)))
             .map_err(e)?;
@@ -254,7 +253,7 @@ fn draw<DB: DrawingBackend>(
             .draw()
             .map_err(e)?;
         for c in &panel.curves {
-            let color = method_color(&c.method);
+            let color = method_color(c.method);
             let pts: Vec<(f64, f64)> = c.points.iter().map(|p| (p.0, p.1.max(floor))).collect();
             chart
                 .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))

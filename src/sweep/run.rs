@@ -9,13 +9,14 @@ use super::SweepError;
 use super::exec::{PreparedPoint, plan_points, run_task};
 use super::output::write_outputs;
 use super::source::{machine_physics, point_scenario, source_for};
-use super::spec::{GridPoint, Mode, SweepSpec, parse_sweep};
+use super::spec::{GridPoint, SweepSpec, parse_sweep};
 use super::store::{
     Manifest, Provenance, RecordWriter, read_manifest, read_record_lines, read_records, records_path,
     write_manifest,
 };
 use crate::mechanism::Mechanism;
 use crate::plan::sample_volume;
+use crate::scenario::Mode;
 use crate::scenario::{Scenario, VERIFICATION_STREAM, parse_scenario};
 use crate::simulate::rng_for;
 use crate::urdf::load_urdf;
@@ -240,7 +241,7 @@ fn manifest_of(l: &Loaded, quick: bool, shard: Shard) -> Manifest {
             .iter()
             .map(|&c| l.scenario.cases[c].name.clone())
             .collect(),
-        methods: l.spec.methods.iter().map(|m| m.name().to_string()).collect(),
+        methods: l.spec.methods.clone(),
         points: axes.points(),
     }
 }

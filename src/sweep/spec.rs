@@ -6,31 +6,7 @@ use toml::Value;
 
 use crate::loader::spans::{Seg, line_of};
 use crate::mechanics::{FlankModel, TriggerForce};
-use crate::scenario::{Scenario, ScenarioError};
-
-/// Where the touches of a grid point come from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Mode {
-    /// The analytic machine: inverse kinematics, encoder noise and the flank offsets of the
-    /// backlash decided by the true machine's statics ([`super::AnalyticBacklashSource`]).
-    Analytic,
-    /// The physics twin's probing cycle ([`crate::scenario::PhysicsSource`]): the twin built
-    /// to `[machine.true]`, its TP20-class probe, the grid point's backlash, friction and
-    /// clearance.
-    Physics,
-}
-
-impl Mode {
-    /// Name as written.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Analytic => "analytic",
-            Self::Physics => "physics",
-        }
-    }
-}
+use crate::scenario::{Mode, Scenario, ScenarioError};
 
 /// The measurement plan of a grid point, on every sphere of a case.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -72,8 +48,9 @@ impl PlanKind {
 }
 
 /// How a case's unknowns are fitted: as written (the paper's model), or with the backlash
-/// widths `b0 b1 b2` added and the flank of every touch from a [`FlankModel`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+/// widths `b0 b1 b2` added and the flank of every touch from a [`FlankModel`]. Written (in
+/// `[sweep] flank_models`, the records and the outputs) as its [name](Self::name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Method {
     /// The case's unknowns, no backlash term.
     Paper,
@@ -91,13 +68,32 @@ impl Method {
         }
     }
 
-    fn parse(s: &str) -> Option<Self> {
+    /// The method named `s` as written, if any.
+    #[must_use]
+    pub fn parse(s: &str) -> Option<Self> {
         Some(match s {
             "none" => Self::Paper,
             "direction" => Self::Aware(FlankModel::Direction),
             "load" => Self::Aware(FlankModel::Load),
             "truth" => Self::Aware(FlankModel::Truth),
             _ => return None,
+        })
+    }
+}
+
+impl Serialize for Method {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Method {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Self::parse(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown fit method \"{name}\": expected \"none\", \"direction\", \"load\" or \"truth\""
+            ))
         })
     }
 }
@@ -404,17 +400,7 @@ impl Ctx<'_> {
                     }
                 }
                 "mode" => {
-                    a.mode = self.choice(
-                        &kp,
-                        v,
-                        "mode",
-                        |s| match s {
-                            "analytic" => Some(Mode::Analytic),
-                            "physics" => Some(Mode::Physics),
-                            _ => None,
-                        },
-                        "\"analytic\", \"physics\"",
-                    )?;
+                    a.mode = self.choice(&kp, v, "mode", Mode::parse, "\"analytic\", \"physics\"")?;
                 }
                 "plan" => {
                     a.plan = self.choice(

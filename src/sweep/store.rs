@@ -82,8 +82,8 @@ pub struct Manifest {
     pub shard: Shard,
     /// Case names, in order.
     pub cases: Vec<String>,
-    /// Fit method names, in order.
-    pub methods: Vec<String>,
+    /// Fit methods, in order.
+    pub methods: Vec<super::Method>,
     /// The whole grid (every shard's manifest lists all of it).
     pub points: Vec<GridPoint>,
 }

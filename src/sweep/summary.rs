@@ -63,7 +63,7 @@ pub struct PointSummary {
     /// Case name.
     pub case: String,
     /// Fit method.
-    pub method: String,
+    pub method: super::Method,
     /// Repeats run.
     pub repeats: usize,
     /// Share of the repeats that converged.
@@ -151,7 +151,7 @@ fn summarize_fits(point: GridPoint, fits: &[&FitRecord]) -> PointSummary {
     PointSummary {
         point,
         case: first.case.clone(),
-        method: first.method.clone(),
+        method: first.method,
         repeats: fits.len(),
         converged_share: ok.len() as f64 / n,
         touches: fits.iter().map(|f| f.touches as f64).sum::<f64>() / n,

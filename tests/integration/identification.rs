@@ -39,7 +39,7 @@ fn noise_free_identification_recovers_the_truth() {
     ];
     let all: Vec<_> = shipped_scenarios()
         .into_iter()
-        .filter(|(_, s)| s.mode == pcmm::scenario::ModeName::Analytic)
+        .filter(|(_, s)| s.mode == pcmm::scenario::Mode::Analytic)
         .collect();
     assert_eq!(all.len(), expected.len());
     for ((file, mut s), (name, cases)) in all.into_iter().zip(expected) {

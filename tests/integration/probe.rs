@@ -108,7 +108,7 @@ fn ideal_physics_touches_identify_as_the_analytic_ones() {
     let s = scenario(&text);
     let analytic = run(
         &Scenario {
-            mode: pcmm::scenario::ModeName::Analytic,
+            mode: pcmm::scenario::Mode::Analytic,
             ..s.clone()
         },
         &mut (),

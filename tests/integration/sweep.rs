@@ -87,7 +87,7 @@ fn backlash_aware_identification_recovers_the_widths_and_the_rods() {
     let (mut worst_b, mut worst_rod, mut best_paper) = (0.0f64, 0.0f64, f64::INFINITY);
     for r in 0..5 {
         let rec = run_task(&p, &spec, r).unwrap();
-        let fit = |m: &str| rec.fits.iter().find(|f| f.method == m).unwrap();
+        let fit = |m: &str| rec.fits.iter().find(|f| f.method.name() == m).unwrap();
         let err = |f: &pcmm::sweep::FitRecord, name: &str| {
             f.error_um[f.unknowns.iter().position(|u| u == name).unwrap()]
         };

@@ -1,0 +1,122 @@
+//! `pcmm identify`: calibrate from measured touches (a `touches.csv`) with a scenario's
+//! machine, spheres and unknowns; the table on the console, `results.json` in the output
+//! folder.
+
+use std::path::PathBuf;
+
+use super::CommandError;
+use crate::identify::{Identification, Problem, SolverSettings, Touch, predicted_covariance, solve};
+use crate::report::{
+    CaseInput, Console, OutDir, ResultsJson, case_json, case_names, check_readings, identify_table,
+    load_touch_lines,
+};
+use crate::scenario::load_scenario;
+
+/// What to identify.
+#[derive(Debug, Clone, Default)]
+pub struct IdentifyRequest {
+    /// The touches file (CSV).
+    pub touches: PathBuf,
+    /// The scenario giving the machine, the spheres and the unknowns.
+    pub scenario: PathBuf,
+    /// The case whose unknowns to identify (default: the first).
+    pub case: Option<String>,
+    /// The output folder (default `out/<scenario name>-identify`).
+    pub out: Option<PathBuf>,
+}
+
+/// What an identification from measurements gives.
+#[derive(Debug, Clone)]
+pub struct IdentifyReport {
+    /// The identification.
+    pub identification: Identification,
+    /// `results.json`, as written.
+    pub results: ResultsJson,
+    /// Where it was written.
+    pub results_path: PathBuf,
+}
+
+/// Identify the case of `req` from its measured touches; the table and the file through
+/// `console` and the output folder.
+pub fn identify_measured(
+    req: &IdentifyRequest,
+    console: &mut Console,
+) -> Result<IdentifyReport, CommandError> {
+    let s = load_scenario(&req.scenario)?;
+    let case = match &req.case {
+        None => &s.cases[0],
+        Some(name) => s
+            .cases
+            .iter()
+            .find(|c| &c.name == name)
+            .ok_or_else(|| CommandError::NoCase {
+                file: req.scenario.display().to_string(),
+                name: name.clone(),
+                cases: s.cases.iter().map(|c| c.name.clone()).collect(),
+            })?,
+    };
+    let file = req.touches.display().to_string();
+    let rows = load_touch_lines(&req.touches, Some(&case.name), s.artifacts.len())?;
+    if let Ok(text) = std::fs::read_to_string(&req.touches) {
+        for name in case_names(&text) {
+            if !s.cases.iter().any(|c| c.name == name) {
+                console.note(&format!(
+                    "note: {}: the rows of case `{name}` are not used: the scenario has no case of that name",
+                    req.touches.display()
+                ));
+            }
+        }
+    }
+    for (line, t) in &rows {
+        if !case.spheres.contains(&t.sphere) {
+            return Err(CommandError::SphereNotInCase {
+                file,
+                line: *line,
+                sphere: t.sphere + 1,
+                case: case.name.clone(),
+            });
+        }
+    }
+    check_readings(&rows, &file, &s.nominal, &s.stroke)?;
+    let touches: Vec<Touch> = rows.into_iter().map(|(_, t)| t).collect();
+    let n = touches.len();
+    let problem = Problem {
+        touches,
+        unknowns: case.unknowns.clone(),
+        base: s.nominal_model(),
+    };
+    let settings = SolverSettings::default();
+    let id = solve(&problem, &settings, &mut ());
+    console.print(&identify_table(&s, &case.name, &id, &file));
+    let predicted = (s.sigma_q > 0.0)
+        .then(|| predicted_covariance(&problem, &id.model, s.sigma_q, settings.rank_tolerance))
+        .flatten();
+    let case_json = case_json(&CaseInput {
+        case,
+        touches: n,
+        misses: &[],
+        id: &id,
+        truth: None,
+        predicted: predicted.as_ref(),
+        verification: None,
+        summary: None,
+    });
+    let results = ResultsJson {
+        scenario: s.name.clone(),
+        description: s.description.clone(),
+        source: format!("measured: {file}"),
+        seed: s.seed,
+        repeats: 1,
+        q_sigma_um: s.sigma_q * 1e6,
+        cases: vec![case_json],
+        attribution: None,
+    };
+    let dir = OutDir::open(req.out.as_deref(), &format!("{}-identify", s.name))?;
+    let results_path = dir.write_json("results.json", &results)?;
+    console.line(&format!("\nwrote {}", results_path.display()));
+    Ok(IdentifyReport {
+        identification: id,
+        results,
+        results_path,
+    })
+}
