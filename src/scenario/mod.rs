@@ -8,23 +8,28 @@ mod attribution;
 mod error;
 mod file;
 pub mod limits;
+mod load;
 mod machine;
 mod mode;
 mod notes;
 mod physics;
-mod resolve;
+mod probe;
 pub(crate) mod runner;
+mod section;
+mod twin;
+mod types;
 
 pub use attribution::{Attribution, AttributionCase, AttributionRow, attribution};
 pub use error::ScenarioError;
 pub use file::ScenarioFile;
+pub use load::{load_params_file, load_scenario};
 pub use mode::Mode;
 pub use physics::{PhysicsSource, true_machine, visiting_order};
-pub use resolve::{
-    Artifact, Case, ProbeOverrides, Scenario, TwinOverride, TwinSettings, load_params_file, load_scenario,
-    parse_params_file, parse_scenario,
-};
+pub use probe::ProbeOverrides;
 pub use runner::{
     AnalyticSource, CaseOutcome, CaseSummary, Measured, ParamSummary, RunObserver, RunResult, SourceError,
     TouchSource, TouchTruth, VERIFICATION_STREAM, identify_case, run, run_with,
 };
+pub use section::{parse_params_file, parse_scenario};
+pub use twin::{TwinOverride, TwinSettings};
+pub use types::{Artifact, Case, Scenario};

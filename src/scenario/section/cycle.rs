@@ -1,0 +1,76 @@
+//! `[cycle]`: the probing cycle of physics mode.
+
+use super::Validator;
+use crate::loader::spans::Seg;
+use crate::probe::{CycleSettings, PROBING_SPEED_RANGE_MM_S};
+use crate::scenario::ScenarioError;
+use crate::scenario::file::CycleFile;
+
+const MM: f64 = 1e-3;
+
+impl Validator<'_> {
+    pub(crate) fn cycle(&self, cf: &CycleFile) -> Result<CycleSettings, ScenarioError> {
+        let v = self;
+        let k = Seg::Key;
+        let cycle_key = |key: &'static str| [k("cycle"), k(key)];
+        let get = |key: &'static str, x: Option<f64>, max: f64, unit: &str, scale: f64, default: f64| {
+            x.map_or(Ok(default), |x| {
+                v.positive_upto(&cycle_key(key), x, max, unit).map(|x| x * scale)
+            })
+        };
+        let d = CycleSettings::default();
+        let cycle = CycleSettings {
+            probing_speed: cf.probing_speed_mm_s.map_or(Ok(d.probing_speed), |x| {
+                v.within(
+                    &cycle_key("probing_speed_mm_s"),
+                    x,
+                    PROBING_SPEED_RANGE_MM_S,
+                    "mm/s",
+                )
+                .map(|x| x * MM)
+            })?,
+            probing_accel: get(
+                "probing_accel_mm_s2",
+                cf.probing_accel_mm_s2,
+                1e6,
+                "mm/s²",
+                MM,
+                d.probing_accel,
+            )?,
+            prehit: get("prehit_mm", cf.prehit_mm, 100.0, "mm", MM, d.prehit)?,
+            search: get("search_mm", cf.search_mm, 100.0, "mm", MM, d.search)?,
+            margin: get("margin_mm", cf.margin_mm, 100.0, "mm", MM, d.margin)?,
+            approach_margin: get(
+                "approach_margin_mm",
+                cf.approach_margin_mm,
+                100.0,
+                "mm",
+                MM,
+                d.approach_margin,
+            )?,
+            safe_height: cf
+                .safe_height_mm
+                .map(|x| v.coordinate_mm(&cycle_key("safe_height_mm"), x))
+                .transpose()?,
+            fine_distance: get(
+                "fine_distance_um",
+                cf.fine_distance_um,
+                10_000.0,
+                "µm",
+                1e-6,
+                d.fine_distance,
+            )?,
+        };
+        if cycle.margin >= cycle.prehit {
+            return Err(v.err(
+                &cycle_key("margin_mm"),
+                format!(
+                    "the move margin {:.3} mm must be less than the pre-hit distance {:.3} mm (the moves start and end at pre-hit points)",
+                    cycle.margin / MM,
+                    cycle.prehit / MM
+                ),
+            ));
+        }
+        Ok(cycle)
+    }
+}
