@@ -5,8 +5,7 @@ use std::path::Path;
 
 use super::CommandError;
 use crate::report::Console;
-use crate::scenario::{Mode, PhysicsSource, Scenario, ScenarioError, load_scenario};
-use crate::sweep::{SweepSpec, parse_sweep};
+use crate::scenario::{Mode, PhysicsSource, Scenario, load_scenario};
 use crate::twin::TwinConfig;
 
 /// A scenario that passed the check.
@@ -16,8 +15,6 @@ pub struct CheckReport {
     pub scenario: Scenario,
     /// Whether it was checked against its machine (physics mode, or `[twin]` overrides).
     pub machine_checked: bool,
-    /// Its `[sweep]`, when it has one.
-    pub sweep: Option<SweepSpec>,
 }
 
 /// Check the scenario file `path`; what it holds through `console`.
@@ -46,13 +43,7 @@ pub fn check(path: &Path, console: &mut Console) -> Result<CheckReport, CommandE
     for note in s.ignored_by_mode() {
         console.line(&format!("  note: {note}"));
     }
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
-        file: file.clone(),
-        message: e.to_string(),
-    })?;
-    let sweep = parse_sweep(&text, &file, &s)?;
-    if let Some(sw) = &sweep {
+    if let Some(sw) = &s.sweep {
         console.line(&format!(
             "  [sweep]: {} grid points × {} repeats ({} × {} with --quick), {} case(s) × {} fit method(s)",
             sw.full.points().len(),
@@ -66,6 +57,5 @@ pub fn check(path: &Path, console: &mut Console) -> Result<CheckReport, CommandE
     Ok(CheckReport {
         scenario: s,
         machine_checked,
-        sweep,
     })
 }

@@ -18,7 +18,9 @@ pub(crate) fn line_of_offset(text: &str, pos: usize) -> usize {
         + 1
 }
 
-/// Line of the deepest element of `path` present in the document (0 if none).
+/// Line of the deepest element of `path` present in the document (0 if none), by searching
+/// the text: the reference that [`super::key_lines::KeyLines`] is tested against.
+#[cfg(test)]
 pub(crate) fn line_of(text: &str, path: &[Seg<'_>]) -> usize {
     let Ok(root) = DeTable::parse(text) else { return 0 };
     let mut line = 0;

@@ -47,8 +47,9 @@ pub struct ScenarioFile {
     /// produces what (physics mode).
     #[serde(default)]
     pub attribution: bool,
-    /// A grid of scenario values for `pcmm sweep`; validated by [`crate::sweep::parse_sweep`]
-    /// (which names each key and its line), so kept as a raw table here.
+    /// A grid of scenario values for `pcmm sweep`; validated with the rest of the file by
+    /// [`crate::scenario::sweep`] (which names each key and its line, and reads its axes by
+    /// their own rules), so kept as a table here.
     #[serde(default)]
     pub sweep: Option<toml::Table>,
 }

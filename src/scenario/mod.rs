@@ -16,6 +16,7 @@ mod physics;
 mod probe;
 pub(crate) mod runner;
 mod section;
+pub mod sweep;
 mod twin;
 mod types;
 

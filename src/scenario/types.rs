@@ -81,6 +81,8 @@ pub struct Scenario {
     pub cycle: CycleSettings,
     /// Run the attribution of the physics errors to each imperfection too.
     pub attribution: bool,
+    /// The `[sweep]` grid, when the file has one.
+    pub sweep: Option<super::sweep::SweepSpec>,
 }
 
 impl Scenario {

@@ -15,8 +15,8 @@ use crate::scenario::{Case, Measured, Scenario, TouchSource, TouchTruth};
 use crate::simulate::{Miss, verify};
 
 use super::SweepError;
-use super::spec::{GridPoint, Method, PlanKind, SweepSpec};
 use crate::scenario::Mode;
+use crate::scenario::sweep::{GridPoint, Method, PlanKind, SweepSpec};
 
 /// One fit (case × method) in one repeat. Lengths in µm or mm as the names say.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,7 +1,8 @@
 //! Sweeps: a grid of scenario values (`[sweep]` in a scenario file) times Monte-Carlo repeats,
 //! run in parallel, resumable, shardable over a cluster, summarised as tables and plots.
 //!
-//! - [`spec`]: the `[sweep]` table and its grid points (pure);
+//! - the `[sweep]` table and its grid points are validated with the scenario
+//!   ([`crate::scenario::sweep`], re-exported here);
 //! - [`source`]: the scenario at a grid point and its touch source ([`source_for`]: the
 //!   analytic machine with backlash, or the physics twin's probing cycle);
 //! - [`exec`]: one task (grid point × repeat): measure once per plan, fit every case with every
@@ -22,14 +23,13 @@ pub mod output;
 pub mod plot;
 pub mod run;
 pub mod source;
-pub mod spec;
 pub mod store;
 pub mod summary;
 
+pub use crate::scenario::sweep::{GridPoint, Method, PlanKind, SweepSpec, parse_sweep};
 pub use exec::{FitRecord, PreparedPoint, TaskRecord, plan_points, run_task};
 pub use run::{Progress, Shard, SweepOptions, SweepOutcome, merge, prepare_point, run_sweep};
 pub use source::{AnalyticBacklashSource, point_scenario, source_for};
-pub use spec::{GridPoint, Method, PlanKind, SweepSpec, parse_sweep};
 pub use store::Manifest;
 
 use thiserror::Error;

@@ -11,9 +11,9 @@ use serde_json::{Value, json};
 use super::SweepError;
 use super::exec::TaskRecord;
 use super::plot::write_plots;
-use super::spec::GridPoint;
 use super::store::Manifest;
 use super::summary::{PointSummary, Stat, summarize};
+use crate::scenario::sweep::GridPoint;
 
 fn opt(v: Option<f64>) -> String {
     v.map_or_else(String::new, |x| format!("{x}"))

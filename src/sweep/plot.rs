@@ -11,10 +11,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::SweepError;
-use super::spec::{GridPoint, Method};
 use super::store::Manifest;
 use super::summary::{PointSummary, Stat};
 use crate::mechanics::FlankModel;
+use crate::scenario::sweep::{GridPoint, Method};
 
 /// A quantity swept along the x axis.
 struct XAxis {

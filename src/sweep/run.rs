@@ -9,7 +9,6 @@ use super::SweepError;
 use super::exec::{PreparedPoint, plan_points, run_task};
 use super::output::write_outputs;
 use super::source::{machine_physics, point_scenario, source_for};
-use super::spec::{GridPoint, SweepSpec, parse_sweep};
 use super::store::{
     Manifest, Provenance, RecordWriter, read_manifest, read_record_lines, read_records, records_path,
     write_manifest,
@@ -17,6 +16,7 @@ use super::store::{
 use crate::mechanism::Mechanism;
 use crate::plan::sample_volume;
 use crate::scenario::Mode;
+use crate::scenario::sweep::{GridPoint, SweepSpec};
 use crate::scenario::{Scenario, VERIFICATION_STREAM, parse_scenario};
 use crate::simulate::rng_for;
 use crate::urdf::load_urdf;
@@ -142,7 +142,7 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
     let file = path.display().to_string();
     let text = String::from_utf8(bytes.clone()).map_err(|e| SweepError::io(path, e))?;
     let scenario = parse_scenario(&text, &file)?;
-    let mut spec = parse_sweep(&text, &file, &scenario)?.ok_or_else(|| SweepError::Unavailable {
+    let mut spec = scenario.sweep.clone().ok_or_else(|| SweepError::Unavailable {
         file: file.clone(),
         line: 0,
         message: "no [sweep] table: nothing to sweep (see the README's section on sweeps)".into(),

@@ -9,8 +9,8 @@ use crate::scenario::{Measured, Scenario, SourceError, TouchSource, TouchTruth, 
 use crate::simulate::{rng_for, simulate_flanked_touches};
 
 use super::SweepError;
-use super::spec::{GridPoint, SweepSpec};
 use crate::scenario::Mode;
+use crate::scenario::sweep::{GridPoint, SweepSpec};
 
 /// The scenario at grid point `point`: `base` with the point's backlash, guide friction and
 /// clearance appended to its `[twin]` overrides (and, in physics mode, its probe repeatability

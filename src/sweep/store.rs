@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::SweepError;
 use super::exec::TaskRecord;
 use super::run::Shard;
-use super::spec::GridPoint;
+use crate::scenario::sweep::GridPoint;
 
 /// Where the results came from.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

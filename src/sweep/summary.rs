@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::exec::{FitRecord, TaskRecord};
-use super::spec::GridPoint;
 use super::store::Manifest;
+use crate::scenario::sweep::GridPoint;
 
 /// Mean, sample standard deviation and largest value of a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

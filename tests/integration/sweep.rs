@@ -318,8 +318,8 @@ fn a_malformed_sweep_names_the_key_and_its_line() {
         } else {
             t
         };
-        let s = parse_scenario(&t, "study.toml").unwrap();
-        let e = parse_sweep(&t, "study.toml", &s).unwrap_err().to_string();
+        // The [sweep] is validated with the scenario: the first error is the grid's.
+        let e = parse_scenario(&t, "study.toml").unwrap_err().to_string();
         let line = line_starting(&t, key_line);
         assert!(
             e.starts_with(&format!("study.toml:{line}: key `{key}`")) && e.contains(what),

@@ -130,6 +130,7 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
         probe,
         cycle,
         attribution: raw.attribution,
+        sweep: None,
     };
     for case in &scenario.cases {
         if scenario.point_counts(case).contains(&0) && scenario.layout != Layout::Iso10360 {
@@ -193,5 +194,11 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
             ),
         ));
     }
-    Ok(scenario)
+    // The grid last, as `pcmm sweep` always validated it: against the validated scenario.
+    let sweep = raw
+        .sweep
+        .as_ref()
+        .map(|t| super::sweep::validate(t, file, &lines, &scenario))
+        .transpose()?;
+    Ok(Scenario { sweep, ..scenario })
 }
