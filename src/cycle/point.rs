@@ -308,6 +308,7 @@ impl Cycle<'_> {
                 if let Some(u) = self.unsensed(&c.normal) {
                     // Met from below where the plan had it sensed (the sphere is elsewhere):
                     // the seat stays shut; stop and say so.
+                    observer.stage(CycleStage::Stop, self.twin);
                     self.twin.start_stop(self.twin.time(), self.stop_accel());
                     self.settle_stop(f64::INFINITY, observer)?;
                     return Ok(Err(CycleMissReason::UnsensedContact(u)));
@@ -326,11 +327,13 @@ impl Cycle<'_> {
             if onset.is_some() && sample.overlap >= stop_at {
                 if c.sphere != p.sphere {
                     // The stylus ball met another sphere: record the miss after stopping.
+                    observer.stage(CycleStage::Stop, self.twin);
                     self.twin.start_stop(self.twin.time(), self.stop_accel());
                     self.settle_stop(stop_at, observer)?;
                     return Ok(Err(CycleMissReason::OtherSphere(c.sphere)));
                 }
                 // The controller's trigger: stop after the latency, along the line.
+                observer.stage(CycleStage::Stop, self.twin);
                 let t_stop = self.twin.time() + self.probe.spec.latency;
                 while self.twin.time() + self.twin.config().transit.dt <= t_stop {
                     self.step_as(Some(stop_at), false, observer)?;

@@ -10,7 +10,7 @@ use crate::identify::{
     predicted_covariance, solve,
 };
 use crate::plan::{PlannedPoint, sample_volume};
-use crate::scenario::{Case, ModeName, Scenario};
+use crate::scenario::{Case, Mode, Scenario};
 use crate::simulate::{VERIFICATION_STREAM, Verification, rng_for, verify};
 use crate::source::{AnalyticSource, Measured, Miss, SourceError, TouchSource, TouchTruth};
 
@@ -143,7 +143,7 @@ fn run_case(
     };
     // σ_q is the analytic simulation's noise; the twin's readings carry their own (encoder
     // counts, probe scatter), so no prediction from σ_q is made for them.
-    let predicted = (keep_details && scenario.sigma_q > 0.0 && scenario.mode == ModeName::Analytic)
+    let predicted = (keep_details && scenario.sigma_q > 0.0 && scenario.mode == Mode::Analytic)
         .then(|| {
             predicted_covariance(
                 &problem,

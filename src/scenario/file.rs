@@ -39,7 +39,7 @@ pub struct ScenarioFile {
     pub twin: Option<TwinFile>,
     /// Where the touches come from (default "analytic").
     #[serde(default)]
-    pub mode: ModeName,
+    pub mode: super::Mode,
     /// The probing cycle of physics mode.
     #[serde(default)]
     pub cycle: CycleFile,
@@ -47,8 +47,9 @@ pub struct ScenarioFile {
     /// produces what (physics mode).
     #[serde(default)]
     pub attribution: bool,
-    /// A grid of scenario values for `pcmm sweep`; validated by [`crate::sweep::parse_sweep`]
-    /// (which names each key and its line), so kept as a raw table here.
+    /// A grid of scenario values for `pcmm sweep`; validated with the rest of the file by
+    /// [`crate::scenario::sweep`] (which names each key and its line, and reads its axes by
+    /// their own rules), so kept as a table here.
     #[serde(default)]
     pub sweep: Option<toml::Table>,
 }
@@ -154,17 +155,6 @@ pub struct ProbeFile {
     /// Largest stylus deflection after the trigger (mm).
     #[serde(default)]
     pub overtravel_mm: Option<f64>,
-}
-
-/// Simulation mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum ModeName {
-    /// The paper's analytic simulation (IK + noise).
-    #[default]
-    Analytic,
-    /// The physics twin's probing cycle.
-    Physics,
 }
 
 /// The probing cycle (physics mode).

@@ -7,11 +7,22 @@
 mod error;
 mod file;
 pub mod limits;
-mod resolve;
+mod load;
+mod machine;
+mod mode;
+mod notes;
+mod probe;
+mod section;
+pub mod sweep;
+mod twin;
+mod types;
 
 pub use error::ScenarioError;
-pub use file::{ModeName, ScenarioFile};
-pub use resolve::{
-    Artifact, Case, ProbeOverrides, Scenario, TwinOverride, TwinSettings, load_params_file, load_scenario,
-    parse_params_file, parse_scenario,
-};
+pub use file::ScenarioFile;
+pub use load::{load_params_file, load_scenario};
+pub(crate) use machine::URDF_KEY;
+pub use mode::Mode;
+pub use probe::ProbeOverrides;
+pub use section::{parse_params_file, parse_scenario};
+pub use twin::{TwinOverride, TwinSettings};
+pub use types::{Artifact, Case, Scenario};

@@ -22,7 +22,7 @@ pub use error::SourceError;
 pub use measured::{Measured, TouchTruth};
 pub use miss::{Miss, MissReason};
 pub(crate) use physics::URDF_KEY;
-pub use physics::{PhysicsSource, load_machine, true_machine, visiting_order};
+pub use physics::{PhysicsSource, true_machine, visiting_order};
 
 use crate::plan::PlannedPoint;
 use crate::scenario::Scenario;

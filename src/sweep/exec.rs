@@ -16,7 +16,8 @@ use crate::simulate::verify;
 use crate::source::{Measured, Miss, SourceError, TouchSource, TouchTruth};
 
 use super::SweepError;
-use super::spec::{GridPoint, Method, Mode, PlanKind, SweepSpec};
+use crate::scenario::Mode;
+use crate::scenario::sweep::{GridPoint, Method, PlanKind, SweepSpec};
 
 /// One fit (case × method) in one repeat. Lengths in µm or mm as the names say.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -24,7 +25,7 @@ pub struct FitRecord {
     /// Case name (the unknown set as written).
     pub case: String,
     /// Fit method: `none` (the case as written) or the flank model of the aware fit.
-    pub method: String,
+    pub method: Method,
     /// Touches measured.
     pub touches: usize,
     /// Touches left out because the flank model was not certain of them.
@@ -215,7 +216,7 @@ fn fit(
         .unwrap_or_default();
     Ok(FitRecord {
         case: case.name.clone(),
-        method: method.name().to_string(),
+        method,
         touches: m.touches.len(),
         dropped,
         flank_right_share,

@@ -9,13 +9,14 @@ use super::exec::{PreparedPoint, plan_points, run_task};
 use super::output::write_outputs;
 use super::shard::Shard;
 use super::source::{point_scenario, source_for};
-use super::spec::{GridPoint, Mode, SweepSpec, parse_sweep};
 use super::store::{
     Manifest, Provenance, RecordWriter, read_manifest, read_record_lines, read_records, records_path,
     write_manifest,
 };
 use crate::mechanism::Mechanism;
 use crate::plan::sample_volume;
+use crate::scenario::Mode;
+use crate::scenario::sweep::{GridPoint, SweepSpec};
 use crate::scenario::{Scenario, parse_scenario};
 use crate::simulate::{VERIFICATION_STREAM, rng_for};
 use crate::source::machine_physics;
@@ -78,7 +79,7 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
     let file = path.display().to_string();
     let text = String::from_utf8(bytes.clone()).map_err(|e| SweepError::io(path, e))?;
     let scenario = parse_scenario(&text, &file)?;
-    let mut spec = parse_sweep(&text, &file, &scenario)?.ok_or_else(|| SweepError::Unavailable {
+    let mut spec = scenario.sweep.clone().ok_or_else(|| SweepError::Unavailable {
         file: file.clone(),
         line: 0,
         message: "no [sweep] table: nothing to sweep (see the README's section on sweeps)".into(),
@@ -177,7 +178,7 @@ fn manifest_of(l: &Loaded, quick: bool, shard: Shard) -> Manifest {
             .iter()
             .map(|&c| l.scenario.cases[c].name.clone())
             .collect(),
-        methods: l.spec.methods.iter().map(|m| m.name().to_string()).collect(),
+        methods: l.spec.methods.clone(),
         points: axes.points(),
     }
 }

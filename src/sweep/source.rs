@@ -7,7 +7,8 @@ use crate::scenario::{Scenario, TwinOverride};
 use crate::source::{AnalyticBacklashSource, PhysicsSource, TouchSource};
 
 use super::SweepError;
-use super::spec::{GridPoint, Mode, SweepSpec};
+use crate::scenario::Mode;
+use crate::scenario::sweep::{GridPoint, SweepSpec};
 
 /// The scenario at grid point `point`: `base` with the point's backlash, guide friction and
 /// clearance appended to its `[twin]` overrides (and, in physics mode, its probe repeatability

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::SweepError;
 use super::exec::TaskRecord;
 use super::shard::Shard;
-use super::spec::GridPoint;
+use crate::scenario::sweep::GridPoint;
 
 /// Where the results came from.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -82,8 +82,8 @@ pub struct Manifest {
     pub shard: Shard,
     /// Case names, in order.
     pub cases: Vec<String>,
-    /// Fit method names, in order.
-    pub methods: Vec<String>,
+    /// Fit methods, in order.
+    pub methods: Vec<super::Method>,
     /// The whole grid (every shard's manifest lists all of it).
     pub points: Vec<GridPoint>,
 }

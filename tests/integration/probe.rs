@@ -110,7 +110,7 @@ fn ideal_physics_touches_identify_as_the_analytic_ones() {
     let s = scenario(&text);
     let analytic = run(
         &Scenario {
-            mode: pcmm::scenario::ModeName::Analytic,
+            mode: pcmm::scenario::Mode::Analytic,
             ..s.clone()
         },
         &mut (),
@@ -1055,7 +1055,7 @@ fn twin_and_probe_key_errors_name_their_line() {
     let file_text = table1(4, "[twin]\nurdf = \"no/such.urdf\"\n");
     let line = file_text.lines().position(|l| l.starts_with("urdf = ")).unwrap() + 1;
     let s = parse_scenario(&file_text, "missing.toml").unwrap();
-    let e = pcmm::source::load_machine(&s).unwrap_err().to_string();
+    let e = s.load_machine().unwrap_err().to_string();
     assert!(
         e.starts_with(&format!("missing.toml:{line}: key `twin.urdf`:")) && e.contains("no/such.urdf"),
         "{e} (line {line})"

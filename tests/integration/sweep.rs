@@ -86,7 +86,7 @@ fn backlash_aware_identification_recovers_the_widths_and_the_rods() {
     let (mut worst_b, mut worst_rod, mut best_paper) = (0.0f64, 0.0f64, f64::INFINITY);
     for r in 0..5 {
         let rec = run_task(&p, &spec, r).unwrap();
-        let fit = |m: &str| rec.fits.iter().find(|f| f.method == m).unwrap();
+        let fit = |m: &str| rec.fits.iter().find(|f| f.method.name() == m).unwrap();
         let err = |f: &pcmm::sweep::FitRecord, name: &str| {
             f.error_um[f.unknowns.iter().position(|u| u == name).unwrap()]
         };
@@ -317,8 +317,8 @@ fn a_malformed_sweep_names_the_key_and_its_line() {
         } else {
             t
         };
-        let s = parse_scenario(&t, "study.toml").unwrap();
-        let e = parse_sweep(&t, "study.toml", &s).unwrap_err().to_string();
+        // The [sweep] is validated with the scenario: the first error is the grid's.
+        let e = parse_scenario(&t, "study.toml").unwrap_err().to_string();
         let line = line_starting(&t, key_line);
         assert!(
             e.starts_with(&format!("study.toml:{line}: key `{key}`")) && e.contains(what),

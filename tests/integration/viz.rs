@@ -257,7 +257,7 @@ fn memory_recording_of_a_physics_run_holds_the_twin() {
     use pcmm::source::PhysicsSource;
     let tmp = tempfile::tempdir().unwrap();
     let s = load_scenario(&small_physics_scenario(tmp.path())).unwrap();
-    let urdf = pcmm::source::load_machine(&s).unwrap();
+    let urdf = s.load_machine().unwrap();
     let p = PhysicsSource::new(&s, &urdf).unwrap();
     let (mut rec, storage) = Recorder::memory("physics").unwrap();
     rec.log_machine(p.machine()).unwrap();
