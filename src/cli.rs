@@ -277,7 +277,7 @@ fn serve(a: &ServeArgs) -> Result<ExitCode> {
         time_scale: a.time_scale,
     };
     server.run(
-        Box::new(prepared.machine),
+        prepared.machine,
         pacing,
         std::sync::Arc::new(|m: &str| eprintln!("{m}")),
     )?;

@@ -6,7 +6,8 @@
 //! - [`error`], [`syntax`], [`command`], [`response`]: the wire (pure): error codes, the line
 //!   grammar, typed commands, response lines and their numbers;
 //! - [`machine`]: the trait a session drives (home, moves, single-point probing), with typed
-//!   failures; [`AnalyticMachine`] implements it on the analytic model;
+//!   failures; [`AnalyticMachine`] implements it on the analytic model, [`PhysicsMachine`] on the
+//!   physics twin's probing cycle;
 //! - [`props`], [`daemon`], [`session`] and its executor: the session rules (pure but for
 //!   threads: no sockets);
 //! - [`server`]: the TCP edge; [`prepare`]: a scenario (and a calibration) into a machine.
@@ -18,6 +19,7 @@ pub mod daemon;
 pub mod error;
 mod execute;
 pub mod machine;
+pub mod physics;
 pub mod prepare;
 pub mod props;
 pub mod response;
@@ -31,6 +33,7 @@ mod nist_tests;
 pub use analytic::{AnalyticConfig, AnalyticMachine, DriveLimits};
 pub use calibration::{CalibrationError, calibrated_model};
 pub use machine::{Machine, MachineError, Motion, MoveSample, Probed, Probing, Range, ToolInfo, ToolLimits};
+pub use physics::PhysicsMachine;
 pub use prepare::{Prepared, ServeError, prepare};
 pub use server::{Server, StopHandle};
 pub use session::{Core, Pacing, Persistent, Sink};

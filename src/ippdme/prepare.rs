@@ -6,7 +6,10 @@ use thiserror::Error;
 
 use super::analytic::{AnalyticConfig, AnalyticMachine, DriveLimits};
 use super::calibration::{CalibrationError, calibrated_model};
+use super::machine::Machine;
+use super::physics::PhysicsMachine;
 use crate::scenario::{ModeName, ScenarioError, load_scenario};
+use crate::twin::TwinConfig;
 use crate::urdf::load_urdf;
 
 /// Why there is no machine to serve.
@@ -37,10 +40,9 @@ pub enum ServeError {
 }
 
 /// The machine to serve, and what the operator should know about it.
-#[derive(Debug)]
 pub struct Prepared {
-    /// The machine.
-    pub machine: AnalyticMachine,
+    /// The machine: the physics twin for a physics-mode scenario, else the analytic machine.
+    pub machine: Box<dyn Machine>,
     /// Notes (one line each): which model it reports through, what stands in for what.
     pub notes: Vec<String>,
 }
@@ -56,11 +58,6 @@ pub fn prepare(
     let file = scenario.display().to_string();
     let s = load_scenario(scenario)?;
     let mut notes = Vec::new();
-    if s.mode == ModeName::Physics {
-        notes.push(format!(
-            "{file} is a physics-mode scenario: it is served by the analytic model of its machine (true parameters, stands, encoder counts; an ideal probe) until the physics twin is available behind the protocol"
-        ));
-    }
     let drives = match load_urdf(Path::new(&s.twin.urdf))
         .map_err(|e| e.to_string())
         .and_then(|m| DriveLimits::of(&m))
@@ -103,6 +100,15 @@ pub fn prepare(
         message,
     };
     let cfg = AnalyticConfig::from_scenario(&s, drives, model).map_err(machine_error)?;
-    let machine = AnalyticMachine::new(cfg).map_err(|e| machine_error(e.to_string()))?;
+    let machine: Box<dyn Machine> = if s.mode == ModeName::Physics {
+        let urdf = crate::source::load_machine(&s)?;
+        notes.push(format!(
+            "physics mode: the twin of {} (the scenario's true machine and imperfections, its probe, the artifacts on their stands); PtMeas is a point of the probing cycle",
+            s.twin.urdf
+        ));
+        Box::new(PhysicsMachine::new(&s, &urdf, TwinConfig::default(), model, &cfg).map_err(machine_error)?)
+    } else {
+        Box::new(AnalyticMachine::new(cfg).map_err(|e| machine_error(e.to_string()))?)
+    };
     Ok(Prepared { machine, notes })
 }

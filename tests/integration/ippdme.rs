@@ -27,12 +27,8 @@ fn server(scenario: &std::path::Path, time_scale: f64) -> (SocketAddr, StopHandl
     let addr = s.local_addr().unwrap();
     let stop = s.stop_handle().unwrap();
     std::thread::spawn(move || {
-        s.run(
-            Box::new(prepared.machine),
-            Pacing { time_scale },
-            Arc::new(|_: &str| {}),
-        )
-        .unwrap();
+        s.run(prepared.machine, Pacing { time_scale }, Arc::new(|_: &str| {}))
+            .unwrap();
     });
     (addr, stop)
 }
@@ -463,4 +459,106 @@ fn a_flood_beyond_the_queue_is_refused_and_abort_still_gets_through() {
     assert_eq!(c.ok("IsHomed()"), ["# IsHomed(1)"]);
     c.ok("EndSession()");
     stop.stop();
+}
+
+/// The session of [`a_session_measures_the_sphere_to_the_encoder_count`] on the physics twin
+/// (tests/data/ippdme/ideal_physics.toml: no backlash, no clearance, the controller's model the
+/// true machine, the URDF's TP20-class probe): the fitted sphere through the reported centres
+/// has the radius R + r less the probe's pre-travel and the artifact's centre.
+#[test]
+fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
+    let file = root().join("tests/data/ippdme/ideal_physics.toml");
+    let scenario = pcmm::scenario::load_scenario(&file).unwrap();
+    let probe = {
+        let urdf = pcmm::source::load_machine(&scenario).unwrap();
+        *pcmm::source::PhysicsSource::new(&scenario, &urdf)
+            .unwrap()
+            .probe()
+    };
+    let a = &scenario.artifacts[0];
+    let (big_r, r) = (a.radius * 1e3, scenario.ball_radius * 1e3);
+    let c0 = a.center * 1e3;
+    let (addr, stop) = server(&file, 0.0);
+    let mut c = Client::connect(addr);
+    c.ok("StartSession()");
+    c.ok("Home()");
+    assert_eq!(c.ok("IsHomed()"), ["# IsHomed(1)"]);
+    c.ok("ChangeTool(\"Stylus1\")");
+    c.ok("SetProp(Tool.PtMeasPar.Approach(2), Tool.PtMeasPar.Search(2), Tool.PtMeasPar.Retract(1))");
+    c.ok("SetProp(Tool.GoToPar.Speed(25), Tool.PtMeasPar.Speed(4))");
+    assert_eq!(
+        c.ok("GetProp(Tool.PtMeasPar.Speed(), Tool.PtMeasPar.Approach())"),
+        ["# Tool.PtMeasPar.Speed(4.000000), Tool.PtMeasPar.Approach(2.000000)"]
+    );
+    c.ok("OnPtMeasReport(X(), Y(), Z(), IJK(), ER())");
+    let clear = big_r + r + 10.0;
+    let top = c0 + Vector3::z() * clear;
+    let mut got = Vec::new();
+    // The upper 60° cap (as paper_table1_physics probes it): lower, the twin's probe body comes
+    // within the cycle's approach margin of the sphere (the ISO pattern's 67.5° ring: 2504).
+    let dirs = normals(
+        Layout::Cap {
+            max_polar: 60f64.to_radians(),
+        },
+        25,
+    );
+    for n in &dirs {
+        c.ok(&format!("GoTo({})", mm(&top)));
+        c.ok(&format!("GoTo({})", mm(&(c0 + n * clear))));
+        let rep = c.ok(&format!(
+            "PtMeas({}, IJK({:.6}, {:.6}, {:.6}))",
+            mm(&(c0 + n * big_r)),
+            n.x,
+            n.y,
+            n.z
+        ));
+        let v = values(&rep[0]);
+        assert_eq!(v.len(), 7, "{rep:?}");
+        assert_eq!(v[6], r, "ER() is the ball's radius");
+        assert!((Vector3::new(v[3], v[4], v[5]) - n).amax() < 1e-6, "IJK {rep:?}");
+        got.push(Vector3::new(v[0], v[1], v[2]));
+        c.ok(&format!("GoTo({})", mm(&(c0 + n * clear))));
+    }
+    c.ok(&format!("GoTo({})", mm(&top)));
+    assert!((c.position() - top).norm() < 2e-3);
+    c.ok("EndSession()");
+    stop.stop();
+
+    // Each reported centre lies inside R + r by the pre-travel along its normal (trigger
+    // force over stylus stiffness, less the lobing) plus its scatter (σ = the repeatability),
+    // and off by the encoders' count as in the analytic session (bounded there by ~1 µm).
+    let pre: Vec<f64> = dirs.iter().map(|n| probe.spec.pretravel(n) * 1e3).collect();
+    let mean_pre = pre.iter().sum::<f64>() / pre.len() as f64;
+    let (centre, radius) = fit_sphere(&got);
+    let radial: Vec<f64> = got.iter().map(|g| (g - c0).norm() - (big_r + r)).collect();
+    let worst = dirs
+        .iter()
+        .zip(&radial)
+        .zip(&pre)
+        .map(|((_, e), p)| (e + p).abs())
+        .fold(0.0f64, f64::max);
+    let err = centre - c0;
+    eprintln!(
+        "physics session: centre error ({:.4}, {:.4}, {:.4}) µm, radius {:.4} µm from R + r, mean pre-travel {:.4} µm, worst point {:.4} µm off R + r − its pre-travel (σ {:.3} µm)",
+        err.x * 1e3,
+        err.y * 1e3,
+        err.z * 1e3,
+        (radius - (big_r + r)) * 1e3,
+        mean_pre * 1e3,
+        worst * 1e3,
+        probe.spec.repeatability * 1e6,
+    );
+    // Bounds from the measured values (1 seed): per point 0.82 µm (the count's ≤ ~0.5 µm, the
+    // scatter's 3σ ≈ 0.5 µm, the twin's settling); centre x, y 0.067 and 0.053 µm; on a 60° cap
+    // the centre's z and the radius trade off (z +1.71 µm, radius 1.02 µm below R + r less
+    // the mean pre-travel of 1.22 µm).
+    assert!(worst < 1.0e-3, "worst point {worst} mm");
+    assert!(err.x.abs() < 0.15e-3 && err.y.abs() < 0.15e-3, "{err}");
+    assert!(err.z.abs() < 2.0e-3, "{err}");
+    assert!(
+        (radius - (big_r + r - mean_pre)).abs() < 1.3e-3,
+        "radius {radius}"
+    );
+    // The probe does show: every point inside R + r.
+    assert!(radial.iter().all(|e| *e < 0.0), "{radial:?}");
 }

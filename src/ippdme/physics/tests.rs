@@ -1,0 +1,220 @@
+//! The physics machine and the cycle's per-point API it drives, on the ideal physics scenario
+//! (no backlash, no clearance, the controller's model the true machine).
+
+use std::path::Path;
+
+use super::*;
+use crate::scenario::load_scenario;
+
+const SCENARIO: &str = "tests/data/ippdme/ideal_physics.toml";
+
+fn machine() -> (Scenario, PhysicsMachine) {
+    let s = load_scenario(Path::new(SCENARIO)).expect("scenario");
+    let urdf = crate::source::load_machine(&s).expect("urdf");
+    let drives = super::super::DriveLimits::of(&urdf).expect("drives");
+    let limits = AnalyticConfig::from_scenario(&s, drives, s.nominal).expect("limits");
+    let m = PhysicsMachine::new(&s, &urdf, TwinConfig::default(), s.nominal, &limits).expect("machine");
+    (s, m)
+}
+
+fn homed() -> (Scenario, PhysicsMachine) {
+    let (s, mut m) = machine();
+    m.home(&mut |_| {}, &AtomicBool::new(false)).expect("home");
+    (s, m)
+}
+
+fn motion() -> Motion {
+    Motion {
+        speed: 0.010,
+        accel: 0.1,
+    }
+}
+
+/// The sphere's centre and radius, and the ball's radius (m).
+fn sphere(s: &Scenario) -> (Vector3<f64>, f64, f64) {
+    let a = &s.artifacts[0];
+    (a.center, a.stand.radius, s.ball_radius)
+}
+
+#[test]
+fn a_touch_of_the_cycle_latches_within_the_pretravel_band() {
+    let (s, mut m) = homed();
+    let (c, big_r, r) = sphere(&s);
+    let never = AtomicBool::new(false);
+    let band = m.probe.spec.pretravel_band(6.0);
+    for (k, n) in [
+        Vector3::z(),
+        Vector3::new(1.0, 0.0, 1.0).normalize(),
+        Vector3::new(-0.3, 0.8, 0.5).normalize(),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let p = PlannedPoint {
+            sphere: 0,
+            normal: *n,
+            tip: c + n * (big_r + r),
+            direction: -n,
+        };
+        let prehit = p.tip + n * s.cycle.prehit;
+        let mut obs = |_: &MoveSample| {};
+        let mut smp = m.sampler(&mut obs, &never);
+        // Out above the sphere, across, and in along the normal.
+        for to in [
+            c + Vector3::z() * (big_r + 0.020),
+            c + n * (big_r + 0.020),
+            prehit,
+        ] {
+            m.line(&to, motion(), &mut smp).expect("to the pre-hit point");
+        }
+        let (trace, l) = m
+            .touch(&p, s.cycle, 0.3 * k as f64, &mut smp)
+            .expect("twin")
+            .expect("a touch");
+        assert_eq!(trace.sphere, 0);
+        assert!(
+            (band.0..=band.1).contains(&l.deflection),
+            "deflection {} µm outside the band {:?}",
+            l.deflection * 1e6,
+            band
+        );
+        // The true ball centre at the latch is the contact less the deflection along the
+        // approach: the ball overlaps the sphere by the deflection.
+        let tip = Vector3::from(l.tip);
+        let gap = (tip - c).norm() - (big_r + r);
+        assert!(
+            (gap + l.deflection).abs() < 0.2e-6,
+            "point {k}: the ball overlaps by {} µm, the probe deflects by {} µm",
+            -gap * 1e6,
+            l.deflection * 1e6
+        );
+        // The cycle retracts to the pre-hit point.
+        assert!((m.twin.commanded_tip() - prehit).norm() < 1e-9);
+    }
+}
+
+#[test]
+fn a_blocked_move_of_the_cycle_is_refused_and_the_machine_stays() {
+    let (s, mut m) = homed();
+    let (c, big_r, r) = sphere(&s);
+    let before = (m.twin.commanded_tip(), m.twin.tip(), m.twin.reading().counts);
+    let draws = [0.0];
+    let mut settings = s.cycle;
+    // Routes over the safe height would go out of the stroke: the whole way is blocked.
+    settings.safe_height = Some(1.0);
+    let mut cycle = Cycle {
+        twin: &mut m.twin,
+        probe: m.probe,
+        parts: &m.parts,
+        obstacles: &m.obstacles,
+        planned_obstacles: &m.planned,
+        settings,
+        draws: &draws,
+    };
+    // The centre of the sphere: no route reaches it.
+    let inside = c + Vector3::new(0.0, 0.0, 0.5 * (big_r + r));
+    let refused = cycle.move_to(&inside, &mut ()).expect("twin");
+    assert!(refused.is_err(), "{refused:?}");
+    let after = (m.twin.commanded_tip(), m.twin.tip(), m.twin.reading().counts);
+    assert_eq!(before, after);
+}
+
+#[test]
+fn a_clear_move_of_the_cycle_arrives() {
+    let (s, mut m) = homed();
+    let (c, big_r, r) = sphere(&s);
+    let draws = [0.0];
+    let mut cycle = Cycle {
+        twin: &mut m.twin,
+        probe: m.probe,
+        parts: &m.parts,
+        obstacles: &m.obstacles,
+        planned_obstacles: &m.planned,
+        settings: s.cycle,
+        draws: &draws,
+    };
+    let above = c + Vector3::new(0.0, 0.0, big_r + r + 5e-3);
+    cycle.move_to(&above, &mut ()).expect("twin").expect("clear");
+    assert!((m.twin.commanded_tip() - above).norm() < 1e-12);
+    // The ideal twin puts the tip where commanded to well within a micrometre.
+    assert!(
+        (m.twin.tip() - above).norm() < 1e-6,
+        "{} µm",
+        (m.twin.tip() - above).norm() * 1e6
+    );
+}
+
+#[test]
+fn goto_through_the_sphere_or_out_of_reach_is_refused_and_nothing_moves() {
+    let (s, mut m) = homed();
+    let (c, _, _) = sphere(&s);
+    let never = AtomicBool::new(false);
+    let above = c + Vector3::new(0.0, 0.0, 0.020);
+    m.goto(&above, motion(), &mut |_| {}, &never)
+        .expect("above the sphere");
+    let at = (m.position(), m.twin.reading().counts);
+    let below = c - Vector3::new(0.0, 0.0, 0.020);
+    let e = m
+        .goto(&below, motion(), &mut |_| {}, &never)
+        .expect_err("through the sphere");
+    assert!(matches!(e, MachineError::Collision { .. }), "{e}");
+    let far = Vector3::new(0.0, 0.0, 0.600);
+    let e = m
+        .goto(&far, motion(), &mut |_| {}, &never)
+        .expect_err("out of reach");
+    assert!(matches!(e, MachineError::OutOfReach { .. }), "{e}");
+    assert_eq!(at, (m.position(), m.twin.reading().counts));
+}
+
+#[test]
+fn ptmeas_into_air_finds_no_contact_and_returns_to_the_approach_point() {
+    let (s, mut m) = homed();
+    let (c, big_r, _) = sphere(&s);
+    let never = AtomicBool::new(false);
+    let p = Probing {
+        approach: 0.5e-3,
+        search: 1e-3,
+        retract: 0.5e-3,
+        probing: Motion {
+            speed: 5e-3,
+            accel: 0.25,
+        },
+        positioning: motion(),
+    };
+    // 5 mm above the top of the sphere: the search of 1 mm ends 4 mm above it.
+    let nominal = c + Vector3::new(0.0, 0.0, big_r + 5e-3);
+    let e = m
+        .ptmeas(&nominal, Some(Vector3::z()), &p, &mut |_| {}, &never)
+        .expect_err("air");
+    assert!(matches!(e, MachineError::NoContact { .. }), "{e}");
+    let approach = nominal + Vector3::z() * (p.approach + s.ball_radius);
+    assert!((m.twin.commanded_tip() - approach).norm() < 1e-9);
+}
+
+#[test]
+fn an_abort_stops_a_goto_short_of_its_target() {
+    let (s, mut m) = homed();
+    let (c, _, _) = sphere(&s);
+    let abort = AtomicBool::new(false);
+    let target = c + Vector3::new(0.0, 0.0, 0.020);
+    let from = m.position();
+    let mut n = 0;
+    let e = m
+        .goto(
+            &target,
+            motion(),
+            &mut |_| {
+                n += 1;
+                if n == 50 {
+                    abort.store(true, Ordering::SeqCst);
+                }
+            },
+            &abort,
+        )
+        .expect_err("aborted");
+    assert_eq!(e, MachineError::Aborted);
+    // 50 samples of 10 ms at up to 10 mm/s, then the stop at 250 mm/s²: short of the target.
+    let went = (m.position() - from).norm();
+    assert!(went < 6e-3 && went > 0.5e-3, "{} mm", went * 1e3);
+    assert!((m.position() - target).norm() > 5e-3);
+}
