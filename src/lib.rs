@@ -6,7 +6,8 @@
 //! plans on sphere artifacts ([`plan`]), the paper's sphere-artifact identification
 //! ([`identify`]), its analytic simulation ([`simulate`]), scenario files and their runner
 //! ([`scenario`]), the machine description ([`mechanism`]) and its URDF loader ([`urdf`]), the
-//! metrology of a lab day ([`metrology`]: sphere fits, probe qualification, ISO 10360), the
+//! metrology of a lab day ([`metrology`]: sphere fits, probe qualification, ISO 10360) and its
+//! run around a calibration ([`lab`]), the
 //! writers of results ([`report`]) and an I++ DME server that lets measurement software drive
 //! the machine ([`ippdme`]).
 //!
@@ -21,6 +22,7 @@ pub mod cycle;
 pub mod identify;
 pub mod ippdme;
 pub mod kinematics;
+pub mod lab;
 pub mod loader;
 pub mod mechanics;
 pub mod mechanism;

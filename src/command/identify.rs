@@ -110,6 +110,7 @@ pub fn identify_measured(
         q_sigma_um: s.sigma_q * 1e6,
         cases: vec![case_json],
         attribution: None,
+        lab: None,
     };
     let dir = OutDir::open(req.out.as_deref(), &format!("{}-identify", s.name))?;
     let results_path = dir.write_json("results.json", &results)?;

@@ -90,6 +90,7 @@ pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport
     };
     let wall = t0.elapsed().as_secs_f64();
     console.print(&run_table(&result));
+    console.print(&crate::report::lab_table(&result));
     if physics.is_some() {
         console.print(&physics_touch_lines(&result, wall));
     }
@@ -108,8 +109,15 @@ pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport
         _ => None,
     };
     let report = RunReport::new(&result, physics.is_some(), attribution)?;
-    let [json, csv] = report.write(&dir)?;
-    console.line(&format!("\nwrote {} and {}", json.display(), csv.display()));
+    let written = report.write(&dir)?;
+    if let Some(lab) = written.get(2) {
+        console.line(&format!("wrote {}", lab.display()));
+    }
+    console.line(&format!(
+        "\nwrote {} and {}",
+        written[0].display(),
+        written[1].display()
+    ));
     // As `identify`: exit 1 when the identification a case reports (its first repeat, the one
     // in the tables) did not converge, or converged on data that cannot see every unknown (its
     // numbers are not the machine's). Monte-Carlo repeats are counted in "converged k/N".

@@ -27,6 +27,18 @@ pub struct Model {
     pub radii: Vec<f64>,
     /// Ball-screw backlash and the flank of each touch (none by default: the paper's model).
     pub backlash: Backlash,
+    /// Per touch (in the order of the problem's touches), the stylus's effective radius along
+    /// that touch's contact normal less the one in `radii` (m): a qualified pre-travel map.
+    /// Empty: none (every touch at `radii`).
+    pub probe_offsets: Vec<f64>,
+}
+
+impl Model {
+    /// The radius of touch `j` on sphere `k`: `radii[k]` plus the touch's probe offset (m).
+    #[must_use]
+    pub fn touch_radius(&self, j: usize, k: usize) -> f64 {
+        self.radii[k] + self.probe_offsets.get(j).copied().unwrap_or(0.0)
+    }
 }
 
 /// Ball-screw backlash in the virtual link model. The encoder reads the nut; the carriage sits
@@ -220,8 +232,14 @@ impl Problem {
         scratch: &mut Scratch,
     ) -> Result<(), KinematicsError> {
         self.tips(model, scratch)?;
-        for ((fj, t), x) in f.as_mut_slice().iter_mut().zip(&self.touches).zip(&scratch.tips) {
-            let r = model.radii[t.sphere];
+        for (j, ((fj, t), x)) in f
+            .as_mut_slice()
+            .iter_mut()
+            .zip(&self.touches)
+            .zip(&scratch.tips)
+            .enumerate()
+        {
+            let r = model.touch_radius(j, t.sphere);
             *fj = (x - model.centers[t.sphere]).norm_squared() - r * r;
         }
         Ok(())
@@ -276,18 +294,19 @@ impl Problem {
         // One derivative row per touch: [∂/∂l_i, ∂/∂Δq_i, ∂/∂c_k (x, y, z), −2R].
         let rows = &mut scratch.rows;
         rows.clear();
-        for (((fj, t), &tip), q) in f
+        for (j, (((fj, t), &tip), q)) in f
             .as_mut_slice()
             .iter_mut()
             .zip(&self.touches)
             .zip(&scratch.tips)
             .zip(&scratch.qm)
+            .enumerate()
         {
             let k = t.sphere;
             let c = model.centers[k];
             // f = ‖x − c‖² − R²: ∂f/∂x = 2(x − c), so one gradient row of the tip suffices.
             let row = tip_gradient_row_at(&model.params, q, tip, 2.0 * (tip - c))?;
-            let r = model.radii[k];
+            let r = model.touch_radius(j, k);
             *fj = (row.tip - c).norm_squared() - r * r;
             let (g, d_rod, d_q) = (row.g, row.d_rod, row.d_q);
             rows.push([
@@ -382,6 +401,7 @@ mod tests {
             params,
             centers: centers.clone(),
             radii: vec![0.0137, 0.0137],
+            probe_offsets: Vec::new(),
             backlash: Backlash {
                 width: [4e-6, 7e-6, 2e-6],
                 bearing,

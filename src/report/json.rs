@@ -41,6 +41,9 @@ pub struct ResultsJson {
     /// Which imperfection produces what (a physics run with `attribution = true`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub attribution: Option<Attribution>,
+    /// The lab day: qualification and ISO 10360-5 per model (absent without one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lab: Option<super::lab::LabJson>,
 }
 
 /// Verification figures.
@@ -283,5 +286,6 @@ pub fn results_json(result: &crate::run::RunResult) -> ResultsJson {
             })
             .collect(),
         attribution: None,
+        lab: super::lab::lab_json(result),
     }
 }

@@ -5,6 +5,7 @@
 mod attribution;
 mod csv_touches;
 mod json;
+mod lab;
 pub mod output;
 mod physics;
 mod run;
@@ -17,6 +18,7 @@ pub use csv_touches::{
     read_touch_lines, read_touches, write_touches,
 };
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
+pub use lab::{LabJson, lab_json, lab_table};
 pub use output::{Console, OutDir, OutputError, to_json};
 pub use physics::{physics_touch_lines, touch_rows};
 pub use run::RunReport;

@@ -18,6 +18,9 @@ pub struct RunReport {
     /// The cases whose identification (the first repeat, the one in the tables) did not
     /// converge or converged on data that cannot see every unknown.
     pub failed_cases: Vec<String>,
+    /// `lab_touches.csv` (the qualification's and the ISO 10360-5 test's readings, cases
+    /// `qualification` and `iso10360-5`), when the run had a lab day.
+    pub lab_touches_csv: Option<Vec<u8>>,
 }
 
 impl RunReport {
@@ -41,19 +44,42 @@ impl RunReport {
             })
             .map(|c| c.case.name.clone())
             .collect();
+        let lab_touches_csv = match &result.lab {
+            Some(lab) => {
+                let mut rows = Vec::new();
+                for (name, t) in [
+                    ("qualification", &lab.qualification),
+                    ("iso10360-5", &lab.probing),
+                ] {
+                    if let Some(t) = t {
+                        rows.extend(t.touches.iter().map(|x| super::TouchRow::touch(name, x)));
+                    }
+                }
+                let mut csv = Vec::new();
+                write_touches(&mut csv, &rows, false)?;
+                Some(csv)
+            }
+            None => None,
+        };
         Ok(Self {
             results,
             touches_csv,
             failed_cases,
+            lab_touches_csv,
         })
     }
 
-    /// Write `results.json` and `touches.csv` into `dir`; their paths.
-    pub fn write(&self, dir: &OutDir) -> Result<[PathBuf; 2], OutputError> {
+    /// Write `results.json` and `touches.csv` (and `lab_touches.csv` after a lab day) into
+    /// `dir`; their paths.
+    pub fn write(&self, dir: &OutDir) -> Result<Vec<PathBuf>, OutputError> {
         let json = to_json(&self.results, "results.json")?;
-        Ok([
+        let mut out = vec![
             dir.write("results.json", json.as_bytes())?,
             dir.write("touches.csv", &self.touches_csv)?,
-        ])
+        ];
+        if let Some(csv) = &self.lab_touches_csv {
+            out.push(dir.write("lab_touches.csv", csv)?);
+        }
+        Ok(out)
     }
 }

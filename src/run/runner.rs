@@ -9,10 +9,17 @@ use crate::identify::{
     Identification, IdentifyObserver, NoiseModelCovariance, Problem, SolverSettings, Touch,
     predicted_covariance, solve,
 };
+use crate::lab::{
+    LabOutcome, LabTouches, ModelSummary, model_figures, probing_test_plan, qualification_plan,
+};
+use crate::metrology::qualification::QualifiedProbe;
 use crate::plan::{PlannedPoint, sample_volume};
 use crate::scenario::{Case, Mode, Scenario};
 use crate::simulate::{VERIFICATION_STREAM, Verification, rng_for, verify};
 use crate::source::{AnalyticSource, Measured, Miss, SourceError, TouchSource, TouchTruth};
+
+/// Random stream of repeat 0's ISO 10360-2 readings; repeat r uses this − r.
+pub const LENGTH_STREAM: u64 = u64::MAX - 1;
 
 /// Observer of a scenario run; `()` observes nothing. Only the first repeat is observed.
 pub trait RunObserver {
@@ -60,6 +67,10 @@ pub struct RunResult {
     pub cases: Vec<CaseOutcome>,
     /// Per case, statistics over the repeats (when repeats > 1).
     pub summaries: Option<Vec<CaseSummary>>,
+    /// The lab day's figures of the first repeat (with `[qualification]` or `[acceptance]`).
+    pub lab: Option<LabOutcome>,
+    /// Per model, the lab figures over the repeats (when repeats > 1).
+    pub lab_summary: Option<Vec<ModelSummary>>,
 }
 
 /// Identify the unknowns of `case` from `touches`, starting from (and holding the known
@@ -78,8 +89,29 @@ pub fn identify_case(
     solve(&problem, &SolverSettings::default(), observer)
 }
 
-/// Every case of one repeat. Cases that touch the same spheres share one measurement (the
-/// plan depends only on the spheres), so a physics source runs once for all their unknown sets.
+/// A lab measurement of `planned` in `repeat`.
+fn lab_measure(
+    scenario: &Scenario,
+    source: &dyn TouchSource,
+    planned: Vec<PlannedPoint>,
+    repeat: usize,
+) -> Result<LabTouches, SourceError> {
+    let m = source.measure(scenario, &planned, repeat as u64)?;
+    Ok(LabTouches {
+        planned,
+        touches: m.touches,
+        misses: m
+            .misses
+            .into_iter()
+            .map(|x| (x.index, x.reason.to_string()))
+            .collect(),
+    })
+}
+
+/// Every case of one repeat, between the lab day's qualification (whose effective radius the
+/// identifications then use) and its probing test. Cases that touch the same spheres share one
+/// measurement (the plan depends only on the spheres), so a physics source runs once for all
+/// their unknown sets.
 fn run_repeat(
     scenario: &Scenario,
     source: &dyn TouchSource,
@@ -87,11 +119,29 @@ fn run_repeat(
     verification_points: &[nalgebra::Vector3<f64>],
     keep_details: bool,
     observer: &mut dyn RunObserver,
-) -> Result<Vec<CaseOutcome>, SourceError> {
+) -> Result<(Vec<CaseOutcome>, Option<LabOutcome>), SourceError> {
+    let qualification = qualification_plan(scenario)
+        .map(|p| lab_measure(scenario, source, p, repeat))
+        .transpose()?;
+    let lab_on = qualification.is_some() || scenario.acceptance.is_some();
+    let before = qualification.as_ref().map(|q| {
+        model_figures(
+            scenario,
+            "nominal".into(),
+            &scenario.nominal,
+            Some(&q.touches),
+            None,
+        )
+    });
+    let qualified = before
+        .as_ref()
+        .and_then(|f| f.probe.as_ref()?.as_ref().ok())
+        .cloned();
+    let rounds = scenario.qualification.as_ref().map_or(0, |q| q.requalify);
     let mut measured: Vec<(&[usize], Measured)> = Vec::new();
     let mut out = Vec::with_capacity(scenario.cases.len());
+    let mut requalified = Vec::new();
     for (index, case) in scenario.cases.iter().enumerate() {
-        observer.case_started(index, case, scenario);
         let planned = scenario.plan_for(case);
         let m = match measured.iter().find(|(k, _)| *k == case.spheres.as_slice()) {
             Some((_, m)) => m.clone(),
@@ -101,8 +151,39 @@ fn run_repeat(
                 m
             }
         };
+        // Requalify through the calibrated model and calibrate again, `rounds` times; the
+        // last calibration is the case's (and the observed one).
+        // A map qualified through the uncalibrated model holds that model's distortion of the
+        // reference sphere, not the probe's lobing: the first calibration takes r_eff alone.
+        let mut fit = Scenario {
+            fit_probe: qualified.clone().map(|p| QualifiedProbe { map: None, ..p }),
+            ..scenario.clone()
+        };
+        let mut radii = Vec::new();
+        if let (Some(spec), Some(q)) = (scenario.qualification.as_ref(), qualification.as_ref()) {
+            for _ in 0..rounds {
+                let o = run_case(&fit, case, planned.clone(), m.clone(), &[], false, &mut (), index);
+                if !o.identification.converged() {
+                    break;
+                }
+                match crate::lab::qualify_through(
+                    spec,
+                    scenario.ball_radius,
+                    &o.identification.model.params,
+                    &q.touches,
+                ) {
+                    Ok(p) => {
+                        radii.push(p.effective_radius_m);
+                        fit.fit_probe = Some(p);
+                    }
+                    Err(_) => break,
+                }
+            }
+        }
+        requalified.push(radii);
+        observer.case_started(index, case, &fit);
         out.push(run_case(
-            scenario,
+            &fit,
             case,
             planned,
             m,
@@ -112,7 +193,45 @@ fn run_repeat(
             index,
         ));
     }
-    Ok(out)
+    if !lab_on {
+        return Ok((out, None));
+    }
+    let probing = probing_test_plan(scenario)
+        .map(|p| lab_measure(scenario, source, p, repeat))
+        .transpose()?;
+    let q_touches = qualification.as_ref().map(|q| q.touches.as_slice());
+    let p_touches = probing.as_ref().map(|p| p.touches.as_slice());
+    // ISO 10360-2 reads gauge faces: the analytic machine can, the twin's cycle cannot yet.
+    let lengths = (scenario.acceptance.as_ref().is_some_and(|a| a.mpe_e.is_some())
+        && scenario.mode == Mode::Analytic)
+        .then(|| {
+            let mut rng = rng_for(scenario.seed, LENGTH_STREAM - repeat as u64);
+            crate::lab::length_plan(scenario)
+                .and_then(|p| crate::lab::read_lengths_analytic(scenario, p, &mut rng))
+        });
+    let figures = |name: String, params: &crate::kinematics::Params| {
+        let mut f = model_figures(scenario, name, params, q_touches, p_touches);
+        if let Some(r) = &lengths {
+            crate::lab::add_length_figures(scenario, &mut f, params, r);
+        }
+        f
+    };
+    let mut models = vec![figures("nominal".into(), &scenario.nominal)];
+    for c in out.iter().filter(|c| c.identification.converged()) {
+        models.push(figures(c.case.name.clone(), &c.identification.model.params));
+    }
+    let lab = LabOutcome {
+        requalified: scenario
+            .cases
+            .iter()
+            .zip(requalified)
+            .map(|(c, r)| (c.name.clone(), r))
+            .collect(),
+        qualification: qualification.filter(|_| keep_details),
+        probing: probing.filter(|_| keep_details),
+        models,
+    };
+    Ok((out, Some(lab)))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -132,10 +251,18 @@ fn run_case(
         truth,
     } = measured;
     observer.touches(index, &planned, &touches, &misses);
+    let mut base = scenario.nominal_model();
+    if let Some(p) = scenario.fit_probe.as_ref().filter(|p| p.map.is_some()) {
+        // The qualified map along each touch's planned contact normal.
+        base.probe_offsets = planned_normals(&planned, &truth, touches.len())
+            .iter()
+            .map(|n| p.radius_along(n) - p.effective_radius_m)
+            .collect();
+    }
     let problem = Problem {
         touches: touches.clone(),
         unknowns: case.unknowns.clone(),
-        base: scenario.nominal_model(),
+        base,
     };
     let identification = match observer.identify_observer() {
         Some(o) => solve(&problem, &SolverSettings::default(), o),
@@ -184,6 +311,20 @@ fn run_case(
     outcome
 }
 
+/// The planned contact normal of each touch: by the truth's plan index when the source
+/// gives one per touch, else the touches are the plan's points in order.
+fn planned_normals(
+    planned: &[PlannedPoint],
+    truth: &[TouchTruth],
+    touches: usize,
+) -> Vec<nalgebra::Vector3<f64>> {
+    if truth.len() == touches {
+        truth.iter().map(|t| planned[t.index].normal).collect()
+    } else {
+        planned.iter().take(touches).map(|p| p.normal).collect()
+    }
+}
+
 /// Run every case of `scenario` on the paper's analytic simulation ([`run_with`] and
 /// [`AnalyticSource`]).
 pub fn run(scenario: &Scenario, observer: &mut dyn RunObserver) -> RunResult {
@@ -205,15 +346,30 @@ pub fn run_with(
             plans.push(p);
         }
     }
+    for p in [qualification_plan(scenario), probing_test_plan(scenario)]
+        .into_iter()
+        .flatten()
+    {
+        if !plans.contains(&p) {
+            plans.push(p);
+        }
+    }
     source.prepare(scenario, &plans)?;
     let mut vrng = rng_for(scenario.seed, VERIFICATION_STREAM);
     let points = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);
-    let cases = run_repeat(scenario, source, 0, &points, true, observer)?;
+    let (cases, lab) = run_repeat(scenario, source, 0, &points, true, observer)?;
+    let mut lab_summary = None;
     let summaries = if scenario.repeats > 1 {
-        let others: Vec<Vec<CaseOutcome>> = (1..scenario.repeats)
+        let others: Vec<(Vec<CaseOutcome>, Option<LabOutcome>)> = (1..scenario.repeats)
             .into_par_iter()
             .map(|r| run_repeat(scenario, source, r, &points, false, &mut ()))
             .collect::<Result<_, _>>()?;
+        if let Some(l) = &lab {
+            let all: Vec<&LabOutcome> = std::iter::once(l)
+                .chain(others.iter().filter_map(|o| o.1.as_ref()))
+                .collect();
+            lab_summary = Some(crate::lab::summarize(&all));
+        }
         Some(
             scenario
                 .cases
@@ -221,7 +377,7 @@ pub fn run_with(
                 .enumerate()
                 .map(|(i, c)| {
                     let runs: Vec<&CaseOutcome> = std::iter::once(&cases[i])
-                        .chain(others.iter().map(|o| &o[i]))
+                        .chain(others.iter().map(|o| &o.0[i]))
                         .collect();
                     summarize(scenario, c, &runs)
                 })
@@ -234,5 +390,7 @@ pub fn run_with(
         scenario: scenario.clone(),
         cases,
         summaries,
+        lab,
+        lab_summary,
     })
 }

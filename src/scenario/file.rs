@@ -47,6 +47,12 @@ pub struct ScenarioFile {
     /// produces what (physics mode).
     #[serde(default)]
     pub attribution: bool,
+    /// Probe qualification on a reference sphere, before the calibration.
+    #[serde(default)]
+    pub qualification: Option<super::lab_sections::QualificationFile>,
+    /// Acceptance tests after the calibration (ISO 10360-5, -2) and the MPEs.
+    #[serde(default)]
+    pub acceptance: Option<super::lab_sections::AcceptanceFile>,
     /// A grid of scenario values for `pcmm sweep`; validated with the rest of the file by
     /// [`crate::scenario::sweep`] (which names each key and its line, and reads its axes by
     /// their own rules), so kept as a table here.

@@ -6,6 +6,7 @@
 
 mod error;
 mod file;
+pub mod lab_sections;
 pub mod limits;
 mod load;
 mod machine;

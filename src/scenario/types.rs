@@ -84,6 +84,13 @@ pub struct Scenario {
     pub attribution: bool,
     /// The `[sweep]` grid, when the file has one.
     pub sweep: Option<super::sweep::SweepSpec>,
+    /// Qualify the probe on a reference sphere before the cases.
+    pub qualification: Option<super::lab_sections::QualificationSpec>,
+    /// The acceptance tests after the calibration.
+    pub acceptance: Option<super::lab_sections::AcceptanceSpec>,
+    /// The stylus the identification assumes: `None` for the nominal ball; the qualified
+    /// probe (its effective radius, and its map per touch) when the run qualified it.
+    pub fit_probe: Option<crate::metrology::qualification::QualifiedProbe>,
 }
 
 impl Scenario {
@@ -113,18 +120,20 @@ impl Scenario {
         points
     }
 
-    /// The model as known before calibration: nominal parameters and nominal sphere centres.
+    /// The model as known before calibration: nominal parameters and nominal sphere centres;
+    /// the stylus at its qualified radius once qualified ([`Scenario::fit_probe`]).
     #[must_use]
     pub fn nominal_model(&self) -> Model {
+        let ball = self
+            .fit_probe
+            .as_ref()
+            .map_or(self.ball_radius, |p| p.effective_radius_m);
         Model {
             params: self.nominal,
             centers: self.artifacts.iter().map(|a| a.nominal_center).collect(),
-            radii: self
-                .artifacts
-                .iter()
-                .map(|a| a.radius + self.ball_radius)
-                .collect(),
+            radii: self.artifacts.iter().map(|a| a.radius + ball).collect(),
             backlash: crate::identify::Backlash::default(),
+            probe_offsets: Vec::new(),
         }
     }
 
@@ -140,6 +149,7 @@ impl Scenario {
                 .map(|a| a.radius + self.ball_radius)
                 .collect(),
             backlash: crate::identify::Backlash::default(),
+            probe_offsets: Vec::new(),
         }
     }
 }

@@ -6,6 +6,7 @@ mod harness;
 mod identification;
 mod ippdme;
 mod kinematics;
+mod lab;
 mod mechanism;
 mod probe;
 mod report;

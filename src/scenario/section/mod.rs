@@ -107,6 +107,21 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
             ),
         ));
     }
+    let diameters: Vec<f64> = artifacts
+        .iter()
+        .map(|a: &super::Artifact| 2.0 * a.radius)
+        .collect();
+    let lab_err = |path: &[Seg<'_>], m: String| v.err(path, m);
+    let qualification = raw
+        .qualification
+        .as_ref()
+        .map(|q| super::lab_sections::qualification(q, &diameters, &lab_err))
+        .transpose()?;
+    let acceptance = raw
+        .acceptance
+        .as_ref()
+        .map(|a| super::lab_sections::acceptance(a, &diameters, qualification.as_ref(), &lab_err))
+        .transpose()?;
     let scenario = Scenario {
         name: raw.name,
         description: raw.description,
@@ -131,6 +146,9 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
         cycle,
         attribution: raw.attribution,
         sweep: None,
+        qualification,
+        acceptance,
+        fit_probe: None,
     };
     for case in &scenario.cases {
         if scenario.point_counts(case).contains(&0) && scenario.layout != Layout::Iso10360 {
