@@ -12,7 +12,7 @@ use super::SweepError;
 use super::exec::TaskRecord;
 use super::plot::write_plots;
 use super::store::Manifest;
-use super::summary::{PointSummary, Stat, summarize};
+use super::summary::{PointSummary, Stat, rod_max_abs_error_um, summarize};
 use crate::scenario::sweep::GridPoint;
 
 fn opt(v: Option<f64>) -> String {
@@ -97,6 +97,7 @@ fn sweep_csv(
         "o4_mm",
         "verification_max_um",
         "verification_rms_um",
+        "rod_max_abs_error_um",
     ]
     .iter()
     .map(|s| (*s).to_string())
@@ -136,6 +137,7 @@ fn sweep_csv(
                     opt(f.o4_mm),
                     opt(f.verification_max_um),
                     opt(f.verification_rms_um),
+                    opt(rod_max_abs_error_um(f)),
                 ];
                 let at = |n: &String| f.unknowns.iter().position(|u| u == n);
                 row.extend(names.iter().map(|n| opt(at(n).map(|i| f.error_um[i]))));
@@ -183,6 +185,11 @@ fn summary_json(manifest: &Manifest, summaries: &[PointSummary]) -> Value {
                 "flank_right_share": s.flank_right_share,
                 "params": params,
                 "rod_error_um": stat_json(s.rod_error_um),
+                "rod_signed_error_um": s
+                    .rod_signed_um
+                    .iter()
+                    .map(|(n, st)| (n.clone(), json!({"mean": st.mean, "std": st.std})))
+                    .collect::<serde_json::Map<String, Value>>(),
                 "verification_max_um": stat_json(s.verification_max_um),
                 "verification_rms_um": stat_json(s.verification_rms_um),
                 "condition_number": s.condition_number,
@@ -233,6 +240,91 @@ fn pm(s: Option<Stat>) -> String {
     s.map_or_else(|| "—".into(), |s| format!("{:.2} ± {:.2}", s.mean, s.std))
 }
 
+/// The header of the grid values that vary (`v`): the tables' first columns.
+fn grid_head(v: &Varying) -> Vec<&'static str> {
+    let mut head = vec!["backlash µm"];
+    let cols: [(bool, &'static str); 6] = [
+        (v.mode, "mode"),
+        (v.plan, "plan"),
+        (v.friction, "friction N"),
+        (v.clearance, "clearance µm"),
+        (v.repeatability, "probe σ µm"),
+        (v.lobing, "lobing µm"),
+    ];
+    head.extend(cols.iter().filter(|c| c.0).map(|c| c.1));
+    head
+}
+
+/// The grid values of `p` that vary (`v`), as the table's first cells.
+fn grid_cells(p: &GridPoint, v: &Varying) -> Vec<String> {
+    let b = p.backlash.map(um);
+    let mut row = vec![if b[0] == b[1] && b[1] == b[2] {
+        format!("{}", b[0])
+    } else {
+        format!("{}/{}/{}", b[0], b[1], b[2])
+    }];
+    if v.mode {
+        row.push(p.mode.name().into());
+    }
+    if v.plan {
+        row.push(p.plan.name().into());
+    }
+    if v.friction {
+        row.push(opt(p.friction));
+    }
+    if v.clearance {
+        row.push(format!("{}", um(p.clearance)));
+    }
+    if v.repeatability {
+        row.push(format!("{}", um(p.probe_repeatability)));
+    }
+    if v.lobing {
+        row.push(format!("{}", um(p.probe_lobing)));
+    }
+    row
+}
+
+/// The second table: every machine parameter's signed error (identified − true, mean ± std
+/// over the converged repeats) beside the verification's largest and RMS error; the grid
+/// columns as in the first table (`v`).
+fn signed_table(t: &mut String, summaries: &[PointSummary], v: &Varying) {
+    if summaries.is_empty() {
+        return;
+    }
+    let mut names: Vec<&str> = Vec::new();
+    for s in summaries {
+        for q in &s.params {
+            if !q.name.starts_with("sphere") && !names.contains(&q.name.as_str()) {
+                names.push(&q.name);
+            }
+        }
+    }
+    let _ = writeln!(
+        t,
+        "\nSigned errors, identified − true (µm), mean ± standard deviation over the converged \
+         repeats, beside the verification's largest and RMS tip error (sphere centres: \
+         `summary.json`, per repeat: `sweep.csv`):\n"
+    );
+    let mut head: Vec<String> = grid_head(v).iter().map(|h| (*h).to_string()).collect();
+    head.extend(["case".into(), "flank model".into()]);
+    head.extend(names.iter().map(|n| format!("{n} µm")));
+    head.extend(["verification max µm".into(), "verification RMS µm".into()]);
+    let _ = writeln!(t, "| {} |", head.join(" | "));
+    let _ = writeln!(t, "|{}", "---|".repeat(head.len()));
+    for s in summaries {
+        let mut row = grid_cells(&s.point, v);
+        row.extend([s.case.clone(), s.method.name().to_string()]);
+        row.extend(names.iter().map(|n| {
+            s.params.iter().find(|q| q.name == *n).map_or_else(
+                || "—".into(),
+                |q| format!("{:+.2} ± {:.2}", q.mean_error_um, q.std_error_um),
+            )
+        }));
+        row.extend([pm(s.verification_max_um), pm(s.verification_rms_um)]);
+        let _ = writeln!(t, "| {} |", row.join(" | "));
+    }
+}
+
 fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
     let mut t = String::new();
     let _ = writeln!(
@@ -255,16 +347,7 @@ fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
         manifest.repeats
     );
     let v = Varying::of(&manifest.points);
-    let mut head = vec!["backlash µm"];
-    let cols: [(bool, &str); 6] = [
-        (v.mode, "mode"),
-        (v.plan, "plan"),
-        (v.friction, "friction N"),
-        (v.clearance, "clearance µm"),
-        (v.repeatability, "probe σ µm"),
-        (v.lobing, "lobing µm"),
-    ];
-    head.extend(cols.iter().filter(|c| c.0).map(|c| c.1));
+    let mut head = grid_head(&v);
     head.extend([
         "case",
         "flank model",
@@ -280,31 +363,7 @@ fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
     let _ = writeln!(t, "| {} |", head.join(" | "));
     let _ = writeln!(t, "|{}", "---|".repeat(head.len()));
     for s in summaries {
-        let p = &s.point;
-        let b = p.backlash.map(um);
-        let mut row = vec![if b[0] == b[1] && b[1] == b[2] {
-            format!("{}", b[0])
-        } else {
-            format!("{}/{}/{}", b[0], b[1], b[2])
-        }];
-        if v.mode {
-            row.push(p.mode.name().into());
-        }
-        if v.plan {
-            row.push(p.plan.name().into());
-        }
-        if v.friction {
-            row.push(opt(p.friction));
-        }
-        if v.clearance {
-            row.push(format!("{}", um(p.clearance)));
-        }
-        if v.repeatability {
-            row.push(format!("{}", um(p.probe_repeatability)));
-        }
-        if v.lobing {
-            row.push(format!("{}", um(p.probe_lobing)));
-        }
+        let mut row = grid_cells(&s.point, &v);
         let b_err = s
             .params
             .iter()
@@ -327,6 +386,7 @@ fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
         ]);
         let _ = writeln!(t, "| {} |", row.join(" | "));
     }
+    signed_table(&mut t, summaries, &v);
     let _ = writeln!(
         t,
         "\nIdentifiability (O1, O3, O4, singular values) and the Cramér–Rao bound of every \

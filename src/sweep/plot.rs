@@ -45,32 +45,57 @@ const X_AXES: [XAxis; 3] = [
     },
 ];
 
-/// A plotted quantity.
+/// A plotted quantity: one series per summary (a magnitude, on a log axis) or one per rod
+/// (`signed`: l0 l1 l2 with their signs, on a linear axis through zero).
 struct Quantity {
     name: &'static str,
     title: &'static str,
     label: &'static str,
-    stat: fn(&PointSummary) -> Option<Stat>,
+    signed: bool,
+    series: fn(&PointSummary) -> Vec<Series>,
 }
 
-const QUANTITIES: [Quantity; 2] = [
+/// One series of a summary: the rod (for a signed quantity) and its statistics.
+type Series = (Option<usize>, Stat);
+
+const QUANTITIES: [Quantity; 3] = [
     Quantity {
         name: "rod_error",
         title: "identified rod-length error",
         label: "largest |rod length error| (µm)",
-        stat: |s| s.rod_error_um,
+        signed: false,
+        series: |s| s.rod_error_um.map(|st| (None, st)).into_iter().collect(),
     },
     Quantity {
         name: "verification",
         title: "verification error",
         label: "verification: largest tip error (µm)",
-        stat: |s| s.verification_max_um,
+        signed: false,
+        series: |s| s.verification_max_um.map(|st| (None, st)).into_iter().collect(),
+    },
+    Quantity {
+        name: "rod_signed_error",
+        title: "signed rod-length errors",
+        label: "rod length: identified − true (µm)",
+        signed: true,
+        series: |s| {
+            s.rod_signed_um
+                .iter()
+                .filter_map(|(n, st)| Some((Some(rod_index(n)?), *st)))
+                .collect()
+        },
     },
 ];
 
-/// One curve: a fit method's mean ± std against x.
+/// 0, 1, 2 for l0, l1, l2.
+fn rod_index(name: &str) -> Option<usize> {
+    ["l0", "l1", "l2"].iter().position(|r| *r == name)
+}
+
+/// One curve: a fit method's mean ± std against x (of one rod, for a signed quantity).
 struct Curve {
     method: Method,
+    rod: Option<usize>,
     /// (x, mean, std)
     points: Vec<(f64, f64, f64)>,
 }
@@ -133,7 +158,10 @@ fn figures(manifest: &Manifest, summaries: &[PointSummary], x: &XAxis, q: &Quant
     }
     let mut figs: Vec<Figure> = Vec::new();
     for s in summaries {
-        let Some(st) = (q.stat)(s) else { continue };
+        let series = (q.series)(s);
+        if series.is_empty() {
+            continue;
+        }
         let rest = others(&s.point, x, &manifest.points);
         let fig = match figs.iter().position(|f| f.others == rest) {
             Some(i) => &mut figs[i],
@@ -160,13 +188,20 @@ fn figures(manifest: &Manifest, summaries: &[PointSummary], x: &XAxis, q: &Quant
         let row = manifest.cases.iter().position(|c| *c == s.case).unwrap_or(0);
         let col = plans.iter().position(|p| *p == s.point.plan.name()).unwrap_or(0);
         let panel = &mut fig.panels[row * fig.cols + col];
-        let pt = ((x.value)(&s.point), st.mean, st.std);
-        match panel.curves.iter_mut().find(|c| c.method == s.method) {
-            Some(c) => c.points.push(pt),
-            None => panel.curves.push(Curve {
-                method: s.method,
-                points: vec![pt],
-            }),
+        for (rod, st) in series {
+            let pt = ((x.value)(&s.point), st.mean, st.std);
+            match panel
+                .curves
+                .iter_mut()
+                .find(|c| c.method == s.method && c.rod == rod)
+            {
+                Some(c) => c.points.push(pt),
+                None => panel.curves.push(Curve {
+                    method: s.method,
+                    rod,
+                    points: vec![pt],
+                }),
+            }
         }
     }
     for f in &mut figs {
@@ -193,7 +228,7 @@ fn draw<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(e)?;
     let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
     // A legend strip under the title: one sample line per fit method.
-    let (legend, body) = root.split_vertically(30);
+    let (legend, body) = root.split_vertically(if q.signed { 30 + ROD_KEY } else { 30 });
     let mut lx = 20;
     for m in &fig.methods {
         let c = method_color(*m);
@@ -211,6 +246,19 @@ fn draw<DB: DrawingBackend>(
             .draw(&Text::new(label, (lx + 38, 7), ("sans-serif", 15)))
             .map_err(e)?;
         lx += 60 + 8 * label.chars().count() as i32;
+    }
+    if q.signed {
+        // A second row: the marker of each rod.
+        let mut lx = 20;
+        for rod in 0..3 {
+            rod_marker(&legend, rod, (lx + 6, 42), &BLACK).map_err(e)?;
+            legend
+                .draw(&Text::new(format!("l{rod}"), (lx + 16, 34), ("sans-serif", 15)))
+                .map_err(e)?;
+            lx += 60;
+        }
+        signed_panels(&body, fig, x, q).map_err(e)?;
+        return root.present().map_err(e);
     }
     let all: Vec<(f64, f64, f64)> = fig
         .panels
@@ -279,6 +327,101 @@ fn draw<DB: DrawingBackend>(
     root.present().map_err(e)
 }
 
+/// Extra height of the legend strip of a signed plot (the rods' markers), px.
+const ROD_KEY: u32 = 25;
+
+/// The marker of rod `rod` (circle, triangle, square) at pixel `at` of `area`.
+fn rod_marker<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    rod: usize,
+    at: (i32, i32),
+    color: &RGBColor,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    match rod {
+        0 => area.draw(&Circle::new(at, 4, color.filled())),
+        1 => area.draw(&TriangleMarker::new(at, 6, color.filled())),
+        _ => area.draw(&Rectangle::new(
+            [(at.0 - 4, at.1 - 4), (at.0 + 4, at.1 + 4)],
+            color.filled(),
+        )),
+    }
+}
+
+/// The panels of a signed quantity: linear axis through zero, one curve per method and rod
+/// (colour: method, marker: rod), error bars ± one standard deviation.
+fn signed_panels<DB: DrawingBackend>(
+    body: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+    x: &XAxis,
+    q: &Quantity,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let all: Vec<(f64, f64, f64)> = fig
+        .panels
+        .iter()
+        .flat_map(|p| p.curves.iter().flat_map(|c| c.points.iter().copied()))
+        .collect();
+    let (mut x0, mut x1) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+        (a.min(p.0), b.max(p.0))
+    });
+    if !(x0.is_finite() && x1 > x0) {
+        x0 = 0.0;
+        x1 = 1.0;
+    }
+    let pad = 0.04 * (x1 - x0);
+    let areas = body.split_evenly((fig.rows.max(1), fig.cols.max(1)));
+    for (area, panel) in areas.iter().zip(&fig.panels) {
+        // Each panel its own y range through zero: the cases' errors differ by orders of
+        // magnitude, and a shared range would flatten the small ones onto the axis.
+        let (lo, hi) = panel
+            .curves
+            .iter()
+            .flat_map(|c| c.points.iter())
+            .fold((0.0f64, 0.0f64), |(a, b), p| (a.min(p.1 - p.2), b.max(p.1 + p.2)));
+        let span = (hi - lo).max(1.0);
+        let (lo, hi) = (lo - 0.08 * span, hi + 0.08 * span);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 17))
+            .margin(10)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d((x0 - pad)..(x1 + pad), lo..hi)?;
+        chart
+            .configure_mesh()
+            .x_desc(x.label)
+            .y_desc(q.label)
+            .label_style(("sans-serif", 13))
+            .axis_desc_style(("sans-serif", 14))
+            .draw()?;
+        chart.draw_series(LineSeries::new(
+            vec![(x0 - pad, 0.0), (x1 + pad, 0.0)],
+            BLACK.stroke_width(1),
+        ))?;
+        for c in &panel.curves {
+            let color = method_color(c.method);
+            let pts: Vec<(f64, f64)> = c.points.iter().map(|p| (p.0, p.1)).collect();
+            chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?;
+            let style = color.filled();
+            match c.rod.unwrap_or(0) {
+                0 => chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, style)))?,
+                1 => chart.draw_series(
+                    pts.iter()
+                        .map(|&p| EmptyElement::at(p) + TriangleMarker::new((0, 0), 6, style)),
+                )?,
+                _ => chart.draw_series(
+                    pts.iter()
+                        .map(|&p| EmptyElement::at(p) + Rectangle::new([(-4, -4), (4, 4)], style)),
+                )?,
+            };
+            chart.draw_series(
+                c.points
+                    .iter()
+                    .map(|&(px, m, s)| ErrorBar::new_vertical(px, m - s, m, m + s, color.stroke_width(1), 8)),
+            )?;
+        }
+    }
+    Ok(())
+}
+
 static FONT: Once = Once::new();
 
 fn register_font() {
@@ -288,11 +431,12 @@ fn register_font() {
     });
 }
 
-/// Pixel size of a figure: 460 × 330 per panel plus the title and legend.
-fn size(fig: &Figure) -> (u32, u32) {
+/// Pixel size of a figure: 460 × 330 per panel plus the title and legend (and the rods'
+/// key of a signed quantity).
+fn size(fig: &Figure, q: &Quantity) -> (u32, u32) {
     (
         460 * fig.cols.max(1) as u32 + 20,
-        330 * fig.rows.max(1) as u32 + 70,
+        330 * fig.rows.max(1) as u32 + 70 + if q.signed { ROD_KEY } else { 0 },
     )
 }
 
@@ -308,7 +452,7 @@ struct Job<'a> {
 fn svg(job: &Job<'_>) -> Result<String, String> {
     let mut s = String::new();
     {
-        let root = SVGBackend::with_string(&mut s, size(job.fig)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut s, size(job.fig, job.q)).into_drawing_area();
         draw(&root, job.fig, job.title, job.x, job.q)?;
     }
     let provenance = job.provenance;
@@ -319,7 +463,7 @@ fn svg(job: &Job<'_>) -> Result<String, String> {
 }
 
 fn png(job: &Job<'_>) -> Result<Vec<u8>, String> {
-    let (w, h) = size(job.fig);
+    let (w, h) = size(job.fig, job.q);
     let mut buf = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();

@@ -78,6 +78,10 @@ pub struct PointSummary {
     pub params: Vec<ParamSummary>,
     /// Per repeat, the largest |rod length error| of l0 l1 l2 (µm).
     pub rod_error_um: Option<Stat>,
+    /// Per rod of the case (l0 l1 l2, those among the unknowns), its signed error
+    /// identified − true over the converged repeats (µm): the bias and its spread, which the
+    /// largest |·| above hides when the errors cross zero.
+    pub rod_signed_um: Vec<(String, Stat)>,
     /// Per repeat, the verification's largest tip error (µm).
     pub verification_max_um: Option<Stat>,
     /// Per repeat, the verification's RMS tip error (µm).
@@ -92,6 +96,24 @@ pub struct PointSummary {
     pub o4_mm: Option<f64>,
     /// Mean singular values (mm), largest first.
     pub singular_values_mm: Vec<f64>,
+}
+
+/// The slots of l0 l1 l2 among the unknowns of `f`.
+fn rod_slots(f: &FitRecord) -> Vec<usize> {
+    f.unknowns
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| matches!(n.as_str(), "l0" | "l1" | "l2"))
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// The largest |rod length error| of l0 l1 l2 in one fit (µm); `None` when no rod length is
+/// an unknown.
+#[must_use]
+pub fn rod_max_abs_error_um(f: &FitRecord) -> Option<f64> {
+    let rods = rod_slots(f);
+    (!rods.is_empty()).then(|| rods.iter().map(|&i| f.error_um[i].abs()).fold(0.0, f64::max))
 }
 
 fn summarize_fits(point: GridPoint, fits: &[&FitRecord]) -> PointSummary {
@@ -118,20 +140,15 @@ fn summarize_fits(point: GridPoint, fits: &[&FitRecord]) -> PointSummary {
             }
         })
         .collect();
-    let rods: Vec<usize> = first
-        .unknowns
+    let rods = rod_slots(first);
+    let rod_err: Vec<f64> = ok.iter().filter_map(|f| rod_max_abs_error_um(f)).collect();
+    let rod_signed_um = rods
         .iter()
-        .enumerate()
-        .filter(|(_, n)| matches!(n.as_str(), "l0" | "l1" | "l2"))
-        .map(|(i, _)| i)
+        .filter_map(|&i| {
+            let e: Vec<f64> = ok.iter().map(|f| f.error_um[i]).collect();
+            Stat::of(&e).map(|s| (first.unknowns[i].clone(), s))
+        })
         .collect();
-    let rod_err: Vec<f64> = if rods.is_empty() {
-        Vec::new()
-    } else {
-        ok.iter()
-            .map(|f| rods.iter().map(|&i| f.error_um[i].abs()).fold(0.0, f64::max))
-            .collect()
-    };
     let vmax: Vec<f64> = ok.iter().filter_map(|f| f.verification_max_um).collect();
     let vrms: Vec<f64> = ok.iter().filter_map(|f| f.verification_rms_um).collect();
     let mut cond: Vec<f64> = ok.iter().filter_map(|f| f.condition_number).collect();
@@ -164,6 +181,7 @@ fn summarize_fits(point: GridPoint, fits: &[&FitRecord]) -> PointSummary {
         ),
         params,
         rod_error_um: Stat::of(&rod_err),
+        rod_signed_um,
         verification_max_um: Stat::of(&vmax),
         verification_rms_um: Stat::of(&vrms),
         condition_number: (!cond.is_empty()).then(|| cond[cond.len() / 2]),
@@ -207,5 +225,64 @@ mod tests {
         assert_eq!(s.max, 4.0);
         assert!(Stat::of(&[]).is_none());
         assert!(Stat::of(&[1.0, f64::NAN]).is_none());
+    }
+
+    fn fit(errors: [f64; 4], converged: bool) -> FitRecord {
+        FitRecord {
+            case: "c".into(),
+            method: crate::scenario::sweep::Method::Paper,
+            touches: 10,
+            dropped: 0,
+            flank_right_share: None,
+            converged,
+            termination: String::new(),
+            unknowns: ["dq0", "l0", "l1", "l2"].map(String::from).to_vec(),
+            error_um: errors.to_vec(),
+            crlb_um: None,
+            singular_values_mm: Vec::new(),
+            condition_number: None,
+            o1_mm: None,
+            o3_mm: None,
+            o4_mm: None,
+            verification_max_um: Some(1.0),
+            verification_rms_um: Some(0.5),
+        }
+    }
+
+    #[test]
+    fn signed_rod_errors_keep_the_sign_that_the_largest_magnitude_hides() {
+        // Rod l0 crosses zero over the repeats (+30, −30: mean 0, spread 42.4), l1 is a pure
+        // bias (−20), l2 grows; the non-converged repeat is left out of both figures.
+        let fits = [
+            fit([5.0, 30.0, -20.0, 1.0], true),
+            fit([5.0, -30.0, -20.0, 3.0], true),
+            fit([5.0, 1e3, 1e3, 1e3], false),
+        ];
+        let point = GridPoint {
+            index: 0,
+            mode: crate::scenario::Mode::Analytic,
+            plan: crate::scenario::sweep::PlanKind::Cap,
+            friction: None,
+            clearance: 0.0,
+            probe_repeatability: 0.0,
+            probe_lobing: 0.0,
+            backlash: [0.0; 3],
+        };
+        let s = summarize_fits(point, &fits.iter().collect::<Vec<_>>());
+        assert_eq!(rod_max_abs_error_um(&fits[1]), Some(30.0));
+        assert_eq!(s.rod_error_um.map(|r| (r.mean, r.std)), Some((30.0, 0.0)));
+        let names: Vec<&str> = s.rod_signed_um.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["l0", "l1", "l2"]);
+        let l0 = s.rod_signed_um[0].1;
+        assert_eq!(l0.mean, 0.0);
+        assert!((l0.std - 1800f64.sqrt()).abs() < 1e-12, "{}", l0.std);
+        assert_eq!(
+            (s.rod_signed_um[1].1.mean, s.rod_signed_um[1].1.std),
+            (-20.0, 0.0)
+        );
+        assert_eq!(s.rod_signed_um[2].1.mean, 2.0);
+        let mut no_rods = fit([1.0, 2.0, 3.0, 4.0], true);
+        no_rods.unknowns = ["dq0", "dq1", "dq2", "lp"].map(String::from).to_vec();
+        assert_eq!(rod_max_abs_error_um(&no_rods), None);
     }
 }
