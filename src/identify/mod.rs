@@ -26,5 +26,7 @@ pub use problem::{Backlash, Model, Problem, Touch};
 pub use solver::{
     Identification, IdentifyObserver, IterState, SolverSettings, StepKind, TerminationReason, solve,
 };
-pub use stats::{NoiseModelCovariance, Statistics, predicted_covariance};
+pub use stats::{
+    NoiseModelCovariance, ReadingNoise, Statistics, predicted_covariance, predicted_covariance_for,
+};
 pub use unknown::{ParseUnknownError, Unknown};

@@ -185,6 +185,32 @@ pub struct NoiseModelCovariance {
     pub std_cramer_rao: Vec<f64>,
 }
 
+/// The noise on the readings of a touch, as independent parts (each 0 when absent).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReadingNoise {
+    /// Gaussian noise σ on every carriage reading (m): the analytic simulation's `[noise]`.
+    pub sigma_q: f64,
+    /// Length of one encoder count per axis (m): the reading is quantised to it, an error
+    /// taken as uniform over one count (variance c²/12).
+    pub count: [f64; 3],
+    /// Scatter σ of the tip's trigger point along the contact normal (m): the probe's
+    /// repeatability. Mapped into the readings it is `dq = J⁻¹·n·δ`, and through the
+    /// evaluating equation `∂f/∂q·J⁻¹·n = ∂f/∂x·n = 2‖x − c‖` (the inverse kinematics' Jacobian
+    /// undoes the forward one), so it enters each equation as `2‖x − c‖·δ`.
+    pub sigma_normal: f64,
+}
+
+impl ReadingNoise {
+    /// Gaussian encoder noise σ_q (m) only.
+    #[must_use]
+    pub fn encoder(sigma_q: f64) -> Self {
+        Self {
+            sigma_q,
+            ..Self::default()
+        }
+    }
+}
+
 /// Predicted uncertainty of the unknowns for i.i.d. Gaussian encoder noise σ_q (m) on every
 /// carriage reading; `None` when J is rank-deficient, the model cannot be evaluated or a
 /// decomposition does not converge.
@@ -195,13 +221,42 @@ pub fn predicted_covariance(
     sigma_q: f64,
     rank_tolerance: f64,
 ) -> Option<NoiseModelCovariance> {
+    predicted_covariance_for(problem, model, &ReadingNoise::encoder(sigma_q), rank_tolerance)
+}
+
+/// Predicted uncertainty of the unknowns for the independent reading noise `noise` of every
+/// touch (its variance in evaluating equation j: `σ_q²‖g‖² + Σ_i (c_i²/12)·g_i² +
+/// (2‖x − c‖·σ_n)²` with `g = ∂f_j/∂q`); the Cramér–Rao bound treats that variance as
+/// Gaussian (for the uniform quantisation it is the bound of the best linear estimator).
+/// `None` as for [`predicted_covariance`].
+#[must_use]
+pub fn predicted_covariance_for(
+    problem: &Problem,
+    model: &Model,
+    noise: &ReadingNoise,
+    rank_tolerance: f64,
+) -> Option<NoiseModelCovariance> {
     problem.check_start(model).ok()?;
-    let (_, jac) = problem.linearize(model).ok()?;
+    let (f, jac) = problem.linearize(model).ok()?;
     let grads = problem.noise_gradients(model).ok()?;
+    let sigma_q = noise.sigma_q;
+    let quant = noise.count.map(|c| c * c / 12.0);
+    let sn2 = noise.sigma_normal * noise.sigma_normal;
     let var: Vec<f64> = grads
         .iter()
-        .map(|g| sigma_q * sigma_q * g.norm_squared())
+        .zip(&problem.touches)
+        .zip(f.iter())
+        .map(|((g, t), fj)| {
+            // ‖x − c‖² = f_j + R², from the evaluating equation itself.
+            let r2 = (fj + model.radii[t.sphere].powi(2)).max(0.0);
+            sigma_q * sigma_q * g.norm_squared()
+                + (quant[0] * g[0] * g[0] + quant[1] * g[1] * g[1] + quant[2] * g[2] * g[2])
+                + 4.0 * r2 * sn2
+        })
         .collect();
+    if var.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return None;
+    }
     let n = jac.ncols();
     let svd = numerics::svd(jac.clone(), true, true, "the Jacobian").ok()?;
     let smax = svd.singular_values.max();
@@ -238,6 +293,106 @@ pub fn predicted_covariance(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::identify::{Backlash, Touch, Unknown};
+    use crate::kinematics::{Params, inverse};
+    use nalgebra::{Matrix3, Vector3};
+
+    /// Touches exactly on a sphere of radius `r` about `c` at the unit normals `normals`.
+    fn sphere_problem(normals: &[Vector3<f64>], unknowns: &str) -> (Problem, Model) {
+        let params = Params {
+            rod: [0.2902, 0.2901, 0.29005],
+            dq: [-0.001, 0.0008, 0.0003],
+            probe: 0.02,
+        };
+        let (c, r) = (Vector3::new(0.01, -0.02, 0.16), 0.0137);
+        let touches = normals
+            .iter()
+            .map(|n| Touch {
+                q: inverse(&params, &(c + n * r)).unwrap(),
+                sphere: 0,
+                approach: None,
+            })
+            .collect();
+        let base = Model {
+            params,
+            centers: vec![c],
+            radii: vec![r],
+            backlash: Backlash::default(),
+        };
+        let problem = Problem {
+            touches,
+            unknowns: unknowns
+                .split(' ')
+                .map(|u| u.parse::<Unknown>().unwrap())
+                .collect(),
+            base: base.clone(),
+        };
+        (problem, base)
+    }
+
+    fn cap_normals() -> Vec<Vector3<f64>> {
+        (0..12)
+            .map(|k| {
+                let (polar, az) = (0.3 + 0.08 * f64::from(k % 4), 0.7 * f64::from(k));
+                Vector3::new(polar.sin() * az.cos(), polar.sin() * az.sin(), polar.cos())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn normal_scatter_bound_of_a_sphere_centre_is_sigma_over_the_normals() {
+        // A centre fitted to touches scattered by δ ~ N(0, σ²) along their normals: the
+        // equations f_j = ‖x − c‖² − R² have ∂f/∂c = −2R·n_j and noise 2R·δ_j, so the bound is
+        // σ²·(Σ n_j n_jᵀ)⁻¹, whatever the machine that carried the probe.
+        let normals = cap_normals();
+        let (problem, model) = sphere_problem(&normals, "sphere1.x sphere1.y sphere1.z");
+        let sigma = 0.175e-6;
+        let noise = ReadingNoise {
+            sigma_normal: sigma,
+            ..ReadingNoise::default()
+        };
+        let got = predicted_covariance_for(&problem, &model, &noise, 1e-12).unwrap();
+        let info: Matrix3<f64> = normals.iter().map(|n| n * n.transpose()).sum();
+        let cov = info.try_inverse().unwrap() * sigma * sigma;
+        for i in 0..3 {
+            let want = cov[(i, i)].sqrt();
+            let rel = (got.std_cramer_rao[i] / want - 1.0).abs();
+            assert!(
+                rel < 1e-6,
+                "axis {i}: {} vs {want} ({rel:e})",
+                got.std_cramer_rao[i]
+            );
+        }
+    }
+
+    #[test]
+    fn one_count_of_quantisation_is_gaussian_noise_of_a_count_over_root_12() {
+        let (problem, model) = sphere_problem(&cap_normals(), "l0 l1 l2 sphere1.x sphere1.y sphere1.z");
+        let c = 0.625e-6;
+        let noise = ReadingNoise {
+            count: [c; 3],
+            ..ReadingNoise::default()
+        };
+        let got = predicted_covariance_for(&problem, &model, &noise, 1e-12).unwrap();
+        let want = predicted_covariance(&problem, &model, c / 12f64.sqrt(), 1e-12).unwrap();
+        for (g, w) in got.std_cramer_rao.iter().zip(&want.std_cramer_rao) {
+            assert!((g / w - 1.0).abs() < 1e-9, "{g} vs {w}");
+        }
+        // Quantisation on one axis only is less noise than on all three.
+        let one = ReadingNoise {
+            count: [c, 0.0, 0.0],
+            ..ReadingNoise::default()
+        };
+        let less = predicted_covariance_for(&problem, &model, &one, 1e-12).unwrap();
+        assert!(
+            less.std_cramer_rao
+                .iter()
+                .zip(&got.std_cramer_rao)
+                .all(|(a, b)| a < b)
+        );
+        // No noise at all: no bound (rather than a division by zero).
+        assert!(predicted_covariance_for(&problem, &model, &ReadingNoise::default(), 1e-12).is_none());
+    }
 
     #[test]
     fn statistics_name_the_null_combination() {

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::identify::{
-    Backlash, Problem, SolverSettings, Unknown, observability, predicted_covariance, solve,
+    Backlash, Problem, ReadingNoise, SolverSettings, Unknown, observability, predicted_covariance_for, solve,
 };
 use crate::mechanics::{FlankPhysics, predict, true_bearing};
 use crate::plan::{Layout, PlannedPoint, reverse_approaches};
@@ -42,7 +42,9 @@ pub struct FitRecord {
     pub unknowns: Vec<String>,
     /// Identified − true per unknown (µm).
     pub error_um: Vec<f64>,
-    /// Cramér–Rao bound of each unknown for the scenario's encoder noise (µm), when identifiable.
+    /// Cramér–Rao bound of each unknown (µm), when identifiable: for the scenario's encoder
+    /// noise in analytic mode, for the probe's scatter along the normal and the encoders'
+    /// quantisation in physics mode.
     pub crlb_um: Option<Vec<f64>>,
     /// Singular values of the Jacobian at the estimate (mm), largest first.
     pub singular_values_mm: Vec<f64>,
@@ -88,6 +90,9 @@ pub struct PreparedPoint {
     pub predictor: FlankPhysics,
     /// True backlash width per screw (m).
     pub true_backlash: [f64; 3],
+    /// Length of one encoder count per axis (m), from the machine's drives (0 where an axis
+    /// has no drive element).
+    pub count_length: [f64; 3],
     /// Per case of the spec: its planned points.
     pub plans: Vec<Vec<PlannedPoint>>,
     /// Verification points (m).
@@ -129,6 +134,22 @@ fn truth_of(p: &PreparedPoint, u: Unknown) -> f64 {
     match u {
         Unknown::Backlash(i) => p.true_backlash[i],
         _ => p.scenario.true_model().get(u),
+    }
+}
+
+/// The noise the Cramér–Rao bound of a fit at `p` is computed for: in analytic mode the
+/// scenario's `[noise]` (Gaussian on every carriage reading, what the analytic machine draws);
+/// in physics mode, where `[noise]` does not act, the twin's: the probe's trigger scatter
+/// along the contact normal (the point's repeatability) and the encoders' quantisation (one
+/// count, uniform).
+fn reading_noise(p: &PreparedPoint) -> ReadingNoise {
+    match p.point.mode {
+        Mode::Analytic => ReadingNoise::encoder(p.scenario.sigma_q),
+        Mode::Physics => ReadingNoise {
+            sigma_q: 0.0,
+            count: p.count_length,
+            sigma_normal: p.point.probe_repeatability,
+        },
     }
 }
 
@@ -204,8 +225,9 @@ fn fit(
         .zip(id.estimate.iter())
         .map(|(u, v)| (v - truth_of(p, *u)) * 1e6)
         .collect();
-    let crlb_um = (p.scenario.sigma_q > 0.0)
-        .then(|| predicted_covariance(&problem, &id.model, p.scenario.sigma_q, settings.rank_tolerance))
+    let noise = reading_noise(p);
+    let crlb_um = (noise != ReadingNoise::default())
+        .then(|| predicted_covariance_for(&problem, &id.model, &noise, settings.rank_tolerance))
         .flatten()
         .map(|c| c.std_cramer_rao.iter().map(|s| s * 1e6).collect());
     let obs = id.jacobian.as_ref().and_then(observability);

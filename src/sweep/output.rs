@@ -155,6 +155,31 @@ fn sweep_csv(
     Ok(out)
 }
 
+/// What the Cramér–Rao bounds of the sweep's modes are computed for, and what the
+/// Monte-Carlo spread beside them samples.
+fn cramer_rao_noise(manifest: &Manifest) -> String {
+    use crate::scenario::Mode;
+    let has = |m: Mode| manifest.points.iter().any(|p| p.mode == m);
+    let mut parts = Vec::new();
+    if has(Mode::Analytic) {
+        parts.push(
+            "analytic points: the [noise] q_sigma_um Gaussian noise on every carriage reading, \
+             which each repeat redraws",
+        );
+    }
+    if has(Mode::Physics) {
+        parts.push(
+            "physics points: the probe's trigger scatter along the contact normal (the point's \
+             probe_repeatability_um) and the encoders' quantisation (uniform over one count); \
+             [noise] does not act there. The repeats redraw only the trigger scatter on one \
+             deterministic run of the machine, so their spread leaves out the quantisation \
+             (the scatter moves a latch by a fraction of a count) and every systematic effect \
+             (backlash, clearance, lobing), which the bias shows",
+        );
+    }
+    parts.join("; ")
+}
+
 fn summary_json(manifest: &Manifest, summaries: &[PointSummary]) -> Value {
     let points: Vec<Value> = summaries
         .iter()
@@ -208,6 +233,7 @@ fn summary_json(manifest: &Manifest, summaries: &[PointSummary]) -> Value {
         "cases": manifest.cases,
         "methods": manifest.methods,
         "wall_times": "timing.json",
+        "cramer_rao_noise": cramer_rao_noise(manifest),
         "points": points,
     })
 }
@@ -391,7 +417,8 @@ fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
         t,
         "\nIdentifiability (O1, O3, O4, singular values) and the Cramér–Rao bound of every \
          parameter next to its Monte-Carlo spread: `summary.json`. Per repeat: `sweep.csv`. Wall \
-         times: `timing.json`.\n\nProvenance: {}",
+         times: `timing.json`.\n\nThe Cramér–Rao bounds are for the noise of {}.\n\nProvenance: {}",
+        cramer_rao_noise(manifest),
         manifest.provenance.line()
     );
     t

@@ -151,6 +151,13 @@ pub fn prepare_point(
         .iter()
         .map(|&c| plan_points(&scenario, &scenario.cases[c], point.plan, spec))
         .collect();
+    let vl = machine.virtual_link()?;
+    let count_length = std::array::from_fn(|i| {
+        machine.joints[vl.drive_joint[i]]
+            .drive
+            .as_ref()
+            .map_or(0.0, crate::mechanism::Drive::count_length)
+    });
     let mut vrng = rng_for(scenario.seed, VERIFICATION_STREAM);
     let verification = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);
     Ok(PreparedPoint {
@@ -159,6 +166,7 @@ pub fn prepare_point(
         source,
         predictor,
         true_backlash,
+        count_length,
         plans,
         verification,
     })

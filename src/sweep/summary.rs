@@ -51,7 +51,9 @@ pub struct ParamSummary {
     pub std_error_um: f64,
     /// Largest |identified − true| (µm).
     pub max_abs_error_um: f64,
-    /// Mean Cramér–Rao bound for the encoder noise (µm), when identifiable.
+    /// Mean Cramér–Rao bound (µm), when identifiable: for the scenario's encoder noise in
+    /// analytic mode, for the probe's scatter along the normal and the encoders' quantisation
+    /// in physics mode ([`crate::identify::ReadingNoise`]).
     pub cramer_rao_um: Option<f64>,
 }
 
