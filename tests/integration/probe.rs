@@ -271,9 +271,20 @@ fn a_tiny_fine_distance_latches_at_the_drawn_deflection() {
     }
 }
 
-/// The largest change of a latched encoder count (counts of 0.625 µm) when the step of every
-/// phase (transit, approach and fine) is halved, over the touches of `s` on `m`.
-fn count_change_on_halving(s: &Scenario, m: &Mechanism) -> i64 {
+/// What halving the step of every phase (transit, approach and fine) changes over the touches
+/// of a run: the latched encoder counts (counts of 0.625 µm) and, continuously, the true tip
+/// at the trigger and the identified rod lengths.
+#[derive(Debug, Clone, Copy)]
+struct Halving {
+    /// Largest change of a latched count.
+    counts: i64,
+    /// Largest change of the true tip at a trigger (nm).
+    tip_nm: f64,
+    /// Largest change of an identified rod length l0 l1 l2, over every case (µm).
+    rods_um: f64,
+}
+
+fn change_on_halving(s: &Scenario, m: &Mechanism) -> Halving {
     let base = TwinConfig::default();
     let mut half = base;
     half.transit.dt /= 2.0;
@@ -295,28 +306,67 @@ fn count_change_on_halving(s: &Scenario, m: &Mechanism) -> i64 {
     );
     // The counts are real readings, not all zero or equal.
     assert!(ca.windows(2).all(|w| w[0].1 != w[1].1));
-    ca.iter()
+    let counts = ca
+        .iter()
         .zip(&cb)
         .flat_map(|((_, x), (_, y))| (0..3).map(move |k| (x[k] - y[k]).abs()))
         .max()
-        .unwrap_or(0)
+        .unwrap_or(0);
+    let tip_nm = a.cases[0]
+        .truth
+        .iter()
+        .zip(&b.cases[0].truth)
+        .map(|(x, y)| {
+            let d: f64 = (0..3).map(|k| (x.tip[k] - y.tip[k]).powi(2)).sum();
+            d.sqrt() * 1e9
+        })
+        .fold(0.0, f64::max);
+    let mut rods_um = 0.0f64;
+    let mut rods_seen = 0;
+    for (x, y) in a.cases.iter().zip(&b.cases) {
+        let (ix, iy) = (&x.identification, &y.identification);
+        assert!(ix.converged() && iy.converged(), "{}", x.case.name);
+        for (k, u) in ix.unknowns.iter().enumerate() {
+            if matches!(u, Unknown::Rod(_)) {
+                rods_seen += 1;
+                rods_um = rods_um.max((ix.estimate[k] - iy.estimate[k]).abs() * 1e6);
+            }
+        }
+    }
+    assert!(rods_seen > 0, "no rod length among the unknowns");
+    Halving {
+        counts,
+        tip_nm,
+        rods_um,
+    }
 }
 
 /// Halving the step of both phases changes no latched encoder count by more than one
 /// (0.625 µm) on the rigid machine with the URDF's probe: the trigger instant is found inside
-/// the step and the encoders are read on the drive's motion there.
+/// the step and the encoders are read on the drive's motion there. Continuously: the true tip at
+/// the trigger moves by at most 0.0005 nm (measured 0.00019 nm over 12 touches: the rigid
+/// machine's state at a trigger does not depend on the step), and with the same counts the
+/// identified rods do not move at all (the fit sees only the counts).
 #[test]
 fn halving_the_step_changes_no_count_by_more_than_one() {
-    let worst = count_change_on_halving(&scenario(&table1(12, "")), &urdf());
-    assert!(worst <= 1, "{worst} counts");
-    eprintln!("largest count change on halving the step: {worst}");
+    let h = change_on_halving(&scenario(&table1(12, "")), &urdf());
+    eprintln!("on halving the step, rigid: {h:?}");
+    assert!(h.counts <= 1, "{h:?}");
+    assert!(h.tip_nm <= 0.0005, "{h:?}");
+    if h.counts == 0 {
+        assert_eq!(h.rods_um, 0.0, "{h:?}");
+    }
 }
 
 /// With play the reading must be converged in the step too: clearance alone (8/4 µm in the six
 /// effector joints), and clearance with 10 µm of backlash on every screw, change no count by
-/// more than one over 36 touches (measured 1 and 1). Before the clearance model of docs/twin.md
+/// more than one over 36 touches (measured 1 and 0). Before the clearance model of docs/twin.md
 /// the same comparisons gave 26 and 16 counts; with the fine phase starting 25 µm before the
-/// contact instead of 300 µm, 3 with backlash.
+/// contact instead of 300 µm, 3 with backlash. Continuously, with bounds about twice the
+/// measured values: the true tip at the trigger within 15 nm with clearance alone (measured
+/// 7.6 nm) and 28 nm with backlash as well (13.7 nm); the identified rods (the 3- and 6-unknown
+/// fits on the one cap) within 4 µm (measured 2.0 µm with clearance alone, where one count of
+/// one touch changed, and 0 with both, where none did).
 #[test]
 fn halving_the_step_with_play_changes_counts_little() {
     let clearance: String = (0..3)
@@ -327,11 +377,14 @@ fn halving_the_step_with_play_changes_counts_little() {
     let clearance = format!("[twin.clearance_um]\n{clearance}");
     let backlash = "[twin.backlash_um]\naxis_0_screw = 10.0\naxis_1_screw = 10.0\naxis_2_screw = 10.0\n";
     let m = urdf();
-    let c = count_change_on_halving(&scenario(&table1(36, &clearance)), &m);
-    assert!(c <= 1, "clearance alone: {c} counts");
-    let bc = count_change_on_halving(&scenario(&table1(36, &format!("{backlash}{clearance}"))), &m);
-    assert!(bc <= 1, "backlash and clearance: {bc} counts");
-    eprintln!("largest count change on halving the step: clearance {c}, backlash and clearance {bc}");
+    let c = change_on_halving(&scenario(&table1(36, &clearance)), &m);
+    let bc = change_on_halving(&scenario(&table1(36, &format!("{backlash}{clearance}"))), &m);
+    eprintln!("on halving the step: clearance {c:?}; backlash and clearance {bc:?}");
+    for (what, h, tip_nm) in [("clearance alone", c, 15.0), ("backlash and clearance", bc, 28.0)] {
+        assert!(h.counts <= 1, "{what}: {h:?}");
+        assert!(h.tip_nm <= tip_nm, "{what}: {h:?}");
+        assert!(h.rods_um <= 4.0, "{what}: {h:?}");
+    }
 }
 
 /// A sphere 1.5 mm from where the scenario says: the points that do not trigger are reported
