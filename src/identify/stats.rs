@@ -318,6 +318,7 @@ mod tests {
             centers: vec![c],
             radii: vec![r],
             backlash: Backlash::default(),
+            probe_offsets: Vec::new(),
         };
         let problem = Problem {
             touches,
