@@ -421,15 +421,10 @@ pub fn read_touch_lines(
         let approach = match dir_cols {
             Some(dc) if dc.iter().all(|&c| rec.get(c).is_some_and(|s| !s.is_empty())) => {
                 let d = [num(dc[0], "dir_x")?, num(dc[1], "dir_y")?, num(dc[2], "dir_z")?];
-                // Scaled by the largest component first: the squares of huge or tiny
-                // components would overflow or underflow (a direction of 1e200 came out as −0).
-                let m = d.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
-                if m == 0.0 {
-                    return Err(err(line, "approach direction is the zero vector".into()));
-                }
-                let s = d.map(|v| v / m);
-                let n = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
-                Some(s.map(|v| v / n))
+                // Scaled by the largest component first (a direction of 1e200 came out as −0).
+                let u = crate::numerics::unit_direction(d)
+                    .ok_or_else(|| err(line, "approach direction is the zero vector".into()))?;
+                Some([u.x, u.y, u.z])
             }
             _ => None,
         };

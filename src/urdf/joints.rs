@@ -97,10 +97,8 @@ fn joint(
             ));
         }
     };
-    let axis = Vector3::from(j.axis.xyz.0);
-    if !matches!(kind, JointKind::Fixed | JointKind::Floating)
-        && (axis.norm() <= 1e-12 || !axis.norm().is_finite())
-    {
+    let axis = crate::numerics::unit_direction(j.axis.xyz.0);
+    if !matches!(kind, JointKind::Fixed | JointKind::Floating) && axis.is_none() {
         return Err(ctx.elem_err(node, jname, "the joint axis is the zero vector".into()));
     }
     let mut desc = JointDesc {
@@ -112,7 +110,7 @@ fn joint(
         axis: if matches!(kind, JointKind::Fixed | JointKind::Floating) {
             Vector3::x()
         } else {
-            axis.normalize()
+            axis.unwrap_or_else(Vector3::x)
         },
         lower: j.limit.lower,
         upper: j.limit.upper,

@@ -6,7 +6,7 @@
 //! Physical ranges (lengths in metres, masses, positive-definite inertias, limits) are checked
 //! here too, per element, with the element's line.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 use roxmltree::Node;
 
 use super::UrdfError;
@@ -288,7 +288,7 @@ fn ranges(node: Node<'_, '_>, tag: &str, values: &[(&str, Vec<f64>)]) -> Result<
         }
         "axis" => {
             if let Some(v) = get("xyz")
-                && Vector3::new(v[0], v[1], v[2]).norm() <= 1e-12
+                && crate::numerics::unit_direction([v[0], v[1], v[2]]).is_none()
             {
                 return Err("attribute `xyz`: the joint axis is the zero vector".into());
             }
@@ -399,6 +399,7 @@ pub(crate) fn inertia_is_physical(inertia: &Matrix3<f64>, mass: f64) -> Result<(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
     #[test]
     fn inertias_of_real_bodies_pass_and_others_fail() {

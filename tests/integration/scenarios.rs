@@ -332,3 +332,39 @@ fn a_probe_without_a_ball_is_rejected() {
     assert_eq!(line, line_of(&text, "ball_diameter_mm = 0.0"), "{msg}");
     assert!(msg.contains("probe.ball_diameter_mm"), "{msg}");
 }
+
+/// Issue 19.1: a direction of huge or tiny components is still a direction. Its length
+/// overflowed (1e155² = inf) and normalising gave a zero stem, on which parry's cylinder
+/// panicked; tiny ones were refused as "non-zero direction expected".
+#[test]
+fn extreme_stem_directions_read_as_unit_vectors() {
+    let h = 0.5f64.sqrt();
+    for (dir, expect) in [
+        ("[0, 0, -1e155]", [0.0, 0.0, -1.0]),
+        ("[1e300, 1e300, 0]", [h, h, 0.0]),
+        ("[0, 1e-200, -1e-200]", [0.0, h, -h]),
+        ("[3e-320, 0, -4e-320]", [0.6, 0.0, -0.8]),
+    ] {
+        let text = base().replace(
+            "diameter_mm = 25.4\n",
+            &format!("diameter_mm = 25.4\nstem_direction = {dir}\n"),
+        );
+        let s = parse_scenario(&text, "d.toml").unwrap_or_else(|e| panic!("{dir}: {e}"));
+        let d = s.artifacts[0].stand.stem_direction;
+        for i in 0..3 {
+            assert!((d[i] - expect[i]).abs() < 1e-15, "{dir}: {d:?}");
+        }
+        // The stands' shapes build (parry panicked on a zero-length stem).
+        let stands: Vec<_> = s.artifacts.iter().map(|a| a.stand).collect();
+        assert_eq!(pcmm::probe::obstacles(&stands).len(), 3, "{dir}");
+    }
+    for dir in ["[0, 0, 0]", "[0, -0.0, 0]"] {
+        let text = base().replace(
+            "diameter_mm = 25.4\n",
+            &format!("diameter_mm = 25.4\nstem_direction = {dir}\n"),
+        );
+        let (line, msg) = expect_err(&text);
+        assert_eq!(line, line_of(&text, "stem_direction"), "{msg}");
+        assert!(msg.contains("non-zero direction"), "{msg}");
+    }
+}

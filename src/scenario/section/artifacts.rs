@@ -2,6 +2,7 @@
 
 use super::Validator;
 use crate::loader::spans::Seg;
+use crate::numerics::unit_direction;
 use crate::scenario::ScenarioError;
 use nalgebra::Vector3;
 
@@ -46,14 +47,13 @@ impl Validator<'_> {
                 stand.stem_length = v.positive_mm(&at("stem_length_mm"), l)?;
             }
             if let Some(d) = a.stem_direction {
-                let dir = Vector3::from(d);
-                if !(dir.iter().all(|x| x.is_finite()) && dir.norm() > 1e-9) {
-                    return Err(v.err(
+                // Scaled before normalising: 1e155 and 1e-200 are directions too.
+                stand.stem_direction = unit_direction(d).ok_or_else(|| {
+                    v.err(
                         &at("stem_direction"),
                         format!("expected a non-zero direction, found {d:?}"),
-                    ));
-                }
-                stand.stem_direction = dir.normalize();
+                    )
+                })?;
             }
             if let Some(b) = a.base_size_mm {
                 for (c, x) in b.iter().enumerate() {
