@@ -2,8 +2,12 @@
 //! `pcmm check` (and so by every command that loads a scenario), so that no file can make a
 //! run exhaust the memory, run for days or overflow.
 
-/// Monte-Carlo repeats.
+/// Monte-Carlo repeats (`repeats`, `[sweep] repeats`, `[sweep.quick] repeats`).
 pub const MAX_REPEATS: usize = 10_000;
+/// Points of a `[sweep]` grid (the product of its axes' lengths), and of its `[sweep.quick]`.
+pub const MAX_SWEEP_POINTS: usize = 10_000;
+/// Tasks of a sweep: grid points × repeats (each task is one run of the cases).
+pub const MAX_SWEEP_TASKS: usize = 1_000_000;
 /// `[[artifact]]` entries.
 pub const MAX_ARTIFACTS: usize = 100;
 /// `[[case]]` entries.

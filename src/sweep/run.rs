@@ -235,17 +235,17 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
         .filter(|p| opts.shard.owns(p.index))
         .map(|p| prepare(&l, *p))
         .collect::<Result<_, _>>()?;
-    let tasks: Vec<(usize, usize)> = prepared
-        .iter()
-        .enumerate()
-        .flat_map(|(slot, _)| (0..manifest.repeats).map(move |r| (slot, r)))
-        .filter(|&(slot, r)| !done.contains_key(&(prepared[slot].point.index, r)))
-        .collect();
-    let total = prepared.len() * manifest.repeats;
-    progress.start(total, total - tasks.len());
+    // The tasks are counted and run from their index (point slot × repeat), never listed: a
+    // grid × repeats list is as large as the sweep.
+    let repeats = manifest.repeats;
+    let total = prepared.len() * repeats;
+    let pending = |t: &usize| !done.contains_key(&(prepared[t / repeats].point.index, t % repeats));
+    let to_run = (0..total).filter(pending).count();
+    progress.start(total, total - to_run);
     let writer = RecordWriter::open(&dir)?;
     let work = || {
-        tasks.par_iter().try_for_each(|&(slot, r)| {
+        (0..total).into_par_iter().filter(pending).try_for_each(|t| {
+            let (slot, r) = (t / repeats, t % repeats);
             let p = &prepared[slot];
             let rec = run_task(p, &l.spec, r)?;
             writer.append(&rec)?;
@@ -271,8 +271,8 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
     };
     Ok(SweepOutcome {
         dir,
-        tasks_run: tasks.len(),
-        tasks_skipped: total - tasks.len(),
+        tasks_run: to_run,
+        tasks_skipped: total - to_run,
         points: prepared.len(),
         outputs,
         task_wall_s,

@@ -333,3 +333,62 @@ fn a_malformed_sweep_names_the_key_and_its_line() {
         "{e}"
     );
 }
+
+/// Issue 19.2: the sweep's repeats had no bound (10⁸ passed `check`, then `sweep` aborted on
+/// a 4 GiB allocation), nor had the grid. The same limits as the scenario's, and one on the
+/// grid and on its tasks, all named with the key and its line.
+#[test]
+fn sweep_sizes_are_bounded_where_written() {
+    use pcmm::scenario::limits::{MAX_REPEATS, MAX_SWEEP_POINTS, MAX_SWEEP_TASKS};
+    let wide: Vec<String> = (0..1000).map(|i| i.to_string()).collect();
+    let wide = wide.join(", ");
+    for (sweep, key_line, key, what) in [
+        (
+            "[sweep]\nrepeats = 100000000\n".to_string(),
+            "repeats",
+            "sweep.repeats".to_string(),
+            format!("at most {MAX_REPEATS}"),
+        ),
+        (
+            format!(
+                "[sweep]\nbacklash_um = [0]\n[sweep.quick]\nrepeats = {}\n",
+                MAX_REPEATS + 1
+            ),
+            "repeats",
+            "sweep.quick.repeats".to_string(),
+            format!("at most {MAX_REPEATS}"),
+        ),
+        (
+            format!("[sweep]\nbacklash_um = [{wide}]\nfriction_n = [{wide}]\n"),
+            "[sweep]",
+            "sweep".to_string(),
+            format!("at most {MAX_SWEEP_POINTS} grid points"),
+        ),
+        (
+            format!("[sweep]\nrepeats = {MAX_REPEATS}\nbacklash_um = [{wide}]\n"),
+            "[sweep]",
+            "sweep".to_string(),
+            format!("at most {MAX_SWEEP_TASKS} tasks"),
+        ),
+    ] {
+        let t = study_with(&sweep, 0.5);
+        let e = parse_scenario(&t, "study.toml").unwrap_err().to_string();
+        // The key as written in the [sweep] tables (the top level has a `repeats` too).
+        let from = line_starting(&t, "[sweep]");
+        let line = from
+            + t.lines()
+                .skip(from)
+                .position(|l| l.starts_with(key_line))
+                .map_or(0, |k| k + 1);
+        assert!(
+            e.starts_with(&format!("study.toml:{line}: key `{key}`")) && e.contains(&what),
+            "{key}: {e}"
+        );
+    }
+    // At the bounds, accepted.
+    let t = study_with(
+        &format!("[sweep]\nrepeats = {MAX_REPEATS}\nbacklash_um = [0, 1]\n"),
+        0.5,
+    );
+    assert_eq!(parsed(&t).1.full.repeats, MAX_REPEATS);
+}

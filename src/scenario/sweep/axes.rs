@@ -5,6 +5,7 @@ use toml::Value;
 use super::grid::{Axes, PlanKind};
 use super::values::{Ctx, um};
 use super::{AXIS_KEYS, OTHER_KEYS};
+use crate::scenario::limits::{MAX_REPEATS, MAX_SWEEP_POINTS, MAX_SWEEP_TASKS};
 use crate::scenario::{Mode, ScenarioError};
 
 impl Ctx<'_> {
@@ -26,12 +27,14 @@ impl Ctx<'_> {
             match key.as_str() {
                 "repeats" => {
                     a.repeats = match v {
-                        Value::Integer(n) if *n >= 1 => *n as usize,
+                        Value::Integer(n) if *n >= 1 && n.unsigned_abs() <= MAX_REPEATS as u64 => *n as usize,
                         other => {
                             return Err(self.err(
                                 &kp,
                                 None,
-                                format!("expected a whole number of repeats ≥ 1, found {other}"),
+                                format!(
+                                    "expected a whole number of repeats ≥ 1 and at most {MAX_REPEATS}, found {other}"
+                                ),
                             ));
                         }
                     }
@@ -103,6 +106,49 @@ impl Ctx<'_> {
                 }
             }
         }
+        self.bounded(path, &a)?;
         Ok(a)
+    }
+
+    /// The grid of `a` (at `path`) within [`MAX_SWEEP_POINTS`] points and [`MAX_SWEEP_TASKS`]
+    /// tasks, counted before any point is enumerated.
+    fn bounded(&self, path: &[&str], a: &Axes) -> Result<(), ScenarioError> {
+        let lens = [
+            a.mode.len(),
+            a.plan.len(),
+            a.friction.len(),
+            a.clearance.len(),
+            a.probe_repeatability.len(),
+            a.probe_lobing.len(),
+            a.backlash.len(),
+        ];
+        let points = lens.iter().try_fold(1usize, |p, &n| p.checked_mul(n));
+        let names = "mode × plan × friction_n × clearance_um × probe_repeatability_um × probe_lobing_um × backlash_um";
+        match points {
+            Some(p) if p <= MAX_SWEEP_POINTS => {}
+            _ => {
+                let shown: Vec<String> = lens.iter().map(usize::to_string).collect();
+                return Err(self.err(
+                    path,
+                    None,
+                    format!(
+                        "expected at most {MAX_SWEEP_POINTS} grid points, found {} ({names})",
+                        shown.join(" × ")
+                    ),
+                ));
+            }
+        }
+        let points = points.unwrap_or(usize::MAX);
+        if points.checked_mul(a.repeats).is_none_or(|t| t > MAX_SWEEP_TASKS) {
+            return Err(self.err(
+                path,
+                None,
+                format!(
+                    "expected at most {MAX_SWEEP_TASKS} tasks (grid points × repeats), found {points} × {}",
+                    a.repeats
+                ),
+            ));
+        }
+        Ok(())
     }
 }
