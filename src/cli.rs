@@ -86,8 +86,8 @@ struct SweepArgs {
     /// <out>/shard-<K>-of-<N>.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
+    /// Worker threads, 1 to 256 (default: one per core).
+    #[arg(long, value_parser = jobs_in_range)]
     jobs: Option<usize>,
     /// The reduced grid ([sweep.quick]).
     #[arg(long)]
@@ -397,6 +397,15 @@ fn report_outcome(o: &pcmm::sweep::SweepOutcome, wall: f64) {
     for f in &o.outputs {
         sayln!("wrote {}", f.display());
     }
+}
+
+/// `--jobs`: a count in 1 ..= `MAX_JOBS`, said with the range when not.
+fn jobs_in_range(s: &str) -> std::result::Result<usize, String> {
+    let max = pcmm::scenario::limits::MAX_JOBS;
+    s.parse::<usize>()
+        .ok()
+        .filter(|n| (1..=max).contains(n))
+        .ok_or_else(|| format!("expected a number of worker threads in 1..={max}, found `{s}`"))
 }
 
 fn sweep(a: &SweepArgs) -> Result<ExitCode> {

@@ -8,6 +8,9 @@ pub const MAX_REPEATS: usize = 10_000;
 pub const MAX_SWEEP_POINTS: usize = 10_000;
 /// Tasks of a sweep: grid points × repeats (each task is one run of the cases).
 pub const MAX_SWEEP_TASKS: usize = 1_000_000;
+/// Worker threads of `pcmm sweep --jobs` (each thread holds a twin; more than the cores
+/// only costs memory and scheduling, and 10⁵ of them ran for minutes on a 0.1 s sweep).
+pub const MAX_JOBS: usize = 256;
 /// `[[artifact]]` entries.
 pub const MAX_ARTIFACTS: usize = 100;
 /// `[[case]]` entries.

@@ -70,6 +70,9 @@ pub enum SweepError {
         /// Why.
         message: String,
     },
+    /// A worker thread count out of range.
+    #[error("--jobs {0}: expected a number of worker threads in 1..={max}", max = crate::scenario::limits::MAX_JOBS)]
+    Jobs(usize),
     /// Records or shards that do not belong together.
     #[error("{0}")]
     Mismatch(String),

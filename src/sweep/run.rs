@@ -16,6 +16,7 @@ use super::store::{
 use crate::mechanism::Mechanism;
 use crate::plan::sample_volume;
 use crate::scenario::Mode;
+use crate::scenario::limits::MAX_JOBS;
 use crate::scenario::sweep::{GridPoint, SweepSpec};
 use crate::scenario::{Scenario, parse_scenario};
 use crate::simulate::{VERIFICATION_STREAM, rng_for};
@@ -29,7 +30,7 @@ pub struct SweepOptions {
     pub scenario: PathBuf,
     /// Output folder (a shard writes into `<out>/shard-<k>-of-<n>`).
     pub out: PathBuf,
-    /// Worker threads (default: rayon's, one per core).
+    /// Worker threads, 1 ..= [`MAX_JOBS`] (default: rayon's, one per core).
     pub jobs: Option<usize>,
     /// The reduced grid.
     pub quick: bool,
@@ -204,6 +205,9 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
             opts.shard.index, opts.shard.count
         )));
     }
+    if let Some(n) = opts.jobs.filter(|n| !(1..=MAX_JOBS).contains(n)) {
+        return Err(SweepError::Jobs(n));
+    }
     let l = load(&opts.scenario)?;
     let manifest = manifest_of(&l, opts.quick, opts.shard);
     let dir = run_dir(opts);
@@ -255,7 +259,7 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
     };
     match opts.jobs {
         Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
+            .num_threads(n)
             .build()
             .map_err(|e| SweepError::Mismatch(format!("cannot start {n} worker threads: {e}")))?
             .install(work)?,

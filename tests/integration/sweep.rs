@@ -392,3 +392,54 @@ fn sweep_sizes_are_bounded_where_written() {
     );
     assert_eq!(parsed(&t).1.full.repeats, MAX_REPEATS);
 }
+
+/// Issue 19.3: `--jobs 100000` ran past 120 s on a 0.1 s sweep and `--jobs 0` was silently
+/// the default. Both refused, before anything runs, with the bound.
+#[test]
+fn worker_threads_are_bounded() {
+    use pcmm::scenario::limits::MAX_JOBS;
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = tmp.path().join("study.toml");
+    std::fs::write(&scen, study_with("[sweep]\nrepeats = 1\n", 0.5)).unwrap();
+    let sc = scen.to_str().unwrap();
+    let out = tmp.path().join("o");
+    for jobs in ["0".to_string(), (MAX_JOBS + 1).to_string(), "100000".into()] {
+        let o = pcmm(
+            &["sweep", sc, "--out", out.to_str().unwrap(), "--jobs", &jobs],
+            &root(),
+        );
+        let e = text(&o.stderr);
+        assert!(!o.status.success(), "--jobs {jobs} accepted");
+        assert!(
+            e.contains("--jobs") && e.contains(&format!("1..={MAX_JOBS}")),
+            "{jobs}: {e}"
+        );
+        assert!(!out.exists(), "--jobs {jobs} wrote {}", out.display());
+    }
+    // The library refuses the same.
+    for jobs in [0, MAX_JOBS + 1] {
+        let opts = pcmm::sweep::SweepOptions {
+            scenario: scen.clone(),
+            out: out.clone(),
+            jobs: Some(jobs),
+            quick: false,
+            shard: pcmm::sweep::Shard::WHOLE,
+        };
+        let e = pcmm::sweep::run_sweep(&opts, &()).unwrap_err().to_string();
+        assert!(e.contains(&format!("1..={MAX_JOBS}")), "{jobs}: {e}");
+        assert!(!out.exists());
+    }
+    // At the bound, it runs.
+    let o = pcmm(
+        &[
+            "sweep",
+            sc,
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            &MAX_JOBS.to_string(),
+        ],
+        &root(),
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
