@@ -16,6 +16,7 @@ use super::store::{
 use crate::mechanism::Mechanism;
 use crate::plan::sample_volume;
 use crate::scenario::Mode;
+use crate::scenario::limits::MAX_JOBS;
 use crate::scenario::sweep::{GridPoint, SweepSpec};
 use crate::scenario::{Scenario, parse_scenario};
 use crate::simulate::{VERIFICATION_STREAM, rng_for};
@@ -29,7 +30,7 @@ pub struct SweepOptions {
     pub scenario: PathBuf,
     /// Output folder (a shard writes into `<out>/shard-<k>-of-<n>`).
     pub out: PathBuf,
-    /// Worker threads (default: rayon's, one per core).
+    /// Worker threads, 1 ..= [`MAX_JOBS`] (default: rayon's, one per core).
     pub jobs: Option<usize>,
     /// The reduced grid.
     pub quick: bool,
@@ -212,6 +213,9 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
             opts.shard.index, opts.shard.count
         )));
     }
+    if let Some(n) = opts.jobs.filter(|n| !(1..=MAX_JOBS).contains(n)) {
+        return Err(SweepError::Jobs(n));
+    }
     let l = load(&opts.scenario)?;
     let manifest = manifest_of(&l, opts.quick, opts.shard);
     let dir = run_dir(opts);
@@ -243,17 +247,17 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
         .filter(|p| opts.shard.owns(p.index))
         .map(|p| prepare(&l, *p))
         .collect::<Result<_, _>>()?;
-    let tasks: Vec<(usize, usize)> = prepared
-        .iter()
-        .enumerate()
-        .flat_map(|(slot, _)| (0..manifest.repeats).map(move |r| (slot, r)))
-        .filter(|&(slot, r)| !done.contains_key(&(prepared[slot].point.index, r)))
-        .collect();
-    let total = prepared.len() * manifest.repeats;
-    progress.start(total, total - tasks.len());
+    // The tasks are counted and run from their index (point slot × repeat), never listed: a
+    // grid × repeats list is as large as the sweep.
+    let repeats = manifest.repeats;
+    let total = prepared.len() * repeats;
+    let pending = |t: &usize| !done.contains_key(&(prepared[t / repeats].point.index, t % repeats));
+    let to_run = (0..total).filter(pending).count();
+    progress.start(total, total - to_run);
     let writer = RecordWriter::open(&dir)?;
     let work = || {
-        tasks.par_iter().try_for_each(|&(slot, r)| {
+        (0..total).into_par_iter().filter(pending).try_for_each(|t| {
+            let (slot, r) = (t / repeats, t % repeats);
             let p = &prepared[slot];
             let rec = run_task(p, &l.spec, r)?;
             writer.append(&rec)?;
@@ -263,7 +267,7 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
     };
     match opts.jobs {
         Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
+            .num_threads(n)
             .build()
             .map_err(|e| SweepError::Mismatch(format!("cannot start {n} worker threads: {e}")))?
             .install(work)?,
@@ -279,8 +283,8 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
     };
     Ok(SweepOutcome {
         dir,
-        tasks_run: tasks.len(),
-        tasks_skipped: total - tasks.len(),
+        tasks_run: to_run,
+        tasks_skipped: total - to_run,
         points: prepared.len(),
         outputs,
         task_wall_s,
