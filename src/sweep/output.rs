@@ -153,10 +153,42 @@ fn sweep_csv(
     Ok(out)
 }
 
-fn summary_json(manifest: &Manifest, summaries: &[PointSummary]) -> Value {
+/// Why a summary has no error figures: none of its repeats converged. The solvers' reasons,
+/// each with its count (e.g. `too_few_touches (20 of 20)` when the flank model dropped every
+/// touch); `None` when some repeat converged.
+fn no_fit(s: &PointSummary, records: &BTreeMap<(usize, usize), TaskRecord>) -> Option<String> {
+    if s.converged_share > 0.0 {
+        return None;
+    }
+    let mut why: BTreeMap<&str, usize> = BTreeMap::new();
+    for r in records.values().filter(|r| r.point == s.point.index) {
+        for f in r.fits.iter().filter(|f| f.case == s.case && f.method == s.method) {
+            let reason = if f.termination.is_empty() {
+                "unknown"
+            } else {
+                &f.termination
+            };
+            *why.entry(reason).or_default() += 1;
+        }
+    }
+    let parts: Vec<String> = why
+        .iter()
+        .map(|(w, n)| format!("{w} ({n} of {})", s.repeats))
+        .collect();
+    Some(parts.join(", "))
+}
+
+fn summary_json(
+    manifest: &Manifest,
+    summaries: &[PointSummary],
+    records: &BTreeMap<(usize, usize), TaskRecord>,
+) -> Value {
     let points: Vec<Value> = summaries
         .iter()
         .map(|s| {
+            let why = no_fit(s, records);
+            // Over no converged repeat there is no error to give: null, and `no_fit` says why.
+            let fig = |x: f64| if why.is_some() { Value::Null } else { json!(x) };
             let params: serde_json::Map<String, Value> = s
                 .params
                 .iter()
@@ -164,15 +196,15 @@ fn summary_json(manifest: &Manifest, summaries: &[PointSummary]) -> Value {
                     (
                         p.name.clone(),
                         json!({
-                            "mean_error_um": p.mean_error_um,
-                            "std_error_um": p.std_error_um,
-                            "max_abs_error_um": p.max_abs_error_um,
+                            "mean_error_um": fig(p.mean_error_um),
+                            "std_error_um": fig(p.std_error_um),
+                            "max_abs_error_um": fig(p.max_abs_error_um),
                             "cramer_rao_um": p.cramer_rao_um,
                         }),
                     )
                 })
                 .collect();
-            json!({
+            let mut v = json!({
                 "point": point_json(&s.point),
                 "case": s.case,
                 "method": s.method,
@@ -190,7 +222,11 @@ fn summary_json(manifest: &Manifest, summaries: &[PointSummary]) -> Value {
                 "o3_mm": s.o3_mm,
                 "o4_mm": s.o4_mm,
                 "singular_values_mm": s.singular_values_mm,
-            })
+            });
+            if let (Some(w), Some(m)) = (why, v.as_object_mut()) {
+                m.insert("no_fit".into(), json!(format!("no repeat converged: {w}")));
+            }
+            v
         })
         .collect();
     json!({
@@ -233,7 +269,11 @@ fn pm(s: Option<Stat>) -> String {
     s.map_or_else(|| "—".into(), |s| format!("{:.2} ± {:.2}", s.mean, s.std))
 }
 
-fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
+fn summary_md(
+    manifest: &Manifest,
+    summaries: &[PointSummary],
+    records: &BTreeMap<(usize, usize), TaskRecord>,
+) -> String {
     let mut t = String::new();
     let _ = writeln!(
         t,
@@ -305,20 +345,26 @@ fn summary_md(manifest: &Manifest, summaries: &[PointSummary]) -> String {
         if v.lobing {
             row.push(format!("{}", um(p.probe_lobing)));
         }
+        let why = no_fit(s, records);
         let b_err = s
             .params
             .iter()
             .filter(|q| q.name.starts_with('b'))
             .map(|q| q.mean_error_um.abs())
-            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+            .filter(|_| why.is_none());
         row.extend([
             s.case.clone(),
             s.method.name().to_string(),
             pm(s.rod_error_um),
             b_err.map_or_else(|| "—".into(), |x| format!("{x:.2}")),
             pm(s.verification_max_um),
-            s.condition_number
-                .map_or_else(|| "rank-deficient".into(), |c| format!("{c:.0}")),
+            // "rank-deficient" only where a fit ran.
+            match (&why, s.condition_number) {
+                (Some(w), _) => format!("no fit: {w}"),
+                (None, Some(c)) => format!("{c:.0}"),
+                (None, None) => "rank-deficient".into(),
+            },
             s.o1_mm.map_or_else(|| "—".into(), |o| format!("{o:.3e}")),
             s.flank_right_share
                 .map_or_else(|| "—".into(), |f| format!("{:.1} %", 100.0 * f)),
@@ -368,13 +414,13 @@ pub fn write_outputs(
         write(&dir.join("sweep.csv"), &sweep_csv(manifest, records)?)?,
         write(
             &dir.join("summary.json"),
-            pretty(&summary_json(manifest, &summaries))
+            pretty(&summary_json(manifest, &summaries, records))
                 .map_err(|e| SweepError::io(dir, e))?
                 .as_bytes(),
         )?,
         write(
             &dir.join("summary.md"),
-            summary_md(manifest, &summaries).as_bytes(),
+            summary_md(manifest, &summaries, records).as_bytes(),
         )?,
         write(
             &dir.join("timing.json"),

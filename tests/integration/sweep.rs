@@ -443,3 +443,50 @@ fn worker_threads_are_bounded() {
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
 }
+
+/// Issue 19.4: with `load_margin_n = 2.0` the load model drops every touch and no fit runs;
+/// summary.json said 0.0 µm for every error and summary.md "rank-deficient". A figure over
+/// nothing is absent (null, "—") and the summary says why; the fits that did run keep theirs.
+#[test]
+fn figures_over_no_fit_are_absent_and_say_why() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = tmp.path().join("study.toml");
+    let sweep = "[sweep]\nbacklash_um = [10]\nfriction_n = [2.0]\nflank_models = [\"none\", \"load\"]\n\
+                 load_margin_n = 2.0\nrepeats = 2\ncases = [\"4 spheres\"]\n";
+    std::fs::write(&scen, study_with(sweep, 0.5)).unwrap();
+    let out = tmp.path().join("o");
+    let o = pcmm(
+        &["sweep", scen.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &root(),
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let points = j["points"].as_array().unwrap();
+    assert_eq!(points.len(), 2);
+    let (paper, load) = (&points[0], &points[1]);
+    assert_eq!(load["method"], "load");
+    assert_eq!(load["converged_share"], 0.0);
+    assert!(
+        load["no_fit"]
+            .as_str()
+            .is_some_and(|w| w.contains("too_few_touches") && w.contains("2 of 2")),
+        "{load}"
+    );
+    for (name, p) in load["params"].as_object().unwrap() {
+        for k in ["mean_error_um", "std_error_um", "max_abs_error_um"] {
+            assert!(p[k].is_null(), "{name}.{k}: {p}");
+        }
+    }
+    // The paper's fit ran on the same touches: its figures are there, and no reason.
+    assert_eq!(paper["converged_share"], 1.0);
+    assert!(paper.get("no_fit").is_none(), "{paper}");
+    assert!(paper["params"]["l0"]["mean_error_um"].is_f64(), "{paper}");
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    let row = md.lines().find(|l| l.contains("| load |")).unwrap();
+    assert!(
+        !row.contains("rank-deficient") && row.contains("no fit: too_few_touches"),
+        "{row}"
+    );
+    assert!(!row.contains("0.00"), "{row}");
+}
