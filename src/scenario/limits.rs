@@ -25,11 +25,15 @@ pub const MAX_TOUCHES_PER_RUN: usize = 10_000_000;
 pub const MAX_VERIFICATION_EVALUATIONS: usize = 1_000_000_000;
 /// Every length or coordinate in a scenario, in mm (10 m: the machine is well under 1 m).
 pub const MAX_LENGTH_MM: f64 = 10_000.0;
-/// A `[twin]` backlash or clearance override, µm (10 mm: the URDF's bound for the same values).
+/// A `[twin]` backlash or clearance override, µm (10 mm: the URDF's bound for the same values;
+/// also the `[sweep]` backlash and clearance axes).
 pub const MAX_PLAY_UM: f64 = 10_000.0;
 /// A `[twin.zero_offset_error_um]` override, µm (±100 mm: the URDF's bound on a homing error).
 pub const MAX_ZERO_OFFSET_UM: f64 = 100_000.0;
-/// A force override in `[twin.friction_n]`, N.
+/// A probe's lobing amplitude or repeatability σ, µm (`[probe]` and the `[sweep]` axes).
+pub const MAX_PROBE_SCATTER_UM: f64 = 1000.0;
+/// A force override in `[twin.friction_n]`, N (also the `[sweep]` friction axis and
+/// `load_margin_n`).
 pub const MAX_FORCE_N: f64 = 10_000.0;
 /// `[noise] q_sigma_um` (100 mm).
 pub const MAX_Q_SIGMA_UM: f64 = 100_000.0;

@@ -490,3 +490,110 @@ fn figures_over_no_fit_are_absent_and_say_why() {
     );
     assert!(!row.contains("0.00"), "{row}");
 }
+
+/// Issue 19.5: the sweep's axes took 1e300 (printed as `inf`) and `trigger_force_n = [0, 0]`,
+/// which `[twin]` and `[probe]` refuse; duplicate values made duplicate grid rows. One set of
+/// limits for a value wherever it is written, and each axis value once.
+#[test]
+fn sweep_values_have_the_limits_of_the_same_values_elsewhere() {
+    use pcmm::scenario::limits::{MAX_FORCE_N, MAX_PLAY_UM};
+    for (sweep, key, what) in [
+        (
+            "backlash_um = [0, 1e300]",
+            "sweep.backlash_um[1]",
+            format!("at most {MAX_PLAY_UM}"),
+        ),
+        (
+            "backlash_um = [[0, 1e300, 0]]",
+            "sweep.backlash_um[0]",
+            format!("at most {MAX_PLAY_UM}"),
+        ),
+        (
+            "mode = [\"physics\"]\nclearance_um = [1e300]",
+            "sweep.clearance_um[0]",
+            format!("at most {MAX_PLAY_UM}"),
+        ),
+        (
+            "friction_n = [1e300]",
+            "sweep.friction_n[0]",
+            format!("at most {MAX_FORCE_N}"),
+        ),
+        (
+            "mode = [\"physics\"]\nprobe_lobing_um = [1e6]",
+            "sweep.probe_lobing_um[0]",
+            "at most 1000".into(),
+        ),
+        (
+            "mode = [\"physics\"]\nprobe_repeatability_um = [1e6]",
+            "sweep.probe_repeatability_um[0]",
+            "at most 1000".into(),
+        ),
+        (
+            "trigger_force_n = [0, 0]",
+            "sweep.trigger_force_n[0]",
+            "[0.01, 10] N".into(),
+        ),
+        (
+            "trigger_force_n = [0.05, 1e300]",
+            "sweep.trigger_force_n[1]",
+            "[0.01, 10] N".into(),
+        ),
+        (
+            "load_margin_n = 1e300",
+            "sweep.load_margin_n",
+            format!("at most {MAX_FORCE_N}"),
+        ),
+        (
+            "backlash_um = [10, 10]",
+            "sweep.backlash_um[1]",
+            "listed twice".into(),
+        ),
+        (
+            "backlash_um = [0.0, -0.0]",
+            "sweep.backlash_um[1]",
+            "listed twice".into(),
+        ),
+        (
+            "backlash_um = [[1, 2, 3], [1, 2, 3]]",
+            "sweep.backlash_um[1]",
+            "listed twice".into(),
+        ),
+        (
+            "backlash_um = [5, [5, 5, 5]]",
+            "sweep.backlash_um[1]",
+            "listed twice".into(),
+        ),
+        (
+            "mode = [\"analytic\", \"analytic\"]",
+            "sweep.mode[1]",
+            "listed twice".into(),
+        ),
+        (
+            "plan = [\"cap\", \"full\", \"cap\"]",
+            "sweep.plan[2]",
+            "listed twice".into(),
+        ),
+        (
+            "friction_n = [2, 2.0]",
+            "sweep.friction_n[1]",
+            "listed twice".into(),
+        ),
+    ] {
+        let t = study_with(&format!("[sweep]\n{sweep}\n"), 0.5);
+        let e = parse_scenario(&t, "study.toml").unwrap_err().to_string();
+        let last_key = sweep.lines().last().unwrap().split(' ').next().unwrap();
+        let line = line_starting(&t, last_key);
+        assert!(
+            e.starts_with(&format!("study.toml:{line}: key `{key}`")) && e.contains(&what),
+            "{sweep}: {e}"
+        );
+    }
+    // Each bound is a value of its own: accepted.
+    let t = study_with(
+        &format!(
+            "[sweep]\nbacklash_um = [0, {MAX_PLAY_UM}]\nfriction_n = [0, {MAX_FORCE_N}]\ntrigger_force_n = [0.01, 10]\n"
+        ),
+        0.5,
+    );
+    assert_eq!(parsed(&t).1.full.points().len(), 4);
+}

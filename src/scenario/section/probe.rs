@@ -6,6 +6,7 @@ use crate::mechanism::{STIFFNESS_RANGE_N_PER_MM, TRIGGER_FORCE_RANGE_N};
 use crate::scenario::ProbeOverrides;
 use crate::scenario::ScenarioError;
 use crate::scenario::file::ProbeFile;
+use crate::scenario::limits::MAX_PROBE_SCATTER_UM;
 
 const MM: f64 = 1e-3;
 
@@ -71,7 +72,7 @@ impl Validator<'_> {
                 "N/mm",
                 1e3,
             )?,
-            lobing: opt_nonneg("lobing_um", pf.lobing_um, 1000.0, "µm", 1e-6)?,
+            lobing: opt_nonneg("lobing_um", pf.lobing_um, MAX_PROBE_SCATTER_UM, "µm", 1e-6)?,
             lobing_phase: opt_nonneg(
                 "lobing_phase_deg",
                 pf.lobing_phase_deg.map(f64::abs),
@@ -83,7 +84,7 @@ impl Validator<'_> {
             repeatability: opt_nonneg(
                 "repeatability_sigma_um",
                 pf.repeatability_sigma_um,
-                1000.0,
+                MAX_PROBE_SCATTER_UM,
                 "µm",
                 1e-6,
             )?,

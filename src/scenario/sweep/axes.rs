@@ -5,7 +5,9 @@ use toml::Value;
 use super::grid::{Axes, PlanKind};
 use super::values::{Ctx, um};
 use super::{AXIS_KEYS, OTHER_KEYS};
-use crate::scenario::limits::{MAX_REPEATS, MAX_SWEEP_POINTS, MAX_SWEEP_TASKS};
+use crate::scenario::limits::{
+    MAX_FORCE_N, MAX_PLAY_UM, MAX_PROBE_SCATTER_UM, MAX_REPEATS, MAX_SWEEP_POINTS, MAX_SWEEP_TASKS,
+};
 use crate::scenario::{Mode, ScenarioError};
 
 impl Ctx<'_> {
@@ -41,6 +43,7 @@ impl Ctx<'_> {
                 }
                 "mode" => {
                     a.mode = self.choice(&kp, v, "mode", Mode::parse, "\"analytic\", \"physics\"")?;
+                    self.once(&kp, &a.mode)?;
                 }
                 "plan" => {
                     a.plan = self.choice(
@@ -50,19 +53,36 @@ impl Ctx<'_> {
                         |s| PlanKind::ALL.into_iter().find(|p| p.name() == s),
                         "\"cap\", \"full\", \"iso10360\", \"bidirectional\", \"bidirectional_full\"",
                     )?;
+                    self.once(&kp, &a.plan)?;
                 }
                 "friction_n" => {
                     a.friction = self
-                        .numbers(&kp, v, "a guide friction in N")?
+                        .bounded_numbers(&kp, v, "a guide friction in N", MAX_FORCE_N, "N")?
                         .into_iter()
                         .map(Some)
                         .collect();
                 }
-                "clearance_um" => a.clearance = um(self.numbers(&kp, v, "a clearance in µm")?),
-                "probe_repeatability_um" => {
-                    a.probe_repeatability = um(self.numbers(&kp, v, "a repeatability σ in µm")?);
+                "clearance_um" => {
+                    a.clearance = um(self.bounded_numbers(&kp, v, "a clearance in µm", MAX_PLAY_UM, "µm")?);
                 }
-                "probe_lobing_um" => a.probe_lobing = um(self.numbers(&kp, v, "a lobing amplitude in µm")?),
+                "probe_repeatability_um" => {
+                    a.probe_repeatability = um(self.bounded_numbers(
+                        &kp,
+                        v,
+                        "a repeatability σ in µm",
+                        MAX_PROBE_SCATTER_UM,
+                        "µm",
+                    )?);
+                }
+                "probe_lobing_um" => {
+                    a.probe_lobing = um(self.bounded_numbers(
+                        &kp,
+                        v,
+                        "a lobing amplitude in µm",
+                        MAX_PROBE_SCATTER_UM,
+                        "µm",
+                    )?);
+                }
                 "backlash_um" => {
                     let what = "a backlash width in µm (one number for the three screws, or [b0, b1, b2])";
                     let mut out = Vec::new();
@@ -78,13 +98,18 @@ impl Ctx<'_> {
                                 }
                                 let mut b = [0.0; 3];
                                 for (k, y) in per.iter().enumerate() {
-                                    b[k] = self.number(&kp, Some(i), y, what)? * 1e-6;
+                                    let x = self.number(&kp, Some(i), y, what)?;
+                                    b[k] = self.at_most(&kp, Some(i), x, MAX_PLAY_UM, what, "µm")? * 1e-6;
                                 }
                                 b
                             }
-                            x => [self.number(&kp, Some(i), x, what)? * 1e-6; 3],
+                            x => {
+                                let x = self.number(&kp, Some(i), x, what)?;
+                                [self.at_most(&kp, Some(i), x, MAX_PLAY_UM, what, "µm")? * 1e-6; 3]
+                            }
                         });
                     }
+                    self.once(&kp, &out)?;
                     a.backlash = out;
                 }
                 "quick" if allow_quick => {}

@@ -18,6 +18,8 @@ use self::values::Ctx;
 use crate::loader::key_lines::KeyLines;
 use crate::loader::spans::Seg;
 use crate::mechanics::TriggerForce;
+use crate::mechanism::TRIGGER_FORCE_RANGE_N;
+use crate::scenario::limits::MAX_FORCE_N;
 use crate::scenario::{Mode, Scenario, ScenarioError};
 
 /// A validated `[sweep]`.
@@ -173,6 +175,15 @@ pub(crate) fn validate(
                     format!("expected {what}, found {} values", f.len()),
                 ));
             }
+            // The range of the same forces under [probe].
+            let (lo, hi) = TRIGGER_FORCE_RANGE_N;
+            if let Some(i) = f.iter().position(|x| !(lo..=hi).contains(x)) {
+                return Err(cx.err(
+                    &["sweep", "trigger_force_n"],
+                    Some(i),
+                    format!("expected {what}, each in [{lo}, {hi}] N, found {}", f[i]),
+                ));
+            }
             TriggerForce {
                 lateral: f[0],
                 axial: f[1],
@@ -184,6 +195,14 @@ pub(crate) fn validate(
             .map_or(Ok(default), |v| cx.number(&["sweep", key], None, v, what))
     };
     let load_margin = scalar("load_margin_n", 0.2, "a load margin in N")?;
+    cx.at_most(
+        &["sweep", "load_margin_n"],
+        None,
+        load_margin,
+        MAX_FORCE_N,
+        "a load margin in N",
+        "N",
+    )?;
     let angle = scalar("reverse_max_angle_deg", 60.0, "an angle in degrees")?;
     if !(angle > 0.0 && angle < 90.0) {
         return Err(cx.err(

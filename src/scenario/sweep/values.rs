@@ -95,6 +95,60 @@ impl Ctx<'_> {
             .collect()
     }
 
+    /// Numbers under `path`, each in [0, `max`] (`unit`) and each once: the same limits as
+    /// the same value under `[twin]` or `[probe]`.
+    pub(crate) fn bounded_numbers(
+        &self,
+        path: &[&str],
+        v: &Value,
+        what: &str,
+        max: f64,
+        unit: &str,
+    ) -> Result<Vec<f64>, ScenarioError> {
+        let x = self.numbers(path, v, what)?;
+        for (i, &x) in x.iter().enumerate() {
+            self.at_most(path, Some(i), x, max, what, unit)?;
+        }
+        self.once(path, &x)?;
+        Ok(x)
+    }
+
+    /// `x` (≥ 0, finite) at most `max`.
+    pub(crate) fn at_most(
+        &self,
+        path: &[&str],
+        index: Option<usize>,
+        x: f64,
+        max: f64,
+        what: &str,
+        unit: &str,
+    ) -> Result<f64, ScenarioError> {
+        if x <= max {
+            Ok(x)
+        } else {
+            Err(self.err(
+                path,
+                index,
+                format!("expected {what} ≥ 0, at most {max} {unit}, found {x}"),
+            ))
+        }
+    }
+
+    /// Every value of an axis once: a repeated one (`0.0` beside `-0.0` too) would make
+    /// repeated grid points.
+    pub(crate) fn once<T: PartialEq>(&self, path: &[&str], values: &[T]) -> Result<(), ScenarioError> {
+        for (i, x) in values.iter().enumerate() {
+            if let Some(j) = values[..i].iter().position(|y| y == x) {
+                return Err(self.err(
+                    path,
+                    Some(i),
+                    format!("the value at [{j}] listed twice: expected each value of an axis once"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     pub(crate) fn strings<'v>(
         &self,
         path: &[&str],
