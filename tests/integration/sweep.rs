@@ -443,3 +443,157 @@ fn worker_threads_are_bounded() {
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
 }
+
+/// Issue 19.4: with `load_margin_n = 2.0` the load model drops every touch and no fit runs;
+/// summary.json said 0.0 µm for every error and summary.md "rank-deficient". A figure over
+/// nothing is absent (null, "—") and the summary says why; the fits that did run keep theirs.
+#[test]
+fn figures_over_no_fit_are_absent_and_say_why() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = tmp.path().join("study.toml");
+    let sweep = "[sweep]\nbacklash_um = [10]\nfriction_n = [2.0]\nflank_models = [\"none\", \"load\"]\n\
+                 load_margin_n = 2.0\nrepeats = 2\ncases = [\"4 spheres\"]\n";
+    std::fs::write(&scen, study_with(sweep, 0.5)).unwrap();
+    let out = tmp.path().join("o");
+    let o = pcmm(
+        &["sweep", scen.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &root(),
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let points = j["points"].as_array().unwrap();
+    assert_eq!(points.len(), 2);
+    let (paper, load) = (&points[0], &points[1]);
+    assert_eq!(load["method"], "load");
+    assert_eq!(load["converged_share"], 0.0);
+    assert!(
+        load["no_fit"]
+            .as_str()
+            .is_some_and(|w| w.contains("too_few_touches") && w.contains("2 of 2")),
+        "{load}"
+    );
+    for (name, p) in load["params"].as_object().unwrap() {
+        for k in ["mean_error_um", "std_error_um", "max_abs_error_um"] {
+            assert!(p[k].is_null(), "{name}.{k}: {p}");
+        }
+    }
+    // The paper's fit ran on the same touches: its figures are there, and no reason.
+    assert_eq!(paper["converged_share"], 1.0);
+    assert!(paper.get("no_fit").is_none(), "{paper}");
+    assert!(paper["params"]["l0"]["mean_error_um"].is_f64(), "{paper}");
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    let row = md.lines().find(|l| l.contains("| load |")).unwrap();
+    assert!(
+        !row.contains("rank-deficient") && row.contains("no fit: too_few_touches"),
+        "{row}"
+    );
+    assert!(!row.contains("0.00"), "{row}");
+}
+
+/// Issue 19.5: the sweep's axes took 1e300 (printed as `inf`) and `trigger_force_n = [0, 0]`,
+/// which `[twin]` and `[probe]` refuse; duplicate values made duplicate grid rows. One set of
+/// limits for a value wherever it is written, and each axis value once.
+#[test]
+fn sweep_values_have_the_limits_of_the_same_values_elsewhere() {
+    use pcmm::scenario::limits::{MAX_FORCE_N, MAX_PLAY_UM};
+    for (sweep, key, what) in [
+        (
+            "backlash_um = [0, 1e300]",
+            "sweep.backlash_um[1]",
+            format!("at most {MAX_PLAY_UM}"),
+        ),
+        (
+            "backlash_um = [[0, 1e300, 0]]",
+            "sweep.backlash_um[0]",
+            format!("at most {MAX_PLAY_UM}"),
+        ),
+        (
+            "mode = [\"physics\"]\nclearance_um = [1e300]",
+            "sweep.clearance_um[0]",
+            format!("at most {MAX_PLAY_UM}"),
+        ),
+        (
+            "friction_n = [1e300]",
+            "sweep.friction_n[0]",
+            format!("at most {MAX_FORCE_N}"),
+        ),
+        (
+            "mode = [\"physics\"]\nprobe_lobing_um = [1e6]",
+            "sweep.probe_lobing_um[0]",
+            "at most 1000".into(),
+        ),
+        (
+            "mode = [\"physics\"]\nprobe_repeatability_um = [1e6]",
+            "sweep.probe_repeatability_um[0]",
+            "at most 1000".into(),
+        ),
+        (
+            "trigger_force_n = [0, 0]",
+            "sweep.trigger_force_n[0]",
+            "[0.01, 10] N".into(),
+        ),
+        (
+            "trigger_force_n = [0.05, 1e300]",
+            "sweep.trigger_force_n[1]",
+            "[0.01, 10] N".into(),
+        ),
+        (
+            "load_margin_n = 1e300",
+            "sweep.load_margin_n",
+            format!("at most {MAX_FORCE_N}"),
+        ),
+        (
+            "backlash_um = [10, 10]",
+            "sweep.backlash_um[1]",
+            "listed twice".into(),
+        ),
+        (
+            "backlash_um = [0.0, -0.0]",
+            "sweep.backlash_um[1]",
+            "listed twice".into(),
+        ),
+        (
+            "backlash_um = [[1, 2, 3], [1, 2, 3]]",
+            "sweep.backlash_um[1]",
+            "listed twice".into(),
+        ),
+        (
+            "backlash_um = [5, [5, 5, 5]]",
+            "sweep.backlash_um[1]",
+            "listed twice".into(),
+        ),
+        (
+            "mode = [\"analytic\", \"analytic\"]",
+            "sweep.mode[1]",
+            "listed twice".into(),
+        ),
+        (
+            "plan = [\"cap\", \"full\", \"cap\"]",
+            "sweep.plan[2]",
+            "listed twice".into(),
+        ),
+        (
+            "friction_n = [2, 2.0]",
+            "sweep.friction_n[1]",
+            "listed twice".into(),
+        ),
+    ] {
+        let t = study_with(&format!("[sweep]\n{sweep}\n"), 0.5);
+        let e = parse_scenario(&t, "study.toml").unwrap_err().to_string();
+        let last_key = sweep.lines().last().unwrap().split(' ').next().unwrap();
+        let line = line_starting(&t, last_key);
+        assert!(
+            e.starts_with(&format!("study.toml:{line}: key `{key}`")) && e.contains(&what),
+            "{sweep}: {e}"
+        );
+    }
+    // Each bound is a value of its own: accepted.
+    let t = study_with(
+        &format!(
+            "[sweep]\nbacklash_um = [0, {MAX_PLAY_UM}]\nfriction_n = [0, {MAX_FORCE_N}]\ntrigger_force_n = [0.01, 10]\n"
+        ),
+        0.5,
+    );
+    assert_eq!(parsed(&t).1.full.points().len(), 4);
+}
