@@ -50,7 +50,14 @@ fn main() {
             .poses
             .iter()
             .chain(&r.backlash_frictionless.poses)
-            .map(|p| format!("{:.3}", p.shift_ratio))
+            .map(|p| {
+                format!(
+                    "{:.3}{}",
+                    p.shift_ratio,
+                    p.flank_change_after_nut_travel
+                        .map_or(String::new(), |t| format!("@{:.1}um", t * 1e6))
+                )
+            })
             .collect();
         println!(
             "{a:<30} (a) max {:.1} nm median {:.1} nm {} | (b) {} ratios {} | (c) {} | (d) {} | all {} | {:.0} s",

@@ -32,7 +32,7 @@ impl Phase {
 /// The static error of rapier's soft constraints under gravity grows with the substep length
 /// squared and falls with the PGS iterations; [`TwinConfig::feedforward`] takes the statics'
 /// load off the solver, so the coarse settings hold the state where no reading is taken:
-/// moves run coarse (`transit`, 1 ms × 2), the stretch before a contact at 0.5 ms × 2
+/// moves run coarse (`transit`, 3 ms × 4 × 8), the stretch before a contact at 0.5 ms × 2
 /// (`approach`), readings are taken fine (`fine`, 0.25 ms × 8). The cost is ~30-40 µs per
 /// substep (docs/twin.md, "Cost of a touch").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -72,9 +72,9 @@ impl Default for TwinConfig {
     fn default() -> Self {
         Self {
             transit: Phase {
-                dt: 1e-3,
-                substeps: 2,
-                iterations: 16,
+                dt: 3e-3,
+                substeps: 4,
+                iterations: 8,
                 split: false,
             },
             approach: Phase {

@@ -246,8 +246,9 @@ fn line_moves_follow_the_line() {
     }
     let mut obs = Dist(a, b, 0.0);
     t.run_motion(TwinConfig::default().transit, &mut obs).unwrap();
-    // The transit settings hold the closures to under a µm; the line itself is exact.
-    assert!(obs.2 < 5e-6, "off the line by {} µm", obs.2 * 1e6);
+    // The transit settings hold the closures to under a µm (measured 0.75 µm at 3 ms × 4 × 8,
+    // 0.27 µm at 1 ms × 2 × 16); the line itself is exact.
+    assert!(obs.2 < 1e-6, "off the line by {} µm", obs.2 * 1e6);
     let r = t.settle(&mut ()).unwrap();
     assert!((Vector3::from(r.tip) - b).norm() < 2e-6);
 }
