@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use nalgebra::Vector3;
 
@@ -76,6 +76,10 @@ struct ServeArgs {
     /// Wall seconds per simulated second of the machine's moves (1: real time; 0: no waiting).
     #[arg(long, default_value_t = 1.0)]
     time_scale: f64,
+    /// Log the sessions (moves, probe paths, each PtMeas, errors) to rerun; a recording is
+    /// flushed whenever a client leaves.
+    #[command(flatten)]
+    viz: VizArgs,
 }
 
 #[derive(Debug, Args)]
@@ -254,38 +258,24 @@ enum KinCommand {
     },
 }
 
-/// Run the parsed command.
 fn serve(a: &ServeArgs) -> Result<ExitCode> {
-    if !(a.time_scale.is_finite() && a.time_scale >= 0.0) {
-        bail!("--time-scale {}: expected a number ≥ 0", a.time_scale);
-    }
-    let prepared = pcmm::ippdme::prepare(&a.scenario, a.calibration.as_deref(), a.case.as_deref())?;
-    let server =
-        pcmm::ippdme::Server::bind(&a.listen).with_context(|| format!("cannot listen on {}", a.listen))?;
-    let addr = server.local_addr()?;
-    sayln!("{addr}");
-    {
-        use std::io::Write as _;
-        let _ = std::io::stdout().flush();
-    }
-    eprintln!(
-        "pcmm serve: I++ DME 1.4 on {addr}, scenario {}",
-        a.scenario.display()
-    );
-    for n in &prepared.notes {
-        eprintln!("  note: {n}");
-    }
-    let pacing = pcmm::ippdme::Pacing {
+    let req = command::ServeRequest {
+        scenario: a.scenario.clone(),
+        listen: a.listen.clone(),
+        calibration: a.calibration.clone(),
+        case: a.case.clone(),
         time_scale: a.time_scale,
+        viz: a.viz.target(),
     };
-    server.run(
-        prepared.machine,
-        pacing,
+    command::serve(
+        &req,
+        &mut Console::stdio(),
         std::sync::Arc::new(|m: &str| eprintln!("{m}")),
     )?;
     Ok(ExitCode::SUCCESS)
 }
 
+/// Run the parsed command.
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run(a) => run_scenario(&a),

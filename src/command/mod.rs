@@ -13,11 +13,13 @@
 mod check;
 mod identify;
 mod run;
+mod serve;
 mod twin;
 
 pub use check::{CheckReport, check};
 pub use identify::{IdentifyReport, IdentifyRequest, identify_measured};
 pub use run::{RunRequest, run_scenario};
+pub use serve::{ServeRequest, serve};
 pub use twin::{TwinCheckRequest, twin_check};
 
 use thiserror::Error;
@@ -47,6 +49,17 @@ pub enum CommandError {
     /// An output folder or file.
     #[error(transparent)]
     Output(#[from] crate::report::OutputError),
+    /// The machine to serve.
+    #[error(transparent)]
+    Serve(#[from] crate::ippdme::ServeError),
+    /// The server's socket.
+    #[error("cannot listen on {addr}: {source}")]
+    Listen {
+        /// The address.
+        addr: String,
+        /// The system's error.
+        source: std::io::Error,
+    },
     /// The rerun recording.
     #[error(transparent)]
     Viz(#[from] crate::viz::VizError),

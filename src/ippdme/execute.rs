@@ -131,6 +131,7 @@ impl Core {
         st.in_flight.clear();
         drop(st);
         self.abort.store(false, Ordering::SeqCst);
+        machine.session_closed();
     }
 
     fn complete(&self, tag: Tag) {

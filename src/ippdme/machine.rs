@@ -12,6 +12,8 @@ use std::sync::atomic::AtomicBool;
 use nalgebra::Vector3;
 use thiserror::Error;
 
+use crate::cycle::CycleObserver;
+
 /// One sample of a move.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MoveSample {
@@ -191,6 +193,14 @@ pub trait Machine: Send {
         observer: &mut dyn FnMut(&MoveSample),
         abort: &AtomicBool,
     ) -> Result<Probed, MachineError>;
+
+    /// Show the twin's steps and the probing cycle to `observer` (rerun logging); a machine
+    /// without a twin ignores it.
+    fn set_twin_observer(&mut self, _observer: Box<dyn CycleObserver + Send>) {}
+
+    /// The client is gone (the session ended with its connection): flush what observers
+    /// gathered.
+    fn session_closed(&mut self) {}
 }
 
 /// The probing direction of a PtMeas: `ijk` normalised, or from `nominal` towards `from` (the

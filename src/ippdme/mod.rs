@@ -10,6 +10,7 @@
 //!   physics twin's probing cycle;
 //! - [`props`], [`daemon`], [`session`] and its executor: the session rules (pure but for
 //!   threads: no sockets);
+//! - [`observer`]: a served machine observed (rerun logging of a session);
 //! - [`server`]: the TCP edge; [`prepare`]: a scenario (and a calibration) into a machine.
 
 pub mod analytic;
@@ -19,6 +20,7 @@ pub mod daemon;
 pub mod error;
 mod execute;
 pub mod machine;
+pub mod observer;
 pub mod physics;
 pub mod prepare;
 pub mod props;
@@ -33,6 +35,7 @@ mod nist_tests;
 pub use analytic::{AnalyticConfig, AnalyticMachine, DriveLimits};
 pub use calibration::{CalibrationError, calibrated_model};
 pub use machine::{Machine, MachineError, Motion, MoveSample, Probed, Probing, Range, ToolInfo, ToolLimits};
+pub use observer::{Observed, PathKind, SessionObserver, SharedObserver};
 pub use physics::PhysicsMachine;
 pub use prepare::{Prepared, ServeError, prepare};
 pub use server::{Server, StopHandle};

@@ -8,7 +8,8 @@ use super::analytic::{AnalyticConfig, AnalyticMachine, DriveLimits};
 use super::calibration::{CalibrationError, calibrated_model};
 use super::machine::Machine;
 use super::physics::PhysicsMachine;
-use crate::scenario::{Mode, ScenarioError, load_scenario};
+use crate::mechanism::Mechanism;
+use crate::scenario::{Mode, Scenario, ScenarioError, load_scenario};
 use crate::twin::TwinConfig;
 use crate::urdf::load_urdf;
 
@@ -45,6 +46,11 @@ pub struct Prepared {
     pub machine: Box<dyn Machine>,
     /// Notes (one line each): which model it reports through, what stands in for what.
     pub notes: Vec<String>,
+    /// The scenario served.
+    pub scenario: Scenario,
+    /// The machine description, to draw it (physics: the true machine the twin is built of;
+    /// analytic: the scenario's URDF, when it can be read).
+    pub mechanism: Option<Mechanism>,
 }
 
 /// The machine of the scenario at `scenario`: its true machine, reporting through its nominal
@@ -58,10 +64,8 @@ pub fn prepare(
     let file = scenario.display().to_string();
     let s = load_scenario(scenario)?;
     let mut notes = Vec::new();
-    let drives = match load_urdf(Path::new(&s.twin.urdf))
-        .map_err(|e| e.to_string())
-        .and_then(|m| DriveLimits::of(&m))
-    {
+    let urdf = load_urdf(Path::new(&s.twin.urdf)).map_err(|e| e.to_string());
+    let drives = match urdf.as_ref().map_err(Clone::clone).and_then(DriveLimits::of) {
         Ok(d) => {
             notes.push(format!(
                 "encoder counts of {}: {:.4} µm",
@@ -100,15 +104,23 @@ pub fn prepare(
         message,
     };
     let cfg = AnalyticConfig::from_scenario(&s, drives, model).map_err(machine_error)?;
-    let machine: Box<dyn Machine> = if s.mode == Mode::Physics {
+    let (machine, mechanism): (Box<dyn Machine>, _) = if s.mode == Mode::Physics {
         let urdf = s.load_machine()?;
         notes.push(format!(
             "physics mode: the twin of {} (the scenario's true machine and imperfections, its probe, the artifacts on their stands); PtMeas is a point of the probing cycle",
             s.twin.urdf
         ));
-        Box::new(PhysicsMachine::new(&s, &urdf, TwinConfig::default(), model, &cfg).map_err(machine_error)?)
+        let m = PhysicsMachine::new(&s, &urdf, TwinConfig::default(), model, &cfg).map_err(machine_error)?;
+        let mech = m.twin().mechanism().clone();
+        (Box::new(m), Some(mech))
     } else {
-        Box::new(AnalyticMachine::new(cfg).map_err(|e| machine_error(e.to_string()))?)
+        let m = AnalyticMachine::new(cfg).map_err(|e| machine_error(e.to_string()))?;
+        (Box::new(m), urdf.ok())
     };
-    Ok(Prepared { machine, notes })
+    Ok(Prepared {
+        machine,
+        notes,
+        scenario: s,
+        mechanism,
+    })
 }

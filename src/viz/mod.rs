@@ -7,8 +7,9 @@
 //! (the ball, `/stem` a cylinder, `/base` a box, where the twin's obstacles are),
 //! `cases/<case>/…` (touch path, triggers, identification scalars, verification), `probe/…`
 //! (physics runs: `deflection_um`, and at each touch `contact`, `contacts` (all so far),
-//! `trigger`, `trigger_normal`), `events` (`TextLog`). Timelines: `touch` (analytic runs),
-//! `iteration` (identification), `sim_time` (twin). 3-D positions are f32 in rerun (a step of
+//! `trigger`, `trigger_normal`), `events` (`TextLog`), `session/…` (an I++ DME session: [`SessionRecorder`]).
+//! Timelines: `touch` (analytic runs), `iteration` (identification), `sim_time` (twin),
+//! `session_time` (a served session's clock). 3-D positions are f32 in rerun (a step of
 //! ~30 nm at 0.3 m), so micrometre errors are logged as f64 scalars and as error vectors
 //! magnified by a stated power of ten ([`magnification`]). The default layout
 //! ([`ViewerLayout`]) gives each unit its own plot ([`plot_views`]).
@@ -19,6 +20,7 @@ mod draw;
 mod error;
 mod recorder;
 mod runner;
+mod session;
 mod solver;
 mod twin;
 
@@ -26,3 +28,4 @@ pub use blueprint::{PlotView, ViewerLayout, plot_views};
 pub use draw::{ERROR_ARROW_MAX, StandShapes, magnification, stand_shapes};
 pub use error::VizError;
 pub use recorder::{Recorder, Target};
+pub use session::{SESSION_TIME, SessionRecorder};

@@ -33,7 +33,7 @@ fn server(scenario: &std::path::Path, time_scale: f64) -> (SocketAddr, StopHandl
     (addr, stop)
 }
 
-struct Client {
+pub(super) struct Client {
     out: TcpStream,
     input: BufReader<TcpStream>,
     tag: u32,
@@ -42,7 +42,7 @@ struct Client {
 }
 
 impl Client {
-    fn connect(addr: SocketAddr) -> Self {
+    pub(super) fn connect(addr: SocketAddr) -> Self {
         let s = TcpStream::connect(addr).unwrap();
         s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
         Self {
@@ -53,7 +53,7 @@ impl Client {
         }
     }
 
-    fn line(&mut self) -> String {
+    pub(super) fn line(&mut self) -> String {
         let mut l = String::new();
         let n = self.input.read_line(&mut l).unwrap();
         assert!(n > 0, "the server closed the connection");
@@ -96,19 +96,19 @@ impl Client {
         }
     }
 
-    fn cmd(&mut self, method: &str) -> Vec<String> {
+    pub(super) fn cmd(&mut self, method: &str) -> Vec<String> {
         let tag = self.send(method);
         self.finish(&tag)
     }
 
-    fn ok(&mut self, method: &str) -> Vec<String> {
+    pub(super) fn ok(&mut self, method: &str) -> Vec<String> {
         let r = self.cmd(method);
         assert!(r.iter().all(|l| l.starts_with('#')), "{method}: {r:?}");
         r
     }
 
     /// The error codes of a command.
-    fn codes(&mut self, method: &str) -> Vec<u16> {
+    pub(super) fn codes(&mut self, method: &str) -> Vec<u16> {
         self.cmd(method).iter().filter_map(|l| code(l)).collect()
     }
 
@@ -126,13 +126,13 @@ fn code(l: &str) -> Option<u16> {
 }
 
 /// Every number in a data line, in order.
-fn values(l: &str) -> Vec<f64> {
+pub(super) fn values(l: &str) -> Vec<f64> {
     l.split(['(', ')', ','])
         .filter_map(|s| s.trim().parse::<f64>().ok())
         .collect()
 }
 
-fn mm(v: &Vector3<f64>) -> String {
+pub(super) fn mm(v: &Vector3<f64>) -> String {
     format!("X({:.6}), Y({:.6}), Z({:.6})", v.x, v.y, v.z)
 }
 

@@ -5,6 +5,7 @@ mod golden;
 mod harness;
 mod identification;
 mod ippdme;
+mod ippdme_rrd;
 mod kinematics;
 mod lab;
 mod mechanism;

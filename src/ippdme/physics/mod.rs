@@ -63,6 +63,7 @@ pub struct PhysicsMachine {
     home: Option<Vector3<f64>>,
     reported: Vector3<f64>,
     points: usize,
+    viz: Option<Box<dyn CycleObserver + Send>>,
 }
 
 impl std::fmt::Debug for PhysicsMachine {
@@ -75,7 +76,8 @@ impl std::fmt::Debug for PhysicsMachine {
 }
 
 /// The session's observer on the twin: a sample every [`SAMPLE_PERIOD`] of simulated time,
-/// none once the abort flag is up (the session then answers at once).
+/// none once the abort flag is up (the session then answers at once); every step and the
+/// cycle's events also to the twin observer, if there is one (rerun logging).
 struct Sampler<'a> {
     observer: &'a mut dyn FnMut(&MoveSample),
     abort: &'a AtomicBool,
@@ -83,10 +85,14 @@ struct Sampler<'a> {
     t0: f64,
     next: f64,
     aborted: bool,
+    viz: Option<Box<dyn CycleObserver + Send>>,
 }
 
 impl TwinObserver for Sampler<'_> {
     fn observe_step(&mut self, twin: &Twin) {
+        if let Some(v) = self.viz.as_mut() {
+            v.observe_step(twin);
+        }
         if self.aborted || self.abort.load(Ordering::SeqCst) {
             self.aborted = true;
             return;
@@ -101,7 +107,31 @@ impl TwinObserver for Sampler<'_> {
     }
 }
 
-impl CycleObserver for Sampler<'_> {}
+impl CycleObserver for Sampler<'_> {
+    fn point_started(&mut self, index: usize, point: &PlannedPoint, twin: &Twin) {
+        if let Some(v) = self.viz.as_mut() {
+            v.point_started(index, point, twin);
+        }
+    }
+
+    fn stage(&mut self, stage: crate::cycle::CycleStage, twin: &Twin) {
+        if let Some(v) = self.viz.as_mut() {
+            v.stage(stage, twin);
+        }
+    }
+
+    fn triggered(&mut self, trace: &TouchTrace, latched: &Latched, twin: &Twin) {
+        if let Some(v) = self.viz.as_mut() {
+            v.triggered(trace, latched, twin);
+        }
+    }
+
+    fn missed(&mut self, miss: &crate::cycle::CycleMiss, twin: &Twin) {
+        if let Some(v) = self.viz.as_mut() {
+            v.missed(miss, twin);
+        }
+    }
+}
 
 fn twin_error(e: &TwinError) -> MachineError {
     MachineError::Internal(format!("the twin: {e}"))
@@ -170,6 +200,7 @@ impl PhysicsMachine {
             home: None,
             reported: Vector3::zeros(),
             points: 0,
+            viz: None,
         };
         m.reported = m.read().map_err(|e| e.to_string())?;
         Ok(m)
@@ -193,6 +224,9 @@ impl PhysicsMachine {
             .map_err(|e| MachineError::Internal(format!("reading: {e}")))
     }
 
+    /// A sampler of `observer` and `abort` without the twin observer (tests drive the
+    /// machine's parts with it).
+    #[cfg(test)]
     fn sampler<'a>(&self, observer: &'a mut dyn FnMut(&MoveSample), abort: &'a AtomicBool) -> Sampler<'a> {
         Sampler {
             observer,
@@ -201,7 +235,33 @@ impl PhysicsMachine {
             t0: self.twin.time(),
             next: 0.0,
             aborted: false,
+            viz: None,
         }
+    }
+
+    /// Run `f` with a sampler of this call's observer and abort flag (and the twin observer,
+    /// given back afterwards, its gathered rows flushed).
+    fn sampled<T>(
+        &mut self,
+        observer: &mut dyn FnMut(&MoveSample),
+        abort: &AtomicBool,
+        f: impl FnOnce(&mut Self, &mut Sampler<'_>) -> Result<T, MachineError>,
+    ) -> Result<T, MachineError> {
+        let mut s = Sampler {
+            observer,
+            abort,
+            model: self.model,
+            t0: self.twin.time(),
+            next: 0.0,
+            aborted: false,
+            viz: self.viz.take(),
+        };
+        let r = f(self, &mut s);
+        if let Some(v) = s.viz.as_mut() {
+            v.done();
+        }
+        self.viz = s.viz.take();
+        r
     }
 
     /// The first obstacle the ball's straight move from the commanded tip to `to` meets.
@@ -299,33 +359,12 @@ fn miss_error(reason: &CycleMissReason, search: f64, at: &Vector3<f64>) -> Machi
     }
 }
 
-impl Machine for PhysicsMachine {
-    fn tools(&self) -> Vec<ToolInfo> {
-        vec![self.tool.clone()]
-    }
-
-    fn is_homed(&self) -> bool {
-        self.homed
-    }
-
-    fn position(&self) -> Vector3<f64> {
-        self.reported
-    }
-
-    fn commanded(&self) -> Vector3<f64> {
-        self.twin.commanded_tip()
-    }
-
-    fn home(
-        &mut self,
-        observer: &mut dyn FnMut(&MoveSample),
-        abort: &AtomicBool,
-    ) -> Result<(), MachineError> {
-        let mut s = self.sampler(observer, abort);
+impl PhysicsMachine {
+    fn home_sampled(&mut self, s: &mut Sampler<'_>) -> Result<(), MachineError> {
         match self.home {
             None => {
                 // The drives find their reference marks (the homing errors) and settle.
-                self.twin.home(&mut s).map_err(|e| twin_error(&e))?;
+                self.twin.home(s).map_err(|e| twin_error(&e))?;
                 self.home = Some(self.twin.commanded_tip());
             }
             Some(home) => {
@@ -336,8 +375,8 @@ impl Machine for PhysicsMachine {
                 let c = self.twin.commanded_tip();
                 // Up (or down) to the home height first, then across.
                 let up = Vector3::new(c.x, c.y, home.z);
-                self.line(&up, motion, &mut s)?;
-                self.line(&home, motion, &mut s)?;
+                self.line(&up, motion, s)?;
+                self.line(&home, motion, s)?;
             }
         }
         self.reported = self.read()?;
@@ -345,31 +384,13 @@ impl Machine for PhysicsMachine {
         Ok(())
     }
 
-    fn goto(
-        &mut self,
-        target: &Vector3<f64>,
-        motion: Motion,
-        observer: &mut dyn FnMut(&MoveSample),
-        abort: &AtomicBool,
-    ) -> Result<(), MachineError> {
-        if !self.homed {
-            return Err(MachineError::NotHomed);
-        }
-        let mut s = self.sampler(observer, abort);
-        self.line(target, motion, &mut s)
-    }
-
-    fn ptmeas(
+    fn ptmeas_sampled(
         &mut self,
         nominal: &Vector3<f64>,
         ijk: Option<Vector3<f64>>,
         params: &Probing,
-        observer: &mut dyn FnMut(&MoveSample),
-        abort: &AtomicBool,
+        s: &mut Sampler<'_>,
     ) -> Result<Probed, MachineError> {
-        if !self.homed {
-            return Err(MachineError::NotHomed);
-        }
         let dir = probing_direction(nominal, ijk, &self.twin.commanded_tip())?;
         let r = self.probe.spec.ball_radius;
         let approach = nominal + dir * (params.approach + r);
@@ -406,9 +427,8 @@ impl Machine for PhysicsMachine {
         // One draw per PtMeas, whether it touches or not: the session's stream.
         let z: f64 = StandardNormal.sample(&mut self.rng);
         self.points += 1;
-        let mut s = self.sampler(observer, abort);
-        self.line(&approach, params.positioning, &mut s)?;
-        let touched = self.touch(&p, settings, z, &mut s).map_err(|e| twin_error(&e));
+        self.line(&approach, params.positioning, s)?;
+        let touched = self.touch(&p, settings, z, s).map_err(|e| twin_error(&e));
         self.reported = self.read()?;
         if s.aborted {
             return Err(MachineError::Aborted);
@@ -422,12 +442,69 @@ impl Machine for PhysicsMachine {
             approach
         };
         if (back - self.twin.commanded_tip()).norm() > 1e-9 {
-            self.line(&back, params.positioning, &mut s)?;
+            self.line(&back, params.positioning, s)?;
         }
         Ok(Probed {
             centre,
             direction: dir,
             radius: r,
         })
+    }
+}
+
+impl Machine for PhysicsMachine {
+    fn tools(&self) -> Vec<ToolInfo> {
+        vec![self.tool.clone()]
+    }
+
+    fn is_homed(&self) -> bool {
+        self.homed
+    }
+
+    fn position(&self) -> Vector3<f64> {
+        self.reported
+    }
+
+    fn commanded(&self) -> Vector3<f64> {
+        self.twin.commanded_tip()
+    }
+
+    fn home(
+        &mut self,
+        observer: &mut dyn FnMut(&MoveSample),
+        abort: &AtomicBool,
+    ) -> Result<(), MachineError> {
+        self.sampled(observer, abort, Self::home_sampled)
+    }
+
+    fn goto(
+        &mut self,
+        target: &Vector3<f64>,
+        motion: Motion,
+        observer: &mut dyn FnMut(&MoveSample),
+        abort: &AtomicBool,
+    ) -> Result<(), MachineError> {
+        if !self.homed {
+            return Err(MachineError::NotHomed);
+        }
+        self.sampled(observer, abort, |m, s| m.line(target, motion, s))
+    }
+
+    fn ptmeas(
+        &mut self,
+        nominal: &Vector3<f64>,
+        ijk: Option<Vector3<f64>>,
+        params: &Probing,
+        observer: &mut dyn FnMut(&MoveSample),
+        abort: &AtomicBool,
+    ) -> Result<Probed, MachineError> {
+        if !self.homed {
+            return Err(MachineError::NotHomed);
+        }
+        self.sampled(observer, abort, |m, s| m.ptmeas_sampled(nominal, ijk, params, s))
+    }
+
+    fn set_twin_observer(&mut self, observer: Box<dyn CycleObserver + Send>) {
+        self.viz = Some(observer);
     }
 }
