@@ -82,6 +82,14 @@ impl Cycle<'_> {
         fine_near: bool,
         observer: &mut dyn CycleObserver,
     ) -> Result<Option<Contact>, TwinError> {
+        // The abort hook: stop at once (a stop already under way keeps its profile).
+        if self.twin.moving()
+            && !self.twin.stopping()
+            && let Some(a) = observer.abort()
+        {
+            let a = self.twin.line_accel().unwrap_or(0.0).max(a);
+            self.twin.start_stop(self.twin.time(), a);
+        }
         let fine_distance = self.fine_distance();
         let prediction = fine_distance.max(self.probe.spec.overtravel);
         let near = self.contact(prediction);

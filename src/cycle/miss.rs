@@ -107,6 +107,8 @@ pub enum CycleMissReason {
     UnsensedContact(Unsensed),
     /// Miss: the ball touched another sphere (0-based).
     OtherSphere(usize),
+    /// Stopped from outside (the observer's abort hook): the machine stands where it stopped.
+    Aborted,
     /// The stop after the trigger deflected the stylus past its allowance.
     Overtravel {
         /// Largest deflection (m).
@@ -140,6 +142,8 @@ pub enum MoveRefusal {
         /// The probe's overtravel allowance (m).
         allowance: f64,
     },
+    /// Stopped from outside (the observer's abort hook) on the way.
+    Aborted,
 }
 
 impl CycleMissReason {
@@ -220,6 +224,7 @@ impl fmt::Display for CycleMissReason {
             ),
             Self::UnsensedContact(u) => write!(f, "miss: {u}"),
             Self::OtherSphere(s) => write!(f, "miss: the ball touched sphere {} instead", s + 1),
+            Self::Aborted => write!(f, "aborted: stopped from outside"),
             Self::Overtravel { max, allowance } => write!(
                 f,
                 "stylus overtravel {:.3} mm exceeds the allowance {:.3} mm",

@@ -32,6 +32,13 @@ pub trait CycleObserver: TwinObserver {
     fn missed(&mut self, _miss: &CycleMiss, _twin: &Twin) {}
     /// The plan is done (flush what was gathered).
     fn done(&mut self) {}
+    /// The abort hook, asked before every step: `Some(a)` stops the motion at once,
+    /// decelerating at `a` (m/s², at least the motion's own acceleration), and ends the point
+    /// (a [`super::CycleMissReason::Aborted`] miss, no retract). A machine server sets it from
+    /// its client's AbortE; a run never does.
+    fn abort(&mut self) -> Option<f64> {
+        None
+    }
 }
 
 impl CycleObserver for () {}

@@ -55,7 +55,11 @@ impl Cycle<'_> {
                 }
                 Err(e) => return Err(e),
             }
-            if let Some(c) = self.run(observer)? {
+            let met = self.run(observer)?;
+            if observer.abort().is_some() {
+                return Ok(Err(MoveRefusal::Aborted));
+            }
+            if let Some(c) = met {
                 // An unexpected trigger: stop as hard as the move accelerated (the drives'
                 // limit along it, not the gentle probing deceleration: from a move's speed
                 // that ran millimetres into the sphere), back off upwards.
@@ -112,6 +116,7 @@ impl Cycle<'_> {
                     deflection,
                     allowance,
                 },
+                MoveRefusal::Aborted => CycleMissReason::Aborted,
             };
             return Ok(self.miss(index, p, reason, observer));
         }
@@ -124,6 +129,10 @@ impl Cycle<'_> {
                     observer.triggered(&trace, &l, self.twin);
                 }
                 Probed::Touch(Box::new(trace))
+            }
+            Err(CycleMissReason::Aborted) => {
+                // Stopped from outside: the machine stays where it stopped.
+                return Ok(self.miss(index, p, CycleMissReason::Aborted, observer));
             }
             Err(reason) => self.miss(index, p, reason, observer),
         };
@@ -269,6 +278,9 @@ impl Cycle<'_> {
         let mut prev_tip = self.twin.tip();
         loop {
             if !self.twin.moving() {
+                if observer.abort().is_some() {
+                    return Ok(Err(CycleMissReason::Aborted));
+                }
                 return Ok(Err(CycleMissReason::NoTrigger {
                     search: s.search,
                     sphere: p.sphere,

@@ -24,6 +24,12 @@ impl Twin {
         self.motion.is_some()
     }
 
+    /// Whether the current motion is a stop ([`Twin::start_stop`]).
+    #[must_use]
+    pub fn stopping(&self) -> bool {
+        matches!(self.motion, Some((Motion::Stop { .. }, _)))
+    }
+
     /// The commanded path speed of a Cartesian motion now (m/s); 0 at rest or in axis moves.
     #[must_use]
     pub fn path_speed(&self) -> f64 {

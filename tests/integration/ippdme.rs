@@ -562,3 +562,73 @@ fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
     // The probe does show: every point inside R + r.
     assert!(radial.iter().all(|e| *e < 0.0), "{radial:?}");
 }
+
+/// AbortE during the search of a PtMeas on the physics twin stops the probe at once: 0006 and
+/// `%` for the PtMeas, then the AbortE's `%`; the machine stands on the search line where it
+/// stopped (past the daemon's report, within a stop of the drives' deceleration), not at the
+/// search's end nor back at the approach point, and stays there.
+#[test]
+fn abort_stops_a_physics_search_at_once() {
+    let file = root().join("tests/data/ippdme/ideal_physics.toml");
+    // Paced: a 50 mm search into air at 2 mm/s takes 25 s simulated, 0.5 s on the wall (the
+    // twin refuses a move longer than 30 s).
+    let (addr, stop) = server(&file, 0.02);
+    let mut c = Client::connect(addr);
+    c.ok("StartSession()");
+    c.ok("Home()");
+    c.ok("SetProp(Tool.PtMeasPar.Approach(2), Tool.PtMeasPar.Search(50), Tool.PtMeasPar.Speed(2))");
+    let nominal = Vector3::new(30.0, -27.0, 190.0);
+    // The ball's radius is 1 mm: the approach point is 3 mm above the nominal point.
+    let approach = nominal + Vector3::z() * 3.0;
+    c.ok(&format!("GoTo({})", mm(&approach)));
+    c.raw("E0001 OnMoveReportE(Time(0.5), Dis(100), X(), Y(), Z())");
+    assert!(c.finish("E0001").is_empty());
+    let pt = c.send(&format!("PtMeas({}, IJK(0, 0, 1))", mm(&nominal)));
+    assert_eq!(c.line(), format!("{pt} &"));
+    // Reports every half second of the search; the abort after the second.
+    let mut reported = Vec::new();
+    while reported.len() < 2 {
+        let l = c.line();
+        assert!(l.starts_with("E0001 # X("), "{l}");
+        let v = values(&l);
+        reported.push(Vector3::new(v[0], v[1], v[2]));
+    }
+    c.raw("E0002 AbortE()");
+    let mut rest = Vec::new();
+    loop {
+        let l = c.line();
+        if l == "E0002 %" {
+            break;
+        }
+        rest.push(l);
+    }
+    let mine: Vec<_> = rest.iter().filter(|l| l.starts_with(&pt)).collect();
+    assert_eq!(
+        mine,
+        [
+            &format!(
+                "{pt} ! Error(2, 0006, \"PtMeas\", \"Transaction aborted (Use ClearAllErrors To Continue)\")"
+            ),
+            &format!("{pt} %")
+        ],
+        "{rest:?}"
+    );
+    c.ok("ClearAllErrors()");
+    c.ok("StopDaemon(E0001)");
+    let stopped = c.position();
+    let down = approach.z - stopped.z;
+    let last = approach.z - reported[1].z;
+    // On the search line, past the last report, far from the 53 mm to the search's end (and
+    // not back at the approach point, where a search run to its end retracts to).
+    assert!((stopped.xy() - approach.xy()).norm() < 2e-3, "{stopped}");
+    assert!(
+        last > 0.9 && down >= last - 1e-3,
+        "stopped {down} mm down, reported {last} mm"
+    );
+    assert!(down < last + 10.0, "stopped {down} mm down, reported {last} mm");
+    // Standing still.
+    std::thread::sleep(Duration::from_millis(100));
+    assert!((c.position() - stopped).norm() < 1e-6);
+    c.ok("EndSession()");
+    stop.stop();
+}

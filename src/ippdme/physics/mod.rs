@@ -14,7 +14,10 @@
 //!   [`Cycle::touch`] of the planned point nominal + IJK·r along −IJK (its pre-hit distance
 //!   the Approach, its search Search + r, its speed and acceleration PtMeasPar's), latched for
 //!   a draw of the probe's scatter from the session's seeded stream; the reported point is the
-//!   tip centre through the model at the latched readings; then the retract.
+//!   tip centre through the model at the latched readings; then the retract. An abort flag
+//!   raised during the cycle stops it at its next twin step through the cycle's abort hook
+//!   ([`CycleObserver::abort`]), at the tool's acceleration limit: no retract, the machine
+//!   stands where it stopped.
 //!
 //! Pure apart from the observer and the abort flag: no clock, no I/O.
 
@@ -85,6 +88,7 @@ struct Sampler<'a> {
     t0: f64,
     next: f64,
     aborted: bool,
+    stop_accel: f64,
     viz: Option<Box<dyn CycleObserver + Send>>,
 }
 
@@ -130,6 +134,11 @@ impl CycleObserver for Sampler<'_> {
         if let Some(v) = self.viz.as_mut() {
             v.missed(miss, twin);
         }
+    }
+
+    /// An AbortE stops the cycle at once, at the tool's acceleration limit (the drives').
+    fn abort(&mut self) -> Option<f64> {
+        self.abort.load(Ordering::SeqCst).then_some(self.stop_accel)
     }
 }
 
@@ -235,6 +244,7 @@ impl PhysicsMachine {
             t0: self.twin.time(),
             next: 0.0,
             aborted: false,
+            stop_accel: self.stop_accel,
             viz: None,
         }
     }
@@ -254,6 +264,7 @@ impl PhysicsMachine {
             t0: self.twin.time(),
             next: 0.0,
             aborted: false,
+            stop_accel: self.stop_accel,
             viz: self.viz.take(),
         };
         let r = f(self, &mut s);
@@ -341,6 +352,7 @@ fn miss_error(reason: &CycleMissReason, search: f64, at: &Vector3<f64>) -> Machi
     };
     match reason {
         CycleMissReason::NoTrigger { .. } => MachineError::NoContact { searched: search },
+        CycleMissReason::Aborted => MachineError::Aborted,
         CycleMissReason::PrehitOutOfReach(e)
         | CycleMissReason::ApproachOutOfReach(e)
         | CycleMissReason::RouteOutOfReach { error: e, .. } => out(e),
