@@ -461,24 +461,15 @@ fn a_flood_beyond_the_queue_is_refused_and_abort_still_gets_through() {
     stop.stop();
 }
 
-/// The session of [`a_session_measures_the_sphere_to_the_encoder_count`] on the physics twin
-/// (tests/data/ippdme/ideal_physics.toml: no backlash, no clearance, the controller's model the
-/// true machine, the URDF's TP20-class probe): the fitted sphere through the reported centres
-/// has the radius R + r less the probe's pre-travel and the artifact's centre.
-#[test]
-fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
-    let file = root().join("tests/data/ippdme/ideal_physics.toml");
-    let scenario = pcmm::scenario::load_scenario(&file).unwrap();
-    let probe = {
-        let urdf = scenario.load_machine().unwrap();
-        *pcmm::source::PhysicsSource::new(&scenario, &urdf)
-            .unwrap()
-            .probe()
-    };
+/// The physics session of the tests below on `file`: start, home, tool, properties, then 25
+/// points on the upper 60° cap of its sphere; the probing directions and the reported centres
+/// (mm).
+fn physics_session(file: &std::path::Path) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    let scenario = pcmm::scenario::load_scenario(file).unwrap();
     let a = &scenario.artifacts[0];
     let (big_r, r) = (a.radius * 1e3, scenario.ball_radius * 1e3);
     let c0 = a.center * 1e3;
-    let (addr, stop) = server(&file, 0.0);
+    let (addr, stop) = server(file, 0.0);
     let mut c = Client::connect(addr);
     c.ok("StartSession()");
     c.ok("Home()");
@@ -523,6 +514,28 @@ fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
     assert!((c.position() - top).norm() < 2e-3);
     c.ok("EndSession()");
     stop.stop();
+
+    (dirs, got)
+}
+
+/// The session of [`a_session_measures_the_sphere_to_the_encoder_count`] on the physics twin
+/// (tests/data/ippdme/ideal_physics.toml: no backlash, no clearance, the controller's model the
+/// true machine, the URDF's TP20-class probe): the fitted sphere through the reported centres
+/// has the radius R + r less the probe's pre-travel and the artifact's centre.
+#[test]
+fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
+    let file = root().join("tests/data/ippdme/ideal_physics.toml");
+    let scenario = pcmm::scenario::load_scenario(&file).unwrap();
+    let probe = {
+        let urdf = scenario.load_machine().unwrap();
+        *pcmm::source::PhysicsSource::new(&scenario, &urdf)
+            .unwrap()
+            .probe()
+    };
+    let a = &scenario.artifacts[0];
+    let (big_r, r) = (a.radius * 1e3, scenario.ball_radius * 1e3);
+    let c0 = a.center * 1e3;
+    let (dirs, got) = physics_session(&file);
 
     // Each reported centre lies inside R + r by the pre-travel along its normal (trigger
     // force over stylus stiffness, less the lobing) plus its scatter (σ = the repeatability),
@@ -631,4 +644,100 @@ fn abort_stops_a_physics_search_at_once() {
     assert!((c.position() - stopped).norm() < 1e-6);
     c.ok("EndSession()");
     stop.stop();
+}
+
+/// The session of [`a_physics_session_measures_the_sphere_within_the_probe_and_the_count`] on
+/// the imperfect machine (tests/data/ippdme/imperfect_physics.toml: the backlash and clearance
+/// of scenarios/paper_table1_physics.toml on the ideal geometry), against the same session on
+/// the ideal machine: the probe's scatter draws are the same (one seed), so the differences
+/// are the backlash's and the clearance's.
+#[test]
+fn a_physics_session_on_the_imperfect_machine_measures_within_backlash_and_clearance() {
+    let ideal_file = root().join("tests/data/ippdme/ideal_physics.toml");
+    let file = root().join("tests/data/ippdme/imperfect_physics.toml");
+    let scenario = pcmm::scenario::load_scenario(&file).unwrap();
+    let a = &scenario.artifacts[0];
+    let (big_r, r) = (a.radius * 1e3, scenario.ball_radius * 1e3);
+    let c0 = a.center * 1e3;
+    let (dirs, ideal) = physics_session(&ideal_file);
+    let (_, got) = physics_session(&file);
+    let (ci, ri) = fit_sphere(&ideal);
+    let (c, rad) = fit_sphere(&got);
+    let diff: Vec<Vector3<f64>> = got.iter().zip(&ideal).map(|(g, i)| g - i).collect();
+    let radial: Vec<f64> = diff.iter().zip(&dirs).map(|(d, n)| d.dot(n)).collect();
+    let worst = diff.iter().map(|d| d.norm()).fold(0.0f64, f64::max);
+    let worst_radial = radial.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
+    let mean_radial = radial.iter().sum::<f64>() / radial.len() as f64;
+    // The backlash's bound per point, as the count's in the analytic session: each carriage
+    // lags its screw by at most half the backlash, 5 µm, so the tip radially by at most
+    // 5 µm · Σ_j |(n_iᵀ J_i)_j|.
+    let p = scenario.truth;
+    let half = 5e-3;
+    let bl: Vec<f64> = dirs
+        .iter()
+        .map(|n| {
+            let tip = a.center + n * (a.radius + scenario.ball_radius);
+            let j = joint_jacobian(&p, &inverse(&p, &tip).unwrap()).unwrap();
+            half * (n.transpose() * j).iter().map(|v| v.abs()).sum::<f64>()
+        })
+        .collect();
+    let bl_max = bl.iter().fold(0.0f64, |m, b| m.max(*b));
+    eprintln!(
+        "imperfect physics session: centre ({:.4}, {:.4}, {:.4}) µm from the artifact's (ideal: ({:.4}, {:.4}, {:.4}) µm), radius {:.4} µm from R + r (ideal: {:.4}); per point vs ideal: worst {:.4} µm, radial worst {:.4}, mean {:.4} µm; backlash bound up to {:.4} µm",
+        (c - c0).x * 1e3,
+        (c - c0).y * 1e3,
+        (c - c0).z * 1e3,
+        (ci - c0).x * 1e3,
+        (ci - c0).y * 1e3,
+        (ci - c0).z * 1e3,
+        (rad - (big_r + r)) * 1e3,
+        (ri - (big_r + r)) * 1e3,
+        worst * 1e3,
+        worst_radial * 1e3,
+        mean_radial * 1e3,
+        bl_max * 1e3,
+    );
+    // The least-squares sphere moves linearly in the radial errors (as in the analytic
+    // session's bound): |Δθ_k| ≤ Σ_i |M_ki| b_i, M = (AᵀA)⁻¹Aᵀ, rows of A (n_iᵀ, 1).
+    let a_mat = DMatrix::from_fn(dirs.len(), 4, |i, k| if k < 3 { dirs[i][k] } else { 1.0 });
+    let m = (a_mat.transpose() * &a_mat).try_inverse().unwrap() * a_mat.transpose();
+    let fit_bound: Vec<f64> = (0..4)
+        .map(|k| (0..dirs.len()).map(|i| m[(k, i)].abs() * bl[i]).sum())
+        .collect();
+    let change = [c.x - ci.x, c.y - ci.y, c.z - ci.z, rad - ri];
+    eprintln!(
+        "  fit change vs ideal ({:.4}, {:.4}, {:.4}) µm, radius {:.4} µm; linear bounds ({:.3}, {:.3}, {:.3}, {:.3}) µm",
+        change[0] * 1e3,
+        change[1] * 1e3,
+        change[2] * 1e3,
+        change[3] * 1e3,
+        fit_bound[0] * 1e3,
+        fit_bound[1] * 1e3,
+        fit_bound[2] * 1e3,
+        fit_bound[3] * 1e3
+    );
+    // Derived: every point within its backlash bound of the ideal session's, and inside it
+    // (the encoders read the screws, which lead the lagging carriages along the approach).
+    // Measured (1 seed): −1.60 … −5.23 µm against bounds of 5.35 … 8.35 µm (at most 0.70 of
+    // its bound); the clearance's share does not show beyond that.
+    for (k, (d, b)) in radial.iter().zip(&bl).enumerate() {
+        assert!(*d < 0.0 && d.abs() <= *b, "point {k}: {d} mm, bound {b} mm");
+    }
+    for k in 0..4 {
+        assert!(
+            change[k].abs() <= fit_bound[k],
+            "{k}: {} > {}",
+            change[k],
+            fit_bound[k]
+        );
+    }
+    // Measured (1 seed), bounds near them: the worst point 5.25 µm from the ideal one; the
+    // centre (−0.38, +0.02, −0.31) µm from the artifact's, the radius 4.53 µm below R + r
+    // (ideal: 2.24 µm, the probe's pre-travel; the backlash takes another 2.29 µm off on a
+    // cap, where the centre's z and the radius trade off).
+    assert!(worst < 6.0e-3, "worst {worst} mm");
+    assert!((c.x - c0.x).abs() < 0.6e-3 && (c.y - c0.y).abs() < 0.3e-3, "{c}");
+    assert!((c.z - c0.z).abs() < 1.0e-3, "{c}");
+    let dr = rad - (big_r + r);
+    assert!((-5.5e-3..-3.5e-3).contains(&dr), "radius {dr} mm from R + r");
 }
