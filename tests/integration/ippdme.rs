@@ -33,7 +33,7 @@ fn server(scenario: &std::path::Path, time_scale: f64) -> (SocketAddr, StopHandl
     (addr, stop)
 }
 
-struct Client {
+pub(super) struct Client {
     out: TcpStream,
     input: BufReader<TcpStream>,
     tag: u32,
@@ -42,7 +42,7 @@ struct Client {
 }
 
 impl Client {
-    fn connect(addr: SocketAddr) -> Self {
+    pub(super) fn connect(addr: SocketAddr) -> Self {
         let s = TcpStream::connect(addr).unwrap();
         s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
         Self {
@@ -53,7 +53,7 @@ impl Client {
         }
     }
 
-    fn line(&mut self) -> String {
+    pub(super) fn line(&mut self) -> String {
         let mut l = String::new();
         let n = self.input.read_line(&mut l).unwrap();
         assert!(n > 0, "the server closed the connection");
@@ -96,19 +96,19 @@ impl Client {
         }
     }
 
-    fn cmd(&mut self, method: &str) -> Vec<String> {
+    pub(super) fn cmd(&mut self, method: &str) -> Vec<String> {
         let tag = self.send(method);
         self.finish(&tag)
     }
 
-    fn ok(&mut self, method: &str) -> Vec<String> {
+    pub(super) fn ok(&mut self, method: &str) -> Vec<String> {
         let r = self.cmd(method);
         assert!(r.iter().all(|l| l.starts_with('#')), "{method}: {r:?}");
         r
     }
 
     /// The error codes of a command.
-    fn codes(&mut self, method: &str) -> Vec<u16> {
+    pub(super) fn codes(&mut self, method: &str) -> Vec<u16> {
         self.cmd(method).iter().filter_map(|l| code(l)).collect()
     }
 
@@ -126,13 +126,13 @@ fn code(l: &str) -> Option<u16> {
 }
 
 /// Every number in a data line, in order.
-fn values(l: &str) -> Vec<f64> {
+pub(super) fn values(l: &str) -> Vec<f64> {
     l.split(['(', ')', ','])
         .filter_map(|s| s.trim().parse::<f64>().ok())
         .collect()
 }
 
-fn mm(v: &Vector3<f64>) -> String {
+pub(super) fn mm(v: &Vector3<f64>) -> String {
     format!("X({:.6}), Y({:.6}), Z({:.6})", v.x, v.y, v.z)
 }
 
@@ -461,24 +461,15 @@ fn a_flood_beyond_the_queue_is_refused_and_abort_still_gets_through() {
     stop.stop();
 }
 
-/// The session of [`a_session_measures_the_sphere_to_the_encoder_count`] on the physics twin
-/// (tests/data/ippdme/ideal_physics.toml: no backlash, no clearance, the controller's model the
-/// true machine, the URDF's TP20-class probe): the fitted sphere through the reported centres
-/// has the radius R + r less the probe's pre-travel and the artifact's centre.
-#[test]
-fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
-    let file = root().join("tests/data/ippdme/ideal_physics.toml");
-    let scenario = pcmm::scenario::load_scenario(&file).unwrap();
-    let probe = {
-        let urdf = scenario.load_machine().unwrap();
-        *pcmm::source::PhysicsSource::new(&scenario, &urdf)
-            .unwrap()
-            .probe()
-    };
+/// The physics session of the tests below on `file`: start, home, tool, properties, then 25
+/// points on the upper 60° cap of its sphere; the probing directions and the reported centres
+/// (mm).
+fn physics_session(file: &std::path::Path) -> (Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+    let scenario = pcmm::scenario::load_scenario(file).unwrap();
     let a = &scenario.artifacts[0];
     let (big_r, r) = (a.radius * 1e3, scenario.ball_radius * 1e3);
     let c0 = a.center * 1e3;
-    let (addr, stop) = server(&file, 0.0);
+    let (addr, stop) = server(file, 0.0);
     let mut c = Client::connect(addr);
     c.ok("StartSession()");
     c.ok("Home()");
@@ -524,6 +515,28 @@ fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
     c.ok("EndSession()");
     stop.stop();
 
+    (dirs, got)
+}
+
+/// The session of [`a_session_measures_the_sphere_to_the_encoder_count`] on the physics twin
+/// (tests/data/ippdme/ideal_physics.toml: no backlash, no clearance, the controller's model the
+/// true machine, the URDF's TP20-class probe): the fitted sphere through the reported centres
+/// has the radius R + r less the probe's pre-travel and the artifact's centre.
+#[test]
+fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
+    let file = root().join("tests/data/ippdme/ideal_physics.toml");
+    let scenario = pcmm::scenario::load_scenario(&file).unwrap();
+    let probe = {
+        let urdf = scenario.load_machine().unwrap();
+        *pcmm::source::PhysicsSource::new(&scenario, &urdf)
+            .unwrap()
+            .probe()
+    };
+    let a = &scenario.artifacts[0];
+    let (big_r, r) = (a.radius * 1e3, scenario.ball_radius * 1e3);
+    let c0 = a.center * 1e3;
+    let (dirs, got) = physics_session(&file);
+
     // Each reported centre lies inside R + r by the pre-travel along its normal (trigger
     // force over stylus stiffness, less the lobing) plus its scatter (σ = the repeatability),
     // and off by the encoders' count as in the analytic session (bounded there by ~1 µm).
@@ -561,4 +574,170 @@ fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
     );
     // The probe does show: every point inside R + r.
     assert!(radial.iter().all(|e| *e < 0.0), "{radial:?}");
+}
+
+/// AbortE during the search of a PtMeas on the physics twin stops the probe at once: 0006 and
+/// `%` for the PtMeas, then the AbortE's `%`; the machine stands on the search line where it
+/// stopped (past the daemon's report, within a stop of the drives' deceleration), not at the
+/// search's end nor back at the approach point, and stays there.
+#[test]
+fn abort_stops_a_physics_search_at_once() {
+    let file = root().join("tests/data/ippdme/ideal_physics.toml");
+    // Paced: a 50 mm search into air at 2 mm/s takes 25 s simulated, 0.5 s on the wall (the
+    // twin refuses a move longer than 30 s).
+    let (addr, stop) = server(&file, 0.02);
+    let mut c = Client::connect(addr);
+    c.ok("StartSession()");
+    c.ok("Home()");
+    c.ok("SetProp(Tool.PtMeasPar.Approach(2), Tool.PtMeasPar.Search(50), Tool.PtMeasPar.Speed(2))");
+    let nominal = Vector3::new(30.0, -27.0, 190.0);
+    // The ball's radius is 1 mm: the approach point is 3 mm above the nominal point.
+    let approach = nominal + Vector3::z() * 3.0;
+    c.ok(&format!("GoTo({})", mm(&approach)));
+    c.raw("E0001 OnMoveReportE(Time(0.5), Dis(100), X(), Y(), Z())");
+    assert!(c.finish("E0001").is_empty());
+    let pt = c.send(&format!("PtMeas({}, IJK(0, 0, 1))", mm(&nominal)));
+    assert_eq!(c.line(), format!("{pt} &"));
+    // Reports every half second of the search; the abort after the second.
+    let mut reported = Vec::new();
+    while reported.len() < 2 {
+        let l = c.line();
+        assert!(l.starts_with("E0001 # X("), "{l}");
+        let v = values(&l);
+        reported.push(Vector3::new(v[0], v[1], v[2]));
+    }
+    c.raw("E0002 AbortE()");
+    let mut rest = Vec::new();
+    loop {
+        let l = c.line();
+        if l == "E0002 %" {
+            break;
+        }
+        rest.push(l);
+    }
+    let mine: Vec<_> = rest.iter().filter(|l| l.starts_with(&pt)).collect();
+    assert_eq!(
+        mine,
+        [
+            &format!(
+                "{pt} ! Error(2, 0006, \"PtMeas\", \"Transaction aborted (Use ClearAllErrors To Continue)\")"
+            ),
+            &format!("{pt} %")
+        ],
+        "{rest:?}"
+    );
+    c.ok("ClearAllErrors()");
+    c.ok("StopDaemon(E0001)");
+    let stopped = c.position();
+    let down = approach.z - stopped.z;
+    let last = approach.z - reported[1].z;
+    // On the search line, past the last report, far from the 53 mm to the search's end (and
+    // not back at the approach point, where a search run to its end retracts to).
+    assert!((stopped.xy() - approach.xy()).norm() < 2e-3, "{stopped}");
+    assert!(
+        last > 0.9 && down >= last - 1e-3,
+        "stopped {down} mm down, reported {last} mm"
+    );
+    assert!(down < last + 10.0, "stopped {down} mm down, reported {last} mm");
+    // Standing still.
+    std::thread::sleep(Duration::from_millis(100));
+    assert!((c.position() - stopped).norm() < 1e-6);
+    c.ok("EndSession()");
+    stop.stop();
+}
+
+/// The session of [`a_physics_session_measures_the_sphere_within_the_probe_and_the_count`] on
+/// the imperfect machine (tests/data/ippdme/imperfect_physics.toml: the backlash and clearance
+/// of scenarios/paper_table1_physics.toml on the ideal geometry), against the same session on
+/// the ideal machine: the probe's scatter draws are the same (one seed), so the differences
+/// are the backlash's and the clearance's.
+#[test]
+fn a_physics_session_on_the_imperfect_machine_measures_within_backlash_and_clearance() {
+    let ideal_file = root().join("tests/data/ippdme/ideal_physics.toml");
+    let file = root().join("tests/data/ippdme/imperfect_physics.toml");
+    let scenario = pcmm::scenario::load_scenario(&file).unwrap();
+    let a = &scenario.artifacts[0];
+    let (big_r, r) = (a.radius * 1e3, scenario.ball_radius * 1e3);
+    let c0 = a.center * 1e3;
+    let (dirs, ideal) = physics_session(&ideal_file);
+    let (_, got) = physics_session(&file);
+    let (ci, ri) = fit_sphere(&ideal);
+    let (c, rad) = fit_sphere(&got);
+    let diff: Vec<Vector3<f64>> = got.iter().zip(&ideal).map(|(g, i)| g - i).collect();
+    let radial: Vec<f64> = diff.iter().zip(&dirs).map(|(d, n)| d.dot(n)).collect();
+    let worst = diff.iter().map(|d| d.norm()).fold(0.0f64, f64::max);
+    let worst_radial = radial.iter().map(|d| d.abs()).fold(0.0f64, f64::max);
+    let mean_radial = radial.iter().sum::<f64>() / radial.len() as f64;
+    // The backlash's bound per point, as the count's in the analytic session: each carriage
+    // lags its screw by at most half the backlash, 5 µm, so the tip radially by at most
+    // 5 µm · Σ_j |(n_iᵀ J_i)_j|.
+    let p = scenario.truth;
+    let half = 5e-3;
+    let bl: Vec<f64> = dirs
+        .iter()
+        .map(|n| {
+            let tip = a.center + n * (a.radius + scenario.ball_radius);
+            let j = joint_jacobian(&p, &inverse(&p, &tip).unwrap()).unwrap();
+            half * (n.transpose() * j).iter().map(|v| v.abs()).sum::<f64>()
+        })
+        .collect();
+    let bl_max = bl.iter().fold(0.0f64, |m, b| m.max(*b));
+    eprintln!(
+        "imperfect physics session: centre ({:.4}, {:.4}, {:.4}) µm from the artifact's (ideal: ({:.4}, {:.4}, {:.4}) µm), radius {:.4} µm from R + r (ideal: {:.4}); per point vs ideal: worst {:.4} µm, radial worst {:.4}, mean {:.4} µm; backlash bound up to {:.4} µm",
+        (c - c0).x * 1e3,
+        (c - c0).y * 1e3,
+        (c - c0).z * 1e3,
+        (ci - c0).x * 1e3,
+        (ci - c0).y * 1e3,
+        (ci - c0).z * 1e3,
+        (rad - (big_r + r)) * 1e3,
+        (ri - (big_r + r)) * 1e3,
+        worst * 1e3,
+        worst_radial * 1e3,
+        mean_radial * 1e3,
+        bl_max * 1e3,
+    );
+    // The least-squares sphere moves linearly in the radial errors (as in the analytic
+    // session's bound): |Δθ_k| ≤ Σ_i |M_ki| b_i, M = (AᵀA)⁻¹Aᵀ, rows of A (n_iᵀ, 1).
+    let a_mat = DMatrix::from_fn(dirs.len(), 4, |i, k| if k < 3 { dirs[i][k] } else { 1.0 });
+    let m = (a_mat.transpose() * &a_mat).try_inverse().unwrap() * a_mat.transpose();
+    let fit_bound: Vec<f64> = (0..4)
+        .map(|k| (0..dirs.len()).map(|i| m[(k, i)].abs() * bl[i]).sum())
+        .collect();
+    let change = [c.x - ci.x, c.y - ci.y, c.z - ci.z, rad - ri];
+    eprintln!(
+        "  fit change vs ideal ({:.4}, {:.4}, {:.4}) µm, radius {:.4} µm; linear bounds ({:.3}, {:.3}, {:.3}, {:.3}) µm",
+        change[0] * 1e3,
+        change[1] * 1e3,
+        change[2] * 1e3,
+        change[3] * 1e3,
+        fit_bound[0] * 1e3,
+        fit_bound[1] * 1e3,
+        fit_bound[2] * 1e3,
+        fit_bound[3] * 1e3
+    );
+    // Derived: every point within its backlash bound of the ideal session's, and inside it
+    // (the encoders read the screws, which lead the lagging carriages along the approach).
+    // Measured (1 seed): −1.60 … −5.23 µm against bounds of 5.35 … 8.35 µm (at most 0.70 of
+    // its bound); the clearance's share does not show beyond that.
+    for (k, (d, b)) in radial.iter().zip(&bl).enumerate() {
+        assert!(*d < 0.0 && d.abs() <= *b, "point {k}: {d} mm, bound {b} mm");
+    }
+    for k in 0..4 {
+        assert!(
+            change[k].abs() <= fit_bound[k],
+            "{k}: {} > {}",
+            change[k],
+            fit_bound[k]
+        );
+    }
+    // Measured (1 seed), bounds near them: the worst point 5.25 µm from the ideal one; the
+    // centre (−0.38, +0.02, −0.31) µm from the artifact's, the radius 4.53 µm below R + r
+    // (ideal: 2.24 µm, the probe's pre-travel; the backlash takes another 2.29 µm off on a
+    // cap, where the centre's z and the radius trade off).
+    assert!(worst < 6.0e-3, "worst {worst} mm");
+    assert!((c.x - c0.x).abs() < 0.6e-3 && (c.y - c0.y).abs() < 0.3e-3, "{c}");
+    assert!((c.z - c0.z).abs() < 1.0e-3, "{c}");
+    let dr = rad - (big_r + r);
+    assert!((-5.5e-3..-3.5e-3).contains(&dr), "radius {dr} mm from R + r");
 }
