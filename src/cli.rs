@@ -37,6 +37,10 @@ enum Command {
     Check {
         /// Scenario file (TOML).
         scenario: PathBuf,
+        /// Check in this mode (as `run --mode`): the paper's analytic simulation or the
+        /// physics twin.
+        #[arg(long, value_enum)]
+        mode: Option<ModeArg>,
     },
     /// Kinematics of the virtual link model, in mm.
     Kin {
@@ -289,8 +293,8 @@ fn serve(a: &ServeArgs) -> Result<ExitCode> {
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run(a) => run_scenario(&a),
-        Command::Check { scenario } => {
-            command::check(&scenario, &mut Console::stdio())?;
+        Command::Check { scenario, mode } => {
+            command::check(&scenario, mode.map(Into::into), &mut Console::stdio())?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Kin { command } => kin(command),

@@ -6,8 +6,6 @@ use std::path::Path;
 use super::CommandError;
 use crate::report::Console;
 use crate::scenario::{Mode, Scenario, load_scenario};
-use crate::source::PhysicsSource;
-use crate::twin::TwinConfig;
 
 /// A scenario that passed the check.
 #[derive(Debug, Clone)]
@@ -18,14 +16,23 @@ pub struct CheckReport {
     pub machine_checked: bool,
 }
 
-/// Check the scenario file `path`; what it holds through `console`.
-pub fn check(path: &Path, console: &mut Console) -> Result<CheckReport, CommandError> {
-    let s = load_scenario(path)?;
-    let machine_checked = s.mode == Mode::Physics || !s.twin.overrides.is_empty();
+/// Check the scenario file `path` as every command would (`run` and `sweep`), in `mode` when
+/// given (as `run --mode`); what it holds through `console`, warnings of plans that cannot work
+/// on its stderr.
+pub fn check(path: &Path, mode: Option<Mode>, console: &mut Console) -> Result<CheckReport, CommandError> {
+    let mut s = load_scenario(path)?;
+    if let Some(m) = mode {
+        s.mode = m;
+    }
+    let machine_checked = s.needs_machine();
     if machine_checked {
-        // The twin's overrides and the probe are checked against the URDF as a physics run
-        // would (an unknown joint, a probe without pre-travel, an unreadable URDF).
-        PhysicsSource::with_machine(&s, &s.load_machine()?, TwinConfig::default())?;
+        // The twin's overrides, the probe, the stands and the cycle against the URDF, as a
+        // physics run or sweep would check them (an unknown joint, a probe without
+        // pre-travel, a stand through the base, a stop past the overtravel).
+        let c = s.check_against(&s.load_machine()?)?;
+        if let Some(e) = c.cannot_work.into_iter().next() {
+            return Err(e.into());
+        }
     }
     console.line(&format!(
         "{}: ok — scenario `{}`, {} artifact(s), {} case(s), {} repeat(s)",
@@ -41,8 +48,11 @@ pub fn check(path: &Path, console: &mut Console) -> Result<CheckReport, CommandE
             s.twin.urdf
         ));
     }
-    for note in s.ignored_by_mode() {
+    for note in s.ignored_by_every_command() {
         console.line(&format!("  note: {note}"));
+    }
+    for warning in s.plan_warnings() {
+        console.note(&format!("warning: {warning}"));
     }
     if let Some(sw) = &s.sweep {
         console.line(&format!(

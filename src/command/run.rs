@@ -44,7 +44,15 @@ pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport
     let (urdf, physics) = match s.mode {
         Mode::Physics => {
             let urdf = s.load_machine()?;
-            let p = PhysicsSource::with_machine(&s, &urdf, TwinConfig::default())?;
+            let checked = s.check_against(&urdf)?;
+            for e in &checked.cannot_work {
+                console.note(&format!("warning: {e}"));
+            }
+            let machine = match checked.physics {
+                Some(m) => m,
+                None => s.physics_machine(&urdf)?,
+            };
+            let p = PhysicsSource::checked(machine, TwinConfig::default());
             (Some(Ok(urdf)), Some(p))
         }
         Mode::Analytic => (

@@ -4,6 +4,7 @@
 //! Parsing (`file`) is the I/O edge: [`parse_scenario`] takes the text and a name for messages,
 //! [`load_scenario`] reads a file. Every error names the file, the line and the key.
 
+mod check;
 mod error;
 mod file;
 pub mod lab_sections;
@@ -18,6 +19,7 @@ pub mod sweep;
 mod twin;
 mod types;
 
+pub use check::{MachineCheck, PhysicsMachine, true_machine};
 pub use error::ScenarioError;
 pub use file::ScenarioFile;
 pub use load::{load_params_file, load_scenario};

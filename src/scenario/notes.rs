@@ -33,4 +33,37 @@ impl Scenario {
         }
         out
     }
+
+    /// What every command of the scenario ignores that the file asks for (`check`): those of
+    /// [`Scenario::ignored_by_mode`], less the physics settings a physics point of the
+    /// `[sweep]` uses (the `[cycle]` and `[twin]` imperfections).
+    #[must_use]
+    pub fn ignored_by_every_command(&self) -> Vec<String> {
+        let mut out = self.ignored_by_mode();
+        if self.mode == Mode::Analytic && self.uses_physics() {
+            out.retain(|n| {
+                !n.starts_with("the [cycle] settings") && !n.starts_with("the [twin] imperfections")
+            });
+        }
+        out
+    }
+
+    /// Plans that cannot work, though a run runs them (one sentence each): a case with fewer
+    /// planned touches than unknowns cannot be identified.
+    #[must_use]
+    pub fn plan_warnings(&self) -> Vec<String> {
+        self.cases
+            .iter()
+            .filter_map(|c| {
+                let n = self.plan_for(c).len();
+                (n < c.unknowns.len()).then(|| {
+                    format!(
+                        "case `{}`: {n} planned touch(es) for {} unknowns: the identification cannot see every unknown (raise [plan] points_total or points_per_sphere)",
+                        c.name,
+                        c.unknowns.len()
+                    )
+                })
+            })
+            .collect()
+    }
 }

@@ -16,13 +16,14 @@ mod measured;
 mod miss;
 mod physics;
 
+pub use crate::scenario::true_machine;
 pub use analytic::AnalyticSource;
 pub use backlash::{AnalyticBacklashSource, machine_physics};
 pub use error::SourceError;
 pub use measured::{Measured, TouchTruth};
 pub use miss::{Miss, MissReason};
 pub(crate) use physics::URDF_KEY;
-pub use physics::{PhysicsSource, true_machine, visiting_order};
+pub use physics::{PhysicsSource, visiting_order};
 
 use crate::plan::PlannedPoint;
 use crate::scenario::Scenario;

@@ -16,14 +16,10 @@ use std::sync::{Arc, Mutex, OnceLock};
 use super::{Measured, Miss, SourceError, TouchSource, TouchTruth};
 use crate::cycle::{Cycle, CycleObserver, CycleRun};
 use crate::identify::Touch;
-use crate::loader::spans::Seg;
-use crate::mechanism::{Mechanism, Override};
+use crate::mechanism::Mechanism;
 use crate::plan::PlannedPoint;
-use crate::probe::{
-    ArtifactStand, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts, obstacles, probe_parts,
-    scatter_draws, stand_in_machine,
-};
-use crate::scenario::{Scenario, ScenarioError};
+use crate::probe::{Obstacle, ProbeModel, ProbePart, scatter_draws};
+use crate::scenario::{PhysicsMachine, Scenario, ScenarioError};
 use crate::simulate::rng_for;
 use crate::twin::{Twin, TwinConfig};
 
@@ -50,63 +46,6 @@ impl std::fmt::Debug for PhysicsSource {
             .field("probe", &self.probe)
             .finish_non_exhaustive()
     }
-}
-
-/// The machine of physics mode: `urdf` rebuilt to `scenario`'s true dimensions and ball, its
-/// true Δq as homing errors, then the `[twin]` overrides (which come last and win).
-pub fn true_machine(scenario: &Scenario, urdf: &Mechanism) -> Result<Mechanism, ScenarioError> {
-    let invalid = |message: String| {
-        scenario
-            .twin
-            .invalid(&[Seg::Key("machine"), Seg::Key("true")], message)
-    };
-    let t = scenario.truth;
-    let mut m = urdf
-        .with_geometry(t.rod, t.probe, Some(scenario.ball_radius).filter(|r| *r > 0.0))
-        .map_err(|e| invalid(e.to_string()))?;
-    let vl = m.virtual_link().map_err(|e| invalid(e.to_string()))?;
-    for axis in 0..3 {
-        let name = m.joints[vl.drive_joint[axis]].name.clone();
-        m.apply(&name, Override::ZeroOffsetError(t.dq[axis]))
-            .map_err(invalid)?;
-    }
-    scenario.twin.apply(&mut m)?;
-    Ok(m)
-}
-
-/// The refusal of an artifact whose stand meets a fixed part of the machine: named by the key
-/// that sets the stand's length when the file has one (`stem_length_mm`, `base_size_mm`), else
-/// its centre.
-fn stand_error(scenario: &Scenario, all: &[Obstacle], hit: &Obstacle, part: &FixedPart) -> ScenarioError {
-    let k = hit.artifact;
-    let lowest = all
-        .iter()
-        .filter(|o| o.artifact == k)
-        .map(|o| o.shape.compute_aabb(&o.pose).mins.z)
-        .fold(f64::INFINITY, f64::min);
-    let top = part.shape.compute_aabb(&part.pose).maxs.z;
-    let what = if part.link == 0 {
-        format!("the machine's base plate (link `{}`)", part.name)
-    } else {
-        format!("the machine's link `{}`", part.name)
-    };
-    let twin = &scenario.twin;
-    let entry = [Seg::Key("artifact"), Seg::Index(k)];
-    let key = ["stem_length_mm", "base_size_mm", "center_mm"]
-        .into_iter()
-        .map(|key| [entry[0], entry[1], Seg::Key(key)])
-        .find(|path| twin.line(path) != twin.line(&entry))
-        .unwrap_or([entry[0], entry[1], Seg::Key("center_mm")]);
-    twin.invalid(
-        &key,
-        format!(
-            "{} would go into {what}: the stand of sphere {} reaches down to z = {:.1} mm, the part's top is at z = {:.1} mm; raise the sphere or shorten its stand (stem_length_mm, base_size_mm)",
-            hit.name(),
-            k + 1,
-            lowest * 1e3,
-            top * 1e3
-        ),
-    )
 }
 
 /// A key of a plan: its points' bits.
@@ -157,65 +96,23 @@ impl PhysicsSource {
         urdf: &Mechanism,
         cfg: TwinConfig,
     ) -> Result<Self, ScenarioError> {
-        let mech = true_machine(scenario, urdf)?;
-        let vl = mech
-            .virtual_link()
-            .map_err(|e| scenario.twin.invalid(URDF_KEY, e.to_string()))?;
-        let element = mech.probe.as_ref().ok_or_else(|| {
-            scenario.twin.invalid(
-                URDF_KEY,
-                format!(
-                    "{}: physics mode needs a <pcmm:probe> element (the touch-trigger probe)",
-                    mech.source
-                ),
-            )
-        })?;
-        let probe = ProbeModel::new(scenario.probe.apply(*element));
-        // The scenario's overrides made the probe so: the key named when the file has it (a
-        // sweep sets the lobing too), else its [probe] as a whole.
-        let probe_key = |name: &'static str| {
-            let key = [Seg::Key("probe"), Seg::Key(name)];
-            let twin = &scenario.twin;
-            let n = if twin.line(&key) == twin.line(&key[..1]) {
-                1
-            } else {
-                2
-            };
-            key[..n].to_vec()
-        };
-        if !probe.spec.is_valid() {
-            return Err(scenario.twin.invalid(
-                &probe_key("lobing_um"),
-                "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction",
-            ));
-        }
-        if let Some(m) = probe.spec.scatter_problem() {
-            return Err(scenario.twin.invalid(&probe_key("repeatability_sigma_um"), m));
-        }
-        let parts = probe_parts(&mech, vl.tip, Some(element.ball));
-        let stands: Vec<_> = scenario.artifacts.iter().map(|a| a.stand).collect();
-        let real = obstacles(&stands);
-        if let Some((o, f)) = stand_in_machine(&real, &fixed_parts(&mech)) {
-            return Err(stand_error(scenario, &real, o, f));
-        }
-        let believed: Vec<_> = scenario
-            .artifacts
-            .iter()
-            .map(|a| ArtifactStand {
-                center: a.nominal_center,
-                ..a.stand
-            })
-            .collect();
-        Ok(Self {
-            obstacles: real,
-            planned_obstacles: obstacles(&believed),
-            parts,
-            probe,
+        Ok(Self::checked(scenario.physics_machine(urdf)?, cfg))
+    }
+
+    /// The source on a machine [checked](Scenario::check_against) already, with twin settings
+    /// `cfg`.
+    #[must_use]
+    pub fn checked(m: PhysicsMachine, cfg: TwinConfig) -> Self {
+        Self {
+            obstacles: m.obstacles,
+            planned_obstacles: m.planned_obstacles,
+            parts: m.parts,
+            probe: m.probe,
             cfg,
-            mech,
+            mech: m.machine,
             runs: Mutex::new(Vec::new()),
             observer: Mutex::new(None),
-        })
+        }
     }
 
     /// Watch the next runs (rerun logging); plans then run one after another.

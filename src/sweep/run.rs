@@ -86,6 +86,8 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
         message: "no [sweep] table: nothing to sweep (see the README's section on sweeps)".into(),
     })?;
     let machine = load_urdf(Path::new(&scenario.twin.urdf))?;
+    // What `check` checks against the machine, before any task runs.
+    scenario.check_against(&machine)?;
     // The URDF's own friction, written out, when the grid does not set it.
     let vl = machine.virtual_link()?;
     let guides: Vec<f64> = vl

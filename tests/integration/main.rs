@@ -1,5 +1,6 @@
 //! Integration tests: one binary, one module per area (ripgrep style).
 
+mod check;
 mod cli;
 mod golden;
 mod harness;

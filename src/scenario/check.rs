@@ -1,0 +1,287 @@
+//! What a scenario asks of its machine, checked in one place ([`Scenario::check_against`]):
+//! the twin's overrides on the URDF, and for a command that runs the twin (physics mode, or a
+//! physics point of the `[sweep]` grid) the probe, the stands against the machine's fixed
+//! parts, the sweep's probe values and the stop after a trigger against the stylus's
+//! overtravel. `check`, `run` and `sweep` all call it; the physics source is built from its
+//! result ([`PhysicsMachine`]).
+
+use super::{Mode, Scenario, ScenarioError, URDF_KEY};
+use crate::loader::spans::Seg;
+use crate::loader::text::shown;
+use crate::mechanism::{Mechanism, Override, ProbeSpec};
+use crate::probe::{
+    ArtifactStand, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts, obstacles, probe_parts,
+    stand_in_machine,
+};
+
+/// The machine of physics mode, checked: what the twin and its probing cycle are built from.
+#[derive(Debug, Clone)]
+pub struct PhysicsMachine {
+    /// The true machine ([`true_machine`]).
+    pub machine: Mechanism,
+    /// The probe: the URDF's, with the scenario's `[probe]` values.
+    pub probe: ProbeModel,
+    /// The probe's shapes (stylus ball, stylus, body) on the machine.
+    pub parts: Vec<ProbePart>,
+    /// The artifacts' spheres and stands where they really are.
+    pub obstacles: Vec<Obstacle>,
+    /// The same where the program believes them (on the nominal centres).
+    pub planned_obstacles: Vec<Obstacle>,
+}
+
+/// The result of [`Scenario::check_against`].
+#[derive(Debug, Clone)]
+pub struct MachineCheck {
+    /// The physics machine, when a command of the scenario runs the twin (physics mode, or a
+    /// physics point of its `[sweep]`); `None` for an analytic scenario.
+    pub physics: Option<PhysicsMachine>,
+    /// What makes the runs fail though they run (e.g. a stop after the trigger past the
+    /// stylus's overtravel: every touch a miss), each naming its key and line: `check` refuses
+    /// the scenario over them, `run` warns and runs it (its misses say why).
+    pub cannot_work: Vec<ScenarioError>,
+}
+
+/// The machine of physics mode: `urdf` rebuilt to `scenario`'s true dimensions and ball, its
+/// true Δq as homing errors, then the `[twin]` overrides (which come last and win).
+pub fn true_machine(scenario: &Scenario, urdf: &Mechanism) -> Result<Mechanism, ScenarioError> {
+    let invalid = |message: String| {
+        scenario
+            .twin
+            .invalid(&[Seg::Key("machine"), Seg::Key("true")], message)
+    };
+    let t = scenario.truth;
+    let mut m = urdf
+        .with_geometry(t.rod, t.probe, Some(scenario.ball_radius).filter(|r| *r > 0.0))
+        .map_err(|e| invalid(e.to_string()))?;
+    let vl = m.virtual_link().map_err(|e| invalid(e.to_string()))?;
+    for axis in 0..3 {
+        let name = m.joints[vl.drive_joint[axis]].name.clone();
+        m.apply(&name, Override::ZeroOffsetError(t.dq[axis]))
+            .map_err(invalid)?;
+    }
+    scenario.twin.apply(&mut m)?;
+    Ok(m)
+}
+
+/// The refusal of an artifact whose stand meets a fixed part of the machine: named by the key
+/// that sets the stand's length when the file has one (`stem_length_mm`, `base_size_mm`), else
+/// its centre.
+fn stand_error(scenario: &Scenario, all: &[Obstacle], hit: &Obstacle, part: &FixedPart) -> ScenarioError {
+    let k = hit.artifact;
+    let lowest = all
+        .iter()
+        .filter(|o| o.artifact == k)
+        .map(|o| o.shape.compute_aabb(&o.pose).mins.z)
+        .fold(f64::INFINITY, f64::min);
+    let top = part.shape.compute_aabb(&part.pose).maxs.z;
+    let what = if part.link == 0 {
+        format!("the machine's base plate (link `{}`)", part.name)
+    } else {
+        format!("the machine's link `{}`", part.name)
+    };
+    let twin = &scenario.twin;
+    let entry = [Seg::Key("artifact"), Seg::Index(k)];
+    let key = ["stem_length_mm", "base_size_mm", "center_mm"]
+        .into_iter()
+        .map(|key| [entry[0], entry[1], Seg::Key(key)])
+        .find(|path| twin.line(path) != twin.line(&entry))
+        .unwrap_or([entry[0], entry[1], Seg::Key("center_mm")]);
+    twin.invalid(
+        &key,
+        format!(
+            "{} would go into {what}: the stand of sphere {} reaches down to z = {:.1} mm, the part's top is at z = {:.1} mm; raise the sphere or shorten its stand (stem_length_mm, base_size_mm)",
+            hit.name(),
+            k + 1,
+            lowest * 1e3,
+            top * 1e3
+        ),
+    )
+}
+
+/// `v` in mm, rounded to the nm (for messages).
+fn mm(v: f64) -> String {
+    shown((v * 1e9).round() / 1e6)
+}
+
+impl Scenario {
+    /// Whether a command of this scenario runs the physics twin: its mode, or a physics point
+    /// of its `[sweep]` grid (full or quick).
+    #[must_use]
+    pub fn uses_physics(&self) -> bool {
+        self.mode == Mode::Physics
+            || self.sweep.as_ref().is_some_and(|s| {
+                [&s.full, &s.quick]
+                    .iter()
+                    .any(|a| a.mode.contains(&Mode::Physics))
+            })
+    }
+
+    /// Whether a command of this scenario needs its machine description: physics (see
+    /// [`Scenario::uses_physics`]), or `[twin]` overrides to check.
+    #[must_use]
+    pub fn needs_machine(&self) -> bool {
+        self.uses_physics() || !self.twin.overrides.is_empty()
+    }
+
+    /// Every check of the scenario that needs its machine `urdf` (as read by
+    /// [`Scenario::load_machine`]), as every command would make it; each refusal names the
+    /// key and its line. With [`Scenario::needs_machine`] the physics machine is built and
+    /// checked ([`Scenario::physics_machine`]), with the sweep's probe values; the stop after a
+    /// trigger is reported in [`MachineCheck::cannot_work`].
+    pub fn check_against(&self, urdf: &Mechanism) -> Result<MachineCheck, ScenarioError> {
+        if !self.needs_machine() {
+            return Ok(MachineCheck {
+                physics: None,
+                cannot_work: Vec::new(),
+            });
+        }
+        let physics = self.physics_machine(urdf)?;
+        self.check_sweep_probe(urdf)?;
+        let cannot_work = self.check_stop(&physics.probe.spec).err().into_iter().collect();
+        Ok(MachineCheck {
+            physics: Some(physics),
+            cannot_work,
+        })
+    }
+
+    /// The machine of physics mode on the machine description `urdf`: the true machine, its
+    /// probe, the probe's shapes and the artifacts' stands, each checked (a probe whose lobing
+    /// or scatter reaches its pre-travel, a stand through a fixed part of the machine).
+    pub fn physics_machine(&self, urdf: &Mechanism) -> Result<PhysicsMachine, ScenarioError> {
+        let mech = true_machine(self, urdf)?;
+        let vl = mech
+            .virtual_link()
+            .map_err(|e| self.twin.invalid(URDF_KEY, e.to_string()))?;
+        let element = mech.probe.as_ref().ok_or_else(|| {
+            self.twin.invalid(
+                URDF_KEY,
+                format!(
+                    "{}: physics mode needs a <pcmm:probe> element (the touch-trigger probe)",
+                    mech.source
+                ),
+            )
+        })?;
+        let probe = ProbeModel::new(self.probe.apply(*element));
+        // The scenario's overrides made the probe so: the key named when the file has it (a
+        // sweep sets the lobing too), else its [probe] as a whole.
+        let probe_key = |name: &'static str| {
+            let key = [Seg::Key("probe"), Seg::Key(name)];
+            let twin = &self.twin;
+            let n = if twin.line(&key) == twin.line(&key[..1]) {
+                1
+            } else {
+                2
+            };
+            key[..n].to_vec()
+        };
+        if !probe.spec.is_valid() {
+            return Err(self.twin.invalid(
+                &probe_key("lobing_um"),
+                "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction",
+            ));
+        }
+        if let Some(m) = probe.spec.scatter_problem() {
+            return Err(self.twin.invalid(&probe_key("repeatability_sigma_um"), m));
+        }
+        let parts = probe_parts(&mech, vl.tip, Some(element.ball));
+        let stands: Vec<_> = self.artifacts.iter().map(|a| a.stand).collect();
+        let real = obstacles(&stands);
+        if let Some((o, f)) = stand_in_machine(&real, &fixed_parts(&mech)) {
+            return Err(stand_error(self, &real, o, f));
+        }
+        let believed: Vec<_> = self
+            .artifacts
+            .iter()
+            .map(|a| ArtifactStand {
+                center: a.nominal_center,
+                ..a.stand
+            })
+            .collect();
+        Ok(PhysicsMachine {
+            obstacles: real,
+            planned_obstacles: obstacles(&believed),
+            parts,
+            probe,
+            machine: mech,
+        })
+    }
+
+    /// The stop after a trigger (from the probing speed at the probing acceleration,
+    /// v²/(2a)) must stay within the stylus's overtravel: else every touch is refused as an
+    /// overtravel miss. Named by the `[cycle]` key the file sets (the speed when it sets both).
+    fn check_stop(&self, probe: &ProbeSpec) -> Result<(), ScenarioError> {
+        let (v, a) = (self.cycle.probing_speed, self.cycle.probing_accel);
+        let stop = v * v / (2.0 * a);
+        if stop <= probe.overtravel {
+            return Ok(());
+        }
+        let key = |k: &'static str| [Seg::Key("cycle"), Seg::Key(k)];
+        let twin = &self.twin;
+        let set = |k: &'static str| twin.line(&key(k)) != twin.line(&key(k)[..1]);
+        let path = if set("probing_speed_mm_s") || !set("probing_accel_mm_s2") {
+            key("probing_speed_mm_s")
+        } else {
+            key("probing_accel_mm_s2")
+        };
+        Err(twin.invalid(
+            &path,
+            format!(
+                "probing at {} mm/s with {} mm/s² stops {} mm past the trigger (v²/(2a)), beyond the probe's overtravel of {} mm: every touch would be an overtravel miss; lower probing_speed_mm_s or raise probing_accel_mm_s2",
+                mm(v),
+                mm(a),
+                mm(stop),
+                mm(probe.overtravel)
+            ),
+        ))
+    }
+
+    /// The probe of every physics point of the `[sweep]` grid: the URDF's with the scenario's
+    /// `[probe]` and the point's repeatability and lobing, refused by the sweep's key and line.
+    fn check_sweep_probe(&self, urdf: &Mechanism) -> Result<(), ScenarioError> {
+        let (Some(sweep), Some(element)) = (&self.sweep, urdf.probe.as_ref()) else {
+            return Ok(());
+        };
+        let base = self.probe.apply(*element);
+        let twin = &self.twin;
+        for (axes, table) in [(&sweep.full, None), (&sweep.quick, Some("quick"))] {
+            if !axes.mode.contains(&Mode::Physics) {
+                continue;
+            }
+            // The key in [sweep.quick] when written there, else the one it inherits.
+            let path = |key: &'static str| -> Vec<Seg<'static>> {
+                let mut p = vec![Seg::Key("sweep")];
+                if let Some(t) = table {
+                    let q = [Seg::Key("sweep"), Seg::Key(t), Seg::Key(key)];
+                    if twin.line(&q) != twin.line(&q[..2]) {
+                        p.push(Seg::Key(t));
+                    }
+                }
+                p.push(Seg::Key(key));
+                p
+            };
+            for (i, &r) in axes.probe_repeatability.iter().enumerate() {
+                let spec = ProbeSpec {
+                    repeatability: r,
+                    ..base
+                };
+                if let Some(m) = spec.scatter_problem() {
+                    let mut p = path("probe_repeatability_um");
+                    p.push(Seg::Index(i));
+                    return Err(twin.invalid(&p, m));
+                }
+            }
+            for (i, &l) in axes.probe_lobing.iter().enumerate() {
+                let spec = ProbeSpec { lobing: l, ..base };
+                if !spec.is_valid() {
+                    let mut p = path("probe_lobing_um");
+                    p.push(Seg::Index(i));
+                    return Err(twin.invalid(
+                        &p,
+                        "the lobing is as large as the smallest pre-travel: the probe would trigger on touch in some direction",
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,159 @@
+//! `pcmm check` validates everything every command would (issue 19, finding 11): the physics
+//! grid of an analytic scenario's `[sweep]`, `--mode`, and plans that cannot work.
+
+use crate::harness::{pcmm, root, shipped, text};
+
+/// The shipped scenario `name` with each `(from, to)` replaced (each `from` must be there),
+/// written to `dir/out`.
+fn edited(dir: &std::path::Path, name: &str, out: &str, edit: &[(&str, &str)]) -> std::path::PathBuf {
+    let mut t = std::fs::read_to_string(shipped(name)).unwrap();
+    for (from, to) in edit {
+        assert!(t.contains(from), "{from}");
+        t = t.replacen(from, to, 1);
+    }
+    let p = dir.join(out);
+    std::fs::write(&p, t).unwrap();
+    p
+}
+
+/// The 1-based line of the first line of `path` that starts with `start`.
+fn line_of(path: &std::path::Path, start: &str) -> usize {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .position(|l| l.starts_with(start))
+        .unwrap()
+        + 1
+}
+
+fn check(args: &[&str]) -> (Option<i32>, String, String) {
+    let mut a = vec!["check"];
+    a.extend(args);
+    let o = pcmm(&a, &root());
+    (o.status.code(), text(&o.stdout), text(&o.stderr))
+}
+
+/// The shipped backlash study is analytic at the top level and physics in its `[sweep]`: its
+/// `[cycle]` is used by the sweep, so no note says it is ignored; its stands are checked
+/// against the machine (a 5 m stem through the base plate passed `check`, failed the sweep).
+#[test]
+fn check_validates_the_physics_sweep_of_an_analytic_scenario() {
+    let (code, out, err) = check(&[shipped("backlash_study.toml").to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(
+        !out.contains("[cycle] settings act in physics mode only"),
+        "{out}"
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let p = edited(
+        tmp.path(),
+        "backlash_study.toml",
+        "stem.toml",
+        &[("diameter_mm = 25.4", "diameter_mm = 25.4\nstem_length_mm = 5000")],
+    );
+    let (code, out, err) = check(&[p.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{out}{err}");
+    let line = line_of(&p, "stem_length_mm");
+    assert!(
+        err.contains(&format!("stem.toml:{line}: key `artifact[0].stem_length_mm`")),
+        "{err}"
+    );
+}
+
+/// A sweep's probe repeatability is checked at `check`, named by its own key and line (it was
+/// refused at sweep time as `[probe]`'s); out of its range it is refused at load.
+#[test]
+fn check_names_the_sweep_probe_key_and_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (value, says) in [
+        ("[100]", "three σ of the repeatability"),
+        ("[1e6]", "at most 1000 µm"),
+    ] {
+        let p = edited(
+            tmp.path(),
+            "backlash_study.toml",
+            "rep.toml",
+            &[(
+                "mode = [\"physics\"]",
+                &format!("mode = [\"physics\"]\nprobe_repeatability_um = {value}"),
+            )],
+        );
+        let line = line_of(&p, "probe_repeatability_um");
+        let (code, out, err) = check(&[p.to_str().unwrap()]);
+        assert_eq!(code, Some(2), "{value}: {out}{err}");
+        assert!(
+            err.contains(&format!("rep.toml:{line}: key `sweep.probe_repeatability_um[0]`"))
+                && err.contains(says),
+            "{value}: {err}"
+        );
+    }
+}
+
+/// `check --mode` is accepted as `run`'s: `--mode physics` checks an analytic scenario against
+/// its machine, `--mode analytic` does not (and notes what the mode ignores).
+#[test]
+fn check_accepts_the_mode_of_run() {
+    let t3 = shipped("paper_table3.toml");
+    let (code, out, err) = check(&["--mode", "physics", t3.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(
+        out.contains("physics: the twin's overrides and the probe are valid"),
+        "{out}"
+    );
+    let (code, out, err) = check(&["--mode", "analytic", t3.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(!out.contains("physics:"), "{out}");
+    let t1 = shipped("paper_table1_physics.toml");
+    let (code, out, err) = check(&[t1.to_str().unwrap(), "--mode", "analytic"]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    // Its [twin] overrides are still checked against the machine (as without --mode).
+    assert!(out.contains("[cycle] settings act in physics mode only"), "{out}");
+}
+
+/// A case planned with fewer touches than it has unknowns cannot be identified: `check` warns,
+/// naming the case and the counts (it said "ok").
+#[test]
+fn check_warns_of_fewer_touches_than_unknowns() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = edited(
+        tmp.path(),
+        "paper_table2.toml",
+        "few.toml",
+        &[("points_total = 36", "points_total = 2")],
+    );
+    let (code, out, err) = check(&[p.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(
+        err.contains("warning:") && err.contains("2 planned touch(es) for 6 unknowns"),
+        "{out}{err}"
+    );
+    let (_, out, err) = check(&[shipped("paper_table2.toml").to_str().unwrap()]);
+    assert!(!err.contains("warning:"), "{out}{err}");
+}
+
+/// A probing motion whose stop after the trigger runs past the stylus's overtravel makes every
+/// point a miss: refused at `check`, naming the key and its line and the stop distance.
+#[test]
+fn check_refuses_a_stop_past_the_overtravel() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (key, value, stop) in [
+        ("probing_accel_mm_s2", "0.01", "1250"),
+        ("probing_speed_mm_s", "50", "2.5"),
+    ] {
+        let p = edited(
+            tmp.path(),
+            "paper_table1_physics.toml",
+            "stop.toml",
+            &[("prehit_mm = 3.0", &format!("prehit_mm = 3.0\n{key} = {value}"))],
+        );
+        let line = line_of(&p, key);
+        let (code, out, err) = check(&[p.to_str().unwrap()]);
+        assert_eq!(code, Some(2), "{key}: {out}{err}");
+        assert!(
+            err.contains(&format!("stop.toml:{line}: key `cycle.{key}`"))
+                && err.contains(&format!("{stop} mm"))
+                && err.contains("overtravel"),
+            "{key}: {err}"
+        );
+    }
+}
