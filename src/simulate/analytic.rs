@@ -1,6 +1,5 @@
 use nalgebra::Vector3;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha20Rng;
+use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
@@ -10,14 +9,7 @@ use crate::kinematics::{
 };
 use crate::plan::PlannedPoint;
 
-/// The deterministic random stream `stream` of `seed`: independent streams for repeats,
-/// verification and so on, identical on every run and thread count.
-#[must_use]
-pub fn rng_for(seed: u64, stream: u64) -> ChaCha20Rng {
-    let mut rng = ChaCha20Rng::seed_from_u64(seed);
-    rng.set_stream(stream);
-    rng
-}
+pub use crate::numerics::rng_for;
 
 /// Random stream of the verification points (the repeats use streams 0, 1, 2, …).
 pub const VERIFICATION_STREAM: u64 = u64::MAX;

@@ -8,6 +8,7 @@ mod identification;
 mod ippdme;
 mod kinematics;
 mod lab;
+mod layering;
 mod mechanism;
 mod probe;
 mod report;

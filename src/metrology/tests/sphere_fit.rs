@@ -3,8 +3,8 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::synth::{direction, jitter, rings};
 use crate::metrology::sphere_fit::{SphereFitError, SphereFitSettings, fit_sphere, fit_sphere_with_radius};
+use crate::numerics::rng_for;
 use crate::plan::{Layout, normals};
-use crate::simulate::rng_for;
 
 fn centre() -> Vector3<f64> {
     Vector3::new(0.121, -0.047, 0.183)

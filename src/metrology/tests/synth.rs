@@ -6,7 +6,7 @@ use rand_chacha::ChaCha20Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::metrology::ProbeTouch;
-use crate::simulate::rng_for;
+use crate::numerics::rng_for;
 
 /// A unit vector at polar angle `polar_deg` from +z and azimuth `azimuth_deg`.
 pub fn direction(polar_deg: f64, azimuth_deg: f64) -> Vector3<f64> {
