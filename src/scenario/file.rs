@@ -53,11 +53,11 @@ pub struct ScenarioFile {
     /// Acceptance tests after the calibration (ISO 10360-5, -2) and the MPEs.
     #[serde(default)]
     pub acceptance: Option<super::lab_sections::AcceptanceFile>,
-    /// A grid of scenario values for `pcmm sweep`; validated with the rest of the file by
-    /// [`crate::scenario::sweep`] (which names each key and its line, and reads its axes by
-    /// their own rules), so kept as a table here.
+    /// A grid of scenario values for `pcmm sweep`; its keys read here, its values validated
+    /// with the rest of the file by [`crate::scenario::sweep`] (which names each key and its
+    /// line, and reads the axes by their own rules).
     #[serde(default)]
-    pub sweep: Option<toml::Table>,
+    pub sweep: Option<super::sweep::SweepFile>,
 }
 
 /// The `[twin]` section.

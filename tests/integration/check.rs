@@ -157,3 +157,35 @@ fn check_refuses_a_stop_past_the_overtravel() {
         );
     }
 }
+
+/// `[sweep]` is read by serde with the rest of the file: an unknown key of `[sweep.quick]` and a
+/// `[sweep]` that is not a table are named by key and line, with what the table takes.
+#[test]
+fn the_sweep_tables_are_read_with_the_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = edited(
+        tmp.path(),
+        "backlash_study.toml",
+        "quick.toml",
+        &[("plan = [\"full\"]", "plan = [\"full\"]\nbacklash_mm = [1]")],
+    );
+    let line = line_of(&p, "backlash_mm");
+    let (code, out, err) = check(&[p.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{out}{err}");
+    assert_eq!(
+        err.trim(),
+        format!(
+            "error: {}:{line}: key `sweep.quick.backlash_mm`: unknown key `backlash_mm` in [sweep.quick]: expected one of repeats, mode, plan, friction_n, clearance_um, probe_repeatability_um, probe_lobing_um, backlash_um (units in the key names)",
+            p.display()
+        )
+    );
+    let t2 = std::fs::read_to_string(shipped("paper_table2.toml")).unwrap();
+    let p = tmp.path().join("three.toml");
+    std::fs::write(&p, format!("sweep = 3\n{t2}")).unwrap();
+    let (code, _, err) = check(&[p.to_str().unwrap()]);
+    assert_eq!(code, Some(2));
+    assert!(
+        err.contains("three.toml:1: key `sweep`: expected a table [sweep]"),
+        "{err}"
+    );
+}

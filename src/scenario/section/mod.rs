@@ -27,11 +27,18 @@ use crate::plan::{Layout, sample_volume};
 use crate::simulate::rng_for;
 
 fn syntax(file: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
+    let key = e.span().and_then(|s| path_at(text, s.start));
+    let message = e.message().trim();
+    // `[sweep]`'s refusals in its own words (the keys its table takes).
+    let message = key
+        .as_deref()
+        .and_then(|k| super::sweep::sweep_message(k, message))
+        .unwrap_or_else(|| message.to_string());
     ScenarioError::Syntax {
         file: file.to_string(),
         line: e.span().map_or(0, |s| line_of_offset(text, s.start)),
-        key: e.span().and_then(|s| path_at(text, s.start)),
-        message: e.message().trim().to_string(),
+        key,
+        message,
     }
 }
 

@@ -2,31 +2,29 @@
 
 use toml::Value;
 
+use super::file::AxisValues;
 use super::grid::{Axes, PlanKind};
 use super::values::{Ctx, um};
-use super::{AXIS_KEYS, OTHER_KEYS};
 use crate::scenario::limits::{
     MAX_FORCE_N, MAX_PLAY_UM, MAX_PROBE_SCATTER_UM, MAX_REPEATS, MAX_SWEEP_POINTS, MAX_SWEEP_TASKS,
 };
 use crate::scenario::{Mode, ScenarioError};
 
 impl Ctx<'_> {
-    /// The axes of `table` (at `path`), each falling back to `base`.
+    /// The axes `table` (of the table at `path`), each falling back to `base`.
     pub(crate) fn axes(
         &self,
         path: &[&str],
-        table: &toml::Table,
+        table: AxisValues<'_>,
         base: &Axes,
-        allow_quick: bool,
     ) -> Result<Axes, ScenarioError> {
         let mut a = base.clone();
         for (key, v) in table {
-            let kp: Vec<&str> = path
-                .iter()
-                .copied()
-                .chain(std::iter::once(key.as_str()))
-                .collect();
-            match key.as_str() {
+            let Some(v) = v else {
+                continue;
+            };
+            let kp: Vec<&str> = path.iter().copied().chain(std::iter::once(key)).collect();
+            match key {
                 "repeats" => {
                     a.repeats = match v {
                         Value::Integer(n) if *n >= 1 && n.unsigned_abs() <= MAX_REPEATS as u64 => *n as usize,
@@ -112,23 +110,7 @@ impl Ctx<'_> {
                     self.once(&kp, &out)?;
                     a.backlash = out;
                 }
-                "quick" if allow_quick => {}
-                k if allow_quick && OTHER_KEYS.contains(&k) => {}
-                k => {
-                    let mut valid: Vec<&str> = AXIS_KEYS.to_vec();
-                    if allow_quick {
-                        valid.extend(OTHER_KEYS);
-                    }
-                    return Err(self.err(
-                        &kp,
-                        None,
-                        format!(
-                            "unknown key `{k}` in [{}]: expected one of {} (units in the key names)",
-                            path.join("."),
-                            valid.join(", ")
-                        ),
-                    ));
-                }
+                _ => unreachable!("the axis keys of AxisValues"),
             }
         }
         self.bounded(path, &a)?;

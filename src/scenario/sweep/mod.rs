@@ -3,6 +3,7 @@
 //! every mistake.
 
 mod axes;
+mod file;
 pub mod grid;
 pub mod methods;
 mod values;
@@ -10,6 +11,8 @@ mod values;
 use serde::{Deserialize, Serialize};
 use toml::Value;
 
+pub(crate) use file::sweep_message;
+pub use file::{QuickFile, SweepFile};
 pub use grid::{Axes, GridPoint, PlanKind};
 pub use methods::Method;
 
@@ -74,27 +77,28 @@ const OTHER_KEYS: [&str; 6] = [
 /// The `[sweep]` table of the scenario text `text` (file name `file` for messages), validated
 /// against the scenario `scenario` parsed from the same text; `None` when there is none.
 pub fn parse_sweep(text: &str, file: &str, scenario: &Scenario) -> Result<Option<SweepSpec>, ScenarioError> {
-    let root: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
+    /// The file's `[sweep]` alone (the rest is the scenario's).
+    #[derive(Deserialize)]
+    struct Root {
+        sweep: Option<SweepFile>,
+    }
+    let root: Root = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
         file: file.to_string(),
         line: 0,
         key: None,
         message: e.message().trim().to_string(),
     })?;
-    let Some(raw) = root.get("sweep") else {
+    let Some(raw) = root.sweep else {
         return Ok(None);
     };
     let lines = KeyLines::of(text);
-    let cx = Ctx { file, lines: &lines };
-    let Value::Table(t) = raw else {
-        return Err(cx.err(&["sweep"], None, "expected a table [sweep]"));
-    };
-    validate(t, file, &lines, scenario).map(Some)
+    validate(&raw, file, &lines, scenario).map(Some)
 }
 
 /// The `[sweep]` table `t` of the file `file` (its key lines `lines`), validated against the
 /// scenario `scenario` of the same file.
 pub(crate) fn validate(
-    t: &toml::Table,
+    t: &SweepFile,
     file: &str,
     lines: &KeyLines,
     scenario: &Scenario,
@@ -110,13 +114,12 @@ pub(crate) fn validate(
         probe_lobing: vec![0.0],
         backlash: vec![[0.0; 3]],
     };
-    let full = cx.axes(&["sweep"], t, &defaults, true)?;
-    let quick = match t.get("quick") {
+    let full = cx.axes(&["sweep"], t.axes(), &defaults)?;
+    let quick = match &t.quick {
         None => reduce(&full),
-        Some(Value::Table(q)) => cx.axes(&["sweep", "quick"], q, &reduce(&full), false)?,
-        Some(_) => return Err(cx.err(&["sweep", "quick"], None, "expected a table [sweep.quick]")),
+        Some(q) => cx.axes(&["sweep", "quick"], q.axes(), &reduce(&full))?,
     };
-    let cases = match t.get("cases") {
+    let cases = match &t.cases {
         None => (0..scenario.cases.len()).collect(),
         Some(v) => {
             let mut out = Vec::new();
@@ -141,7 +144,7 @@ pub(crate) fn validate(
             out
         }
     };
-    let methods = match t.get("flank_models") {
+    let methods = match &t.flank_models {
         None => vec![Method::Paper],
         Some(v) => {
             let m = cx.choice(
@@ -160,7 +163,7 @@ pub(crate) fn validate(
             m
         }
     };
-    let trigger = match t.get("trigger_force_n") {
+    let trigger = match &t.trigger_force_n {
         None => TriggerForce {
             lateral: 0.08,
             axial: 0.75,
@@ -190,11 +193,11 @@ pub(crate) fn validate(
             }
         }
     };
-    let scalar = |key: &str, default: f64, what: &str| -> Result<f64, ScenarioError> {
-        t.get(key)
+    let scalar = |key: &str, v: &Option<Value>, default: f64, what: &str| -> Result<f64, ScenarioError> {
+        v.as_ref()
             .map_or(Ok(default), |v| cx.number(&["sweep", key], None, v, what))
     };
-    let load_margin = scalar("load_margin_n", 0.2, "a load margin in N")?;
+    let load_margin = scalar("load_margin_n", &t.load_margin_n, 0.2, "a load margin in N")?;
     cx.at_most(
         &["sweep", "load_margin_n"],
         None,
@@ -203,7 +206,12 @@ pub(crate) fn validate(
         "a load margin in N",
         "N",
     )?;
-    let angle = scalar("reverse_max_angle_deg", 60.0, "an angle in degrees")?;
+    let angle = scalar(
+        "reverse_max_angle_deg",
+        &t.reverse_max_angle_deg,
+        60.0,
+        "an angle in degrees",
+    )?;
     if !(angle > 0.0 && angle < 90.0) {
         return Err(cx.err(
             &["sweep", "reverse_max_angle_deg"],
