@@ -1,5 +1,6 @@
 //! Integration tests: one binary, one module per area (ripgrep style).
 
+mod check;
 mod cli;
 mod golden;
 mod harness;
@@ -8,6 +9,7 @@ mod ippdme;
 mod ippdme_rrd;
 mod kinematics;
 mod lab;
+mod layering;
 mod mechanism;
 mod probe;
 mod report;
