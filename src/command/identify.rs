@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use super::CommandError;
 use crate::identify::{Identification, Problem, SolverSettings, Touch, predicted_covariance, solve};
 use crate::report::{
-    CaseInput, Console, OutDir, ResultsJson, case_json, case_names, check_readings, identify_table,
-    load_touch_lines,
+    CaseInput, Console, FileUse, OutDir, ResultsJson, Writes, case_json, case_names, check_readings,
+    identify_table, load_touch_lines, to_json,
 };
 use crate::scenario::load_scenario;
 
@@ -55,6 +55,16 @@ pub fn identify_measured(
                 cases: s.cases.iter().map(|c| c.name.clone()).collect(),
             })?,
     };
+    // What this command writes, checked before any work.
+    let writes = Writes {
+        files: vec!["results.json".into()],
+        inputs: vec![
+            FileUse::new("the touches", &req.touches),
+            FileUse::new("the scenario", &req.scenario),
+        ],
+        others: Vec::new(),
+    };
+    let dir = OutDir::open(req.out.as_deref(), &format!("{}-identify", s.name), &writes)?;
     let file = req.touches.display().to_string();
     let rows = load_touch_lines(&req.touches, Some(&case.name), s.artifacts.len())?;
     if let Ok(text) = std::fs::read_to_string(&req.touches) {
@@ -112,8 +122,7 @@ pub fn identify_measured(
         attribution: None,
         lab: None,
     };
-    let dir = OutDir::open(req.out.as_deref(), &format!("{}-identify", s.name))?;
-    let results_path = dir.write_json("results.json", &results)?;
+    let results_path = dir.write("results.json", to_json(&results, "results.json")?.as_bytes())?;
     console.line(&format!("\nwrote {}", results_path.display()));
     Ok(IdentifyReport {
         identification: id,

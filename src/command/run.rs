@@ -4,7 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use super::CommandError;
-use crate::report::{Console, OutDir, RunReport, attribution_text, physics_touch_lines, run_table};
+use crate::report::{
+    Console, FileUse, OutDir, RunReport, Writes, attribution_text, physics_touch_lines, run_table,
+};
 use crate::scenario::{self, Mode, Scenario};
 use crate::source::{AnalyticSource, PhysicsSource, TouchSource};
 use crate::twin::TwinConfig;
@@ -38,7 +40,23 @@ pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport
     for note in s.ignored_by_mode() {
         console.note(&format!("note: {note}"));
     }
-    let dir = OutDir::open(req.out.as_deref(), &s.name)?;
+    // What this command writes, checked before any work: never over the scenario or the
+    // machine it reads, never the recording over one of the folder's files.
+    let mut others = Vec::new();
+    if let Some(Target::File(p)) = &req.viz {
+        others.push(FileUse::new("--rrd", p));
+    }
+    let writes = Writes {
+        files: ["results.json", "touches.csv", "lab_touches.csv"]
+            .map(String::from)
+            .to_vec(),
+        inputs: vec![
+            FileUse::new("the scenario", &req.scenario),
+            FileUse::new("the machine description", &s.twin.urdf),
+        ],
+        others,
+    };
+    let dir = OutDir::open(req.out.as_deref(), &s.name, &writes)?;
     // The machine description, read once: the physics source, the viewer and the attribution
     // all use it.
     let (urdf, physics) = match s.mode {

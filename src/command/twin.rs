@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use super::CommandError;
-use crate::report::{Console, to_json, twin_check_text};
+use crate::report::{Console, FileUse, check_writes, to_json, twin_check_text};
 use crate::scenario::load_scenario;
 use crate::twin::{FidelityOptions, FidelityReport, TwinConfig, fidelity_report};
 use crate::viz::{Recorder, Target, ViewerLayout};
@@ -39,6 +39,11 @@ pub fn twin_check(req: &TwinCheckRequest, console: &mut Console) -> Result<Fidel
         .clone()
         .or_else(|| scenario.as_ref().map(|s| PathBuf::from(&s.twin.urdf)))
         .unwrap_or_else(|| PathBuf::from("urdf/pcmm.urdf"));
+    if let Some(Target::File(rrd)) = &req.viz {
+        let mut inputs = vec![FileUse::new("the machine description", &urdf)];
+        inputs.extend(req.scenario.iter().map(|p| FileUse::new("the scenario", p)));
+        check_writes(&inputs, &[FileUse::new("--rrd", rrd)])?;
+    }
     let mut mech = crate::urdf::load_urdf(&urdf)?;
     if let Some(s) = &scenario {
         s.twin.apply(&mut mech)?;

@@ -50,6 +50,32 @@ fn create_temp(dir: &Path, name: &str) -> io::Result<(PathBuf, File)> {
     }
 }
 
+/// Whether `name` is one of [`write_atomic`]'s temporary files (`.<name>.<pid>.<n>.tmp`).
+fn is_temp_name(name: &str) -> bool {
+    let Some(stem) = name.strip_prefix('.').and_then(|s| s.strip_suffix(".tmp")) else {
+        return false;
+    };
+    let mut fields = stem.rsplitn(3, '.');
+    let digits = |s: Option<&str>| s.is_some_and(|s| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()));
+    digits(fields.next()) && digits(fields.next()) && fields.next().is_some_and(|n| !n.is_empty())
+}
+
+/// Remove the temporary files of [`write_atomic`] that a killed process left in `dir` (a write
+/// cut by Ctrl-C or a kill between the temporary file and its rename). Only for a folder no
+/// other writer uses at the time (an output folder under its lock). What cannot be removed
+/// stays (it is never read).
+pub(crate) fn remove_stale_temps(dir: &Path) {
+    let Ok(entries) = fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        if name.to_str().is_some_and(is_temp_name) && e.file_type().is_ok_and(|t| t.is_file()) {
+            let _ = fs::remove_file(e.path());
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -88,6 +114,30 @@ mod tests {
         // No folder to write in: an error, nothing made.
         assert!(write_atomic(&tmp.path().join("missing/results.json"), b"data").is_err());
         assert_eq!(names(tmp.path()), ["touches.csv"]);
+    }
+
+    /// A temporary file left by a killed write is removed; files of other names, even close
+    /// ones, stay.
+    #[test]
+    fn stale_temporaries_are_removed_and_nothing_else() {
+        let tmp = tempfile::tempdir().unwrap();
+        let keep = [
+            "summary.json",
+            ".pcmm.lock",
+            ".summary.json.tmp",
+            ".summary.json.12.tmp",
+            ".summary.json.x.3.tmp",
+            "summary.json.12.3.tmp",
+        ];
+        for n in keep {
+            fs::write(tmp.path().join(n), b"x").unwrap();
+        }
+        fs::write(tmp.path().join(".summary.json.4242.7.tmp"), b"partial").unwrap();
+        fs::write(tmp.path().join(".touches.csv.1.0.tmp"), b"partial").unwrap();
+        remove_stale_temps(tmp.path());
+        let mut want: Vec<String> = keep.iter().map(|s| (*s).to_string()).collect();
+        want.sort();
+        assert_eq!(names(tmp.path()), want);
     }
 
     /// While one thread rewrites a file again and again, a reader sees a whole version each

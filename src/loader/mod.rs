@@ -1,10 +1,13 @@
 //! The loaders' toolkit, with no domain types: reading text files as UTF-8 and showing
 //! positions and numbers in messages ([`text`]), the line and key path of a TOML key
-//! ([`spans`]) and of every key of a document, kept instead of its text (`key_lines`), and whole-file writes that no reader sees half done ([`write_atomic`]).
+//! ([`spans`]) and of every key of a document, kept instead of its text (`key_lines`), and whole-file writes that no reader sees half done ([`write_atomic`]),
+//! and output folders under a lock with the one check of what a command may write ([`outdir`]).
 
 mod atomic;
 pub(crate) mod key_lines;
+pub mod outdir;
 pub(crate) mod spans;
 pub(crate) mod text;
 
 pub use atomic::write_atomic;
+pub use outdir::{FileUse, OutDir, OutputError, Writes, check_writes};

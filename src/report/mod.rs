@@ -19,7 +19,7 @@ pub use csv_touches::{
 };
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
 pub use lab::{LabJson, lab_json, lab_table};
-pub use output::{Console, OutDir, OutputError, to_json};
+pub use output::{Console, FileUse, OutDir, OutputError, Writes, check_writes, to_json};
 pub use physics::{physics_touch_lines, touch_rows};
 pub use run::RunReport;
 pub use table::{identify_table, run_table};

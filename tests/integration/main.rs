@@ -8,6 +8,7 @@ mod ippdme;
 mod kinematics;
 mod lab;
 mod mechanism;
+mod outputs;
 mod probe;
 mod report;
 mod scenarios;
