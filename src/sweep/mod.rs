@@ -73,6 +73,9 @@ pub enum SweepError {
     /// A worker thread count out of range.
     #[error("--jobs {0}: expected a number of worker threads in 1..={max}", max = crate::scenario::limits::MAX_JOBS)]
     Jobs(usize),
+    /// The output folder (locked by another run) or a write it may not take.
+    #[error(transparent)]
+    Output(#[from] crate::loader::OutputError),
     /// Records or shards that do not belong together.
     #[error("{0}")]
     Mismatch(String),

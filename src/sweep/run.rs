@@ -10,9 +10,10 @@ use super::output::write_outputs;
 use super::shard::Shard;
 use super::source::{point_scenario, source_for};
 use super::store::{
-    Manifest, Provenance, RecordWriter, read_manifest, read_record_lines, read_records, records_path,
-    write_manifest,
+    Manifest, Provenance, RecordWriter, manifest_path, read_manifest, read_record_lines, read_records,
+    records_path, write_manifest,
 };
+use crate::loader::{FileUse, OutDir, Writes};
 use crate::mechanism::Mechanism;
 use crate::plan::sample_volume;
 use crate::scenario::Mode;
@@ -22,6 +23,18 @@ use crate::scenario::{Scenario, parse_scenario};
 use crate::simulate::{VERIFICATION_STREAM, rng_for};
 use crate::source::machine_physics;
 use crate::urdf::load_urdf;
+
+/// The files a sweep writes into its folder (`*.ext`: the plots, named after the grid).
+pub const SWEEP_FILES: &[&str] = &[
+    "manifest.json",
+    "records.jsonl",
+    "sweep.csv",
+    "summary.json",
+    "summary.md",
+    "timing.json",
+    "*.svg",
+    "*.png",
+];
 
 /// How to run a sweep.
 #[derive(Debug, Clone)]
@@ -73,6 +86,7 @@ struct Loaded {
     spec: SweepSpec,
     machine: Mechanism,
     provenance: Provenance,
+    grid_sha256: String,
 }
 
 fn load(path: &Path) -> Result<Loaded, SweepError> {
@@ -124,11 +138,13 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
         }
     }
     let provenance = Provenance::new(path, &bytes, scenario.seed);
+    let grid_sha256 = super::store::grid_identity(&text, &machine);
     Ok(Loaded {
         scenario,
         spec,
         machine,
         provenance,
+        grid_sha256,
     })
 }
 
@@ -177,6 +193,7 @@ fn manifest_of(l: &Loaded, quick: bool, shard: Shard) -> Manifest {
     let axes = if quick { &l.spec.quick } else { &l.spec.full };
     Manifest {
         provenance: l.provenance.clone(),
+        grid_sha256: l.grid_sha256.clone(),
         scenario: l.scenario.name.clone(),
         quick,
         repeats: axes.repeats,
@@ -190,6 +207,12 @@ fn manifest_of(l: &Loaded, quick: bool, shard: Shard) -> Manifest {
         methods: l.spec.methods.clone(),
         points: axes.points(),
     }
+}
+
+/// `m` after the JSON round trip of [`write_manifest`] and [`read_manifest`].
+fn round_trip(m: Manifest) -> Result<Manifest, SweepError> {
+    let text = serde_json::to_string_pretty(&m).map_err(|e| SweepError::Mismatch(e.to_string()))?;
+    serde_json::from_str(&(text + "\n")).map_err(|e| SweepError::Mismatch(e.to_string()))
 }
 
 /// The folder a run of `opts` writes into.
@@ -217,11 +240,33 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
         return Err(SweepError::Jobs(n));
     }
     let l = load(&opts.scenario)?;
-    let manifest = manifest_of(&l, opts.quick, opts.shard);
+    // The grid values after the JSON round trip of the stored manifest, as a resumed and a
+    // merged run see them (the points are prepared from these).
+    let manifest = round_trip(manifest_of(&l, opts.quick, opts.shard))?;
     let dir = run_dir(opts);
-    std::fs::create_dir_all(&dir).map_err(|e| SweepError::io(&dir, e))?;
+    // The folder, checked and locked as every command's (two sweeps, or a sweep and a run, into
+    // one folder would mix their records), for as long as the sweep writes into it.
+    let writes = Writes {
+        files: SWEEP_FILES.iter().map(|s| (*s).to_string()).collect(),
+        inputs: vec![
+            FileUse::new("the scenario", &opts.scenario),
+            FileUse::new("the machine description", &l.scenario.twin.urdf),
+        ],
+        others: Vec::new(),
+    };
+    let _held = OutDir::open(Some(&dir), "", &writes)?;
+    // Every point of the shard is prepared before the manifest is written, so that what
+    // cannot run fails at once and leaves no manifest behind.
+    let prepared: Vec<PreparedPoint> = manifest
+        .points
+        .iter()
+        .filter(|p| opts.shard.owns(p.index))
+        .map(|p| prepare(&l, *p))
+        .collect::<Result<_, _>>()?;
+    let no_records = std::fs::metadata(records_path(&dir)).map_or(true, |m| m.len() == 0);
     match read_manifest(&dir)? {
-        Some(old) => {
+        // A folder where no task was recorded holds nothing to keep: it takes this sweep.
+        Some(old) if !no_records => {
             manifest.check_same_sweep(&old, &dir.display().to_string())?;
             if old.shard != manifest.shard {
                 return Err(SweepError::Mismatch(format!(
@@ -233,20 +278,12 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
                     opts.shard.count
                 )));
             }
+            // The same sweep: its manifest names the scenario file as it is now.
+            write_manifest(&dir, &manifest)?;
         }
-        None => write_manifest(&dir, &manifest)?,
+        _ => write_manifest(&dir, &manifest)?,
     }
-    // From here on the manifest as stored: a fresh, a resumed and a merged run all see the
-    // grid values after the same JSON round trip.
-    let manifest = read_manifest(&dir)?.unwrap_or(manifest);
     let done = read_records(&dir, &manifest)?;
-    // Every point of the shard is prepared first, so that what cannot run fails at once.
-    let prepared: Vec<PreparedPoint> = manifest
-        .points
-        .iter()
-        .filter(|p| opts.shard.owns(p.index))
-        .map(|p| prepare(&l, *p))
-        .collect::<Result<_, _>>()?;
     // The tasks are counted and run from their index (point slot × repeat), never listed: a
     // grid × repeats list is as large as the sweep.
     let repeats = manifest.repeats;
@@ -355,7 +392,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
             out.display()
         )));
     }
-    std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;
+    let mut inputs = Vec::new();
+    for d in dirs {
+        inputs.push(FileUse::new("a shard's manifest", manifest_path(d)));
+        inputs.push(FileUse::new("a shard's records", records_path(d)));
+    }
+    let writes = Writes {
+        files: SWEEP_FILES.iter().map(|s| (*s).to_string()).collect(),
+        inputs,
+        others: Vec::new(),
+    };
+    let _held = OutDir::open(Some(out), "", &writes)?;
     if let Some(old) = read_manifest(out)? {
         manifest.check_same_sweep(&old, &out.display().to_string())?;
     }

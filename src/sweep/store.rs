@@ -67,11 +67,77 @@ impl Provenance {
     }
 }
 
+/// What identifies a sweep's results, whatever the file's layout: SHA-256 (hex) of the
+/// scenario's values (parsed, keys in order; comments, blank lines, spacing and key order do
+/// not count, nor the `description` and the URDF's path) and of the machine description read
+/// from that URDF. Two sweeps with the same identity, grid, repeats, cases and methods compute
+/// the same tasks.
+#[must_use]
+pub fn grid_identity(scenario_text: &str, machine: &crate::mechanism::Mechanism) -> String {
+    use sha2::Digest;
+    let mut values = toml::from_str::<toml::Table>(scenario_text).unwrap_or_default();
+    values.remove("description");
+    if let Some(toml::Value::Table(twin)) = values.get_mut("twin") {
+        twin.remove("urdf");
+    }
+    let mut canon = String::new();
+    canonical(&toml::Value::Table(values), &mut canon);
+    let mut h = sha2::Sha256::new();
+    h.update(canon.as_bytes());
+    h.update(b"\nmachine\n");
+    h.update(format!("{machine:?}").as_bytes());
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// `v` as text with every table's keys sorted (one spelling per value).
+fn canonical(v: &toml::Value, out: &mut String) {
+    use std::fmt::Write as _;
+    match v {
+        toml::Value::Table(t) => {
+            let mut keys: Vec<&String> = t.keys().collect();
+            keys.sort();
+            out.push('{');
+            for k in keys {
+                let _ = write!(out, "{k:?}=");
+                canonical(&t[k.as_str()], out);
+                out.push(',');
+            }
+            out.push('}');
+        }
+        toml::Value::Array(a) => {
+            out.push('[');
+            for x in a {
+                canonical(x, out);
+                out.push(',');
+            }
+            out.push(']');
+        }
+        toml::Value::String(x) => {
+            let _ = write!(out, "{x:?}");
+        }
+        toml::Value::Integer(x) => {
+            let _ = write!(out, "i{x}");
+        }
+        toml::Value::Float(x) => {
+            let _ = write!(out, "f{x:?}");
+        }
+        toml::Value::Boolean(x) => {
+            let _ = write!(out, "{x}");
+        }
+        toml::Value::Datetime(x) => {
+            let _ = write!(out, "d{x}");
+        }
+    }
+}
+
 /// What a sweep folder holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
-    /// Tool and scenario.
+    /// Tool and scenario (the file that started or last resumed the sweep).
     pub provenance: Provenance,
+    /// What identifies the results ([`grid_identity`]); empty in a manifest of an older pcmm.
+    #[serde(default)]
+    pub grid_sha256: String,
     /// Scenario name.
     pub scenario: String,
     /// The `--quick` grid.
@@ -89,15 +155,23 @@ pub struct Manifest {
 }
 
 impl Manifest {
-    /// `Ok` when `other` describes the same sweep (shards aside). Grid points are compared by
-    /// their keys: their values may have been through a JSON round trip.
+    /// `Ok` when `other` describes the same sweep (shards aside): the same tool, scenario
+    /// values and machine ([`grid_identity`]; not the file's bytes, so a comment edit resumes),
+    /// grid, repeats, cases and methods. Grid points are compared by their keys: their values
+    /// may have been through a JSON round trip.
     pub fn check_same_sweep(&self, other: &Self, what: &str) -> Result<(), SweepError> {
         let keys = |m: &Self| m.points.iter().map(GridPoint::key).collect::<Vec<_>>();
-        let why = if self.provenance != other.provenance {
+        let tool = |p: &Provenance| (p.tool.clone(), p.version.clone(), p.git_commit.clone());
+        let why = if tool(&self.provenance) != tool(&other.provenance) {
             format!(
                 "it was made by {}, this is {}",
                 other.provenance.line(),
                 self.provenance.line()
+            )
+        } else if self.grid_sha256 != other.grid_sha256 || self.provenance.seed != other.provenance.seed {
+            format!(
+                "the scenario's values or the machine differ from those of {} (comments and layout do not count)",
+                other.provenance.scenario_file
             )
         } else if self.quick != other.quick {
             "one is a --quick sweep, the other not".into()
@@ -110,7 +184,7 @@ impl Manifest {
             return Ok(());
         };
         Err(SweepError::Mismatch(format!(
-            "{what} belongs to another sweep: {why}"
+            "{what} belongs to another sweep: {why}; its records are not this sweep's: give another --out, or remove {what} to start again"
         )))
     }
 }

@@ -13,6 +13,7 @@ mod probe;
 mod report;
 mod scenarios;
 mod sweep;
+mod sweep_folders;
 mod twin;
 mod urdf;
 mod viz;
