@@ -15,10 +15,16 @@ impl Shard {
     /// The whole grid.
     pub const WHOLE: Self = Self { index: 0, count: 1 };
 
-    /// The shard to run: `--shard K/N` (`flag`); else Slurm's job-array variables
-    /// (`SLURM_ARRAY_TASK_ID` − `SLURM_ARRAY_TASK_MIN`, of `SLURM_ARRAY_TASK_COUNT`); else a
+    /// The shard to run: `--shard K/N` (`flag`); else Slurm's job-array variables; else a
     /// Kubernetes Indexed Job's `JOB_COMPLETION_INDEX` with `--shards N` (`shards`); else the
     /// whole grid. `env` reads an environment variable.
+    ///
+    /// Slurm's array task `SLURM_ARRAY_TASK_ID` is shard (ID − `SLURM_ARRAY_TASK_MIN`) /
+    /// `SLURM_ARRAY_TASK_STEP` of `SLURM_ARRAY_TASK_COUNT` (MIN 0 and STEP 1 when unset); an
+    /// array with gaps (its MIN, MAX, STEP and COUNT disagree, as for `--array=1,3,7`), an ID
+    /// off the steps, an ID without a COUNT or a COUNT without an ID, and `--shards` or
+    /// `JOB_COMPLETION_INDEX` beside Slurm's variables are refused, naming the variables: each
+    /// would otherwise run the wrong part of the grid, or the whole grid in every task.
     pub fn resolve(
         flag: Option<&str>,
         shards: Option<usize>,
@@ -42,15 +48,68 @@ impl Shard {
                 .ok_or_else(|| format!("--shard {f}: expected K/N, e.g. 0/4"))?;
             return checked(parse("--shard K", k)?, parse("--shard N", n)?, "--shard");
         }
-        if let (Some(id), Some(count)) = (env("SLURM_ARRAY_TASK_ID"), env("SLURM_ARRAY_TASK_COUNT")) {
-            let min = env("SLURM_ARRAY_TASK_MIN").map_or(Ok(0), |m| parse("SLURM_ARRAY_TASK_MIN", &m))?;
-            let id = parse("SLURM_ARRAY_TASK_ID", &id)?;
-            let index = id
+        let var = |k: &'static str| env(k).map(|v| (k, v));
+        let slurm: Vec<(&str, String)> = [
+            "SLURM_ARRAY_TASK_ID",
+            "SLURM_ARRAY_TASK_COUNT",
+            "SLURM_ARRAY_TASK_MIN",
+            "SLURM_ARRAY_TASK_MAX",
+            "SLURM_ARRAY_TASK_STEP",
+        ]
+        .into_iter()
+        .filter_map(var)
+        .collect();
+        let k8s = env("JOB_COMPLETION_INDEX");
+        if !slurm.is_empty() {
+            let names: Vec<&str> = slurm.iter().map(|(k, _)| *k).collect();
+            let names = names.join(", ");
+            if let Some(n) = shards {
+                return Err(format!(
+                    "--shards {n} (a Kubernetes Indexed Job) but Slurm's {names} are set: give --shard K/N, or run outside the Slurm job array"
+                ));
+            }
+            if k8s.is_some() {
+                return Err(format!(
+                    "both JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) and Slurm's {names} are set: which shard this is cannot be told; give --shard K/N"
+                ));
+            }
+            let get = |k: &str| {
+                slurm
+                    .iter()
+                    .find(|(n, _)| *n == k)
+                    .map(|(n, v)| parse(n, v))
+                    .transpose()
+            };
+            let (Some(id), Some(count)) = (get("SLURM_ARRAY_TASK_ID")?, get("SLURM_ARRAY_TASK_COUNT")?)
+            else {
+                return Err(format!(
+                    "Slurm's {names} set without both SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT: every array task would run the whole grid; give --shard K/N"
+                ));
+            };
+            let min = get("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let step = get("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
+            if step == 0 {
+                return Err("SLURM_ARRAY_TASK_STEP 0: expected a step ≥ 1".into());
+            }
+            let offset = id
                 .checked_sub(min)
                 .ok_or_else(|| format!("SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}"))?;
-            return checked(index, parse("SLURM_ARRAY_TASK_COUNT", &count)?, "Slurm job array");
+            if offset % step != 0 {
+                return Err(format!(
+                    "SLURM_ARRAY_TASK_ID {id} is not on the steps of SLURM_ARRAY_TASK_MIN {min} + k × SLURM_ARRAY_TASK_STEP {step}"
+                ));
+            }
+            if let Some(max) = get("SLURM_ARRAY_TASK_MAX")? {
+                let regular = max >= min && (max - min) % step == 0 && (max - min) / step + 1 == count;
+                if !regular {
+                    return Err(format!(
+                        "a Slurm job array with gaps (SLURM_ARRAY_TASK_MIN {min}, SLURM_ARRAY_TASK_MAX {max}, SLURM_ARRAY_TASK_STEP {step}, SLURM_ARRAY_TASK_COUNT {count}): its task IDs are not shards 0..{count}; use an array min-max[:step], or --shard K/N"
+                    ));
+                }
+            }
+            return checked(offset / step, count, "Slurm job array");
         }
-        match (env("JOB_COMPLETION_INDEX"), shards) {
+        match (k8s, shards) {
             (Some(i), Some(n)) => checked(parse("JOB_COMPLETION_INDEX", &i)?, n, "JOB_COMPLETION_INDEX"),
             (None, Some(n)) => Err(format!(
                 "--shards {n} needs JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) or use --shard K/{n}"
@@ -98,6 +157,91 @@ mod tests {
         ] {
             assert!(bad.is_err(), "{bad:?}");
         }
+        // Every point in exactly one of N shards.
+        for p in 0..20 {
+            assert_eq!((0..3).filter(|&k| s(k, 3).owns(p)).count(), 1);
+        }
+    }
+
+    /// Issue 19.10: a half-set Slurm array ran the whole grid in every task; `--shards` with
+    /// JOB_COMPLETION_INDEX was silently overridden by Slurm's variables; STEP was ignored.
+    #[test]
+    fn half_set_conflicting_and_stepped_environments() {
+        let s = |index, count| Shard { index, count };
+        // --array=0-15:4 → IDs 0, 4, 8, 12: shards 0..4.
+        for (id, k) in [("0", 0), ("4", 1), ("8", 2), ("12", 3)] {
+            let v = [
+                ("SLURM_ARRAY_TASK_ID", id),
+                ("SLURM_ARRAY_TASK_MIN", "0"),
+                ("SLURM_ARRAY_TASK_MAX", "12"),
+                ("SLURM_ARRAY_TASK_STEP", "4"),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ];
+            assert_eq!(Shard::resolve(None, None, env(&v)), Ok(s(k, 4)), "id {id}");
+        }
+        // --array=3-9:3 → 3, 6, 9 (MAX unset too).
+        let v = [
+            ("SLURM_ARRAY_TASK_ID", "9"),
+            ("SLURM_ARRAY_TASK_MIN", "3"),
+            ("SLURM_ARRAY_TASK_STEP", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ];
+        assert_eq!(Shard::resolve(None, None, env(&v)), Ok(s(2, 3)));
+        let refused = |vars: &[(&str, &str)], shards: Option<usize>, names: &[&str]| {
+            let e = Shard::resolve(None, shards, env(vars)).unwrap_err();
+            for n in names {
+                assert!(e.contains(n), "{n} not named: {e}");
+            }
+        };
+        refused(
+            &[("SLURM_ARRAY_TASK_ID", "1")],
+            None,
+            &["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT"],
+        );
+        refused(
+            &[("SLURM_ARRAY_TASK_COUNT", "4")],
+            None,
+            &["SLURM_ARRAY_TASK_COUNT", "SLURM_ARRAY_TASK_ID"],
+        );
+        refused(
+            &[("SLURM_ARRAY_TASK_MIN", "0"), ("SLURM_ARRAY_TASK_MAX", "3")],
+            None,
+            &["SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_ID"],
+        );
+        let slurm = [("SLURM_ARRAY_TASK_ID", "1"), ("SLURM_ARRAY_TASK_COUNT", "4")];
+        let both = [slurm[0], slurm[1], ("JOB_COMPLETION_INDEX", "1")];
+        refused(&both, Some(4), &["--shards 4", "SLURM_ARRAY_TASK_ID"]);
+        refused(&slurm, Some(4), &["--shards 4", "SLURM_ARRAY_TASK_COUNT"]);
+        refused(&both, None, &["JOB_COMPLETION_INDEX", "SLURM_ARRAY_TASK_ID"]);
+        // Off the steps; a list with gaps (--array=1,3,7); a zero step.
+        refused(
+            &[
+                ("SLURM_ARRAY_TASK_ID", "5"),
+                ("SLURM_ARRAY_TASK_STEP", "4"),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ],
+            None,
+            &["SLURM_ARRAY_TASK_ID 5", "SLURM_ARRAY_TASK_STEP 4"],
+        );
+        refused(
+            &[
+                ("SLURM_ARRAY_TASK_ID", "3"),
+                ("SLURM_ARRAY_TASK_MIN", "1"),
+                ("SLURM_ARRAY_TASK_MAX", "7"),
+                ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ],
+            None,
+            &["SLURM_ARRAY_TASK_MAX 7", "SLURM_ARRAY_TASK_COUNT 3"],
+        );
+        refused(
+            &[
+                ("SLURM_ARRAY_TASK_ID", "0"),
+                ("SLURM_ARRAY_TASK_STEP", "0"),
+                ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ],
+            None,
+            &["SLURM_ARRAY_TASK_STEP"],
+        );
         // Every point in exactly one of N shards.
         for p in 0..20 {
             assert_eq!((0..3).filter(|&k| s(k, 3).owns(p)).count(), 1);
