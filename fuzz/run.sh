@@ -2,7 +2,7 @@
 # Fuzz the loaders with cargo-fuzz (libFuzzer), on the stable toolchain (`-s none`: no
 # sanitizer, so no nightly flags; Rust's checks, debug assertions and overflow checks are on).
 #
-#   fuzz/run.sh SECONDS [TARGET...]      every target (scenario urdf touches check_run ippdme_line)
+#   fuzz/run.sh SECONDS [TARGET...]      every target (scenario urdf touches check_run ippdme_line output_paths)
 #
 # Each target runs SECONDS on a corpus seeded from the shipped files (scenarios/, urdf/,
 # fuzz/seeds/; for the URDF target also tests/data/, inputs that once crashed it) and grown in
@@ -18,7 +18,7 @@ cd "$(dirname "$0")/.."
 secs="${1:?usage: fuzz/run.sh SECONDS [TARGET...]}"
 shift
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(scenario urdf touches check_run ippdme_line)
+[ ${#targets[@]} -gt 0 ] || targets=(scenario urdf touches check_run ippdme_line output_paths)
 corpus_root="${PCMM_FUZZ_CORPUS:-$HOME/.cache/pcmm/fuzz-corpus}"
 target_dir="${PCMM_FUZZ_TARGET_DIR:-$HOME/.cache/pcmm/fuzz-target}"
 min_execs="${PCMM_FUZZ_MIN_EXECS:-0}"
@@ -54,6 +54,8 @@ for f in tests/data/ippdme/*.prg; do
     printf '%s' "${line%$'\r'}" > "$ipp_seeds/seed-$(basename "$f")-$n"
   done < "$f"
 done
+# Output paths: inputs that once failed its invariants.
+for f in fuzz/seeds/output_paths-*.bin; do seed output_paths "$f"; done
 for f in fuzz/seeds/touches*.csv; do
   seed touches "$f" 001 # 2 spheres, all rows
   seed touches "$f" 201 # 2 spheres, rows of case "6 parameters"

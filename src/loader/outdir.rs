@@ -173,8 +173,9 @@ struct Resolved {
 }
 
 /// The longest existing ancestor of `path`, canonical, then the rest applied lexically (a
-/// folder that does not exist has no links to follow); a dangling symbolic link is followed
-/// to its target, as a write would follow it.
+/// folder that does not exist has no links to follow; a write creates it first, so its `..`
+/// is its parent), and again while that climbed; a dangling symbolic link is followed to its
+/// target, as a write would follow it.
 fn resolve_path(path: &Path) -> PathBuf {
     let mut path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     // Bounded as the kernel bounds link chains (ELOOP after 40).
@@ -185,16 +186,24 @@ fn resolve_path(path: &Path) -> PathBuf {
             let prefix: PathBuf = comps[..k].iter().collect();
             if let Ok(base) = prefix.canonicalize() {
                 let mut out = base;
+                let mut climbed = false;
                 for c in &comps[k..] {
                     match c {
                         Component::ParentDir => {
                             out.pop();
+                            climbed = true;
                         }
                         Component::Normal(n) => out.push(n),
                         _ => {}
                     }
                 }
-                return out;
+                // A `..` out of a folder still to be made can land among existing ones again
+                // (`new/../link/x`): resolve the result once more (it has fewer `..`).
+                if !climbed {
+                    return out;
+                }
+                relinked = Some(out);
+                break;
             }
             let dangling = fs::symlink_metadata(&prefix).is_ok_and(|m| m.file_type().is_symlink());
             if dangling && let Ok(target) = fs::read_link(&prefix) {
@@ -217,13 +226,22 @@ fn file_id(path: &Path) -> Option<(u64, u64)> {
     #[cfg(unix)]
     {
         use std::os::unix::fs::MetadataExt as _;
-        fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+        // Files only: a folder is never an input, and cannot be written over as a file.
+        fs::metadata(path)
+            .ok()
+            .filter(fs::Metadata::is_file)
+            .map(|m| (m.dev(), m.ino()))
     }
     #[cfg(not(unix))]
     {
         let _ = path;
         None
     }
+}
+
+fn spelt_as_folder(path: &Path) -> bool {
+    let raw = path.as_os_str().as_encoded_bytes();
+    raw.ends_with(b"/") || raw.ends_with(b"/.") || raw.ends_with(b"/..") || raw == b"." || raw == b".."
 }
 
 fn resolve(path: &Path) -> Resolved {
@@ -239,7 +257,11 @@ fn resolve(path: &Path) -> Resolved {
             Resolved {
                 dir: full.parent().map_or_else(PathBuf::new, Path::to_path_buf),
                 name: full.file_name().map(OsStr::to_os_string).unwrap_or_default(),
-                file: file_id(&full),
+                // A path spelt as a folder (`results.json/.`, `x/`, `x/..`) is no file (the
+                // components drop a trailing `.` and `/`; the kernel does not). Otherwise the
+                // file the resolved path names, also through folders a write will create
+                // first (`x/new/../touches.csv` is `x/touches.csv` once `x/new` exists).
+                file: (!spelt_as_folder(path)).then(|| file_id(&full)).flatten(),
             }
         }
     }
@@ -408,5 +430,47 @@ impl OutDir {
             source,
         })?;
         Ok(path)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one(inputs: &[&Path], outputs: &[&Path]) -> Result<(), OutputError> {
+        let ins: Vec<FileUse> = inputs.iter().map(|p| FileUse::new("in", *p)).collect();
+        let outs: Vec<FileUse> = outputs.iter().map(|p| FileUse::new("out", *p)).collect();
+        check_writes(&ins, &outs)
+    }
+
+    /// The spellings the fuzz target found misjudged, each as the kernel resolves it.
+    #[test]
+    fn paths_compare_as_the_file_system_resolves_them() {
+        let tmp = tempfile::tempdir().unwrap();
+        let r = tmp.path();
+        fs::create_dir_all(r.join("a/b")).unwrap();
+        fs::write(r.join("a/touches.csv"), b"t").unwrap();
+        fs::write(r.join("a/results.json"), b"r").unwrap();
+        fs::hard_link(r.join("a/touches.csv"), r.join("h")).unwrap();
+        std::os::unix::fs::symlink(r.join("a"), r.join("l")).unwrap();
+        std::os::unix::fs::symlink(r.join("a/new.csv"), r.join("m")).unwrap();
+        // Through a folder a write creates first, onto a hard link of the input.
+        let e = one(&[&r.join("h")], &[&r.join("a/x/../touches.csv")]);
+        assert!(matches!(e, Err(OutputError::OverInput { .. })), "{e:?}");
+        // Out of a folder still to be made, back through a link: two outputs, one file.
+        let e = one(&[], &[&r.join("nofile/../l/o.csv"), &r.join("a/o.csv")]);
+        assert!(matches!(e, Err(OutputError::SameOutput { .. })), "{e:?}");
+        // A dangling link: the write makes its target.
+        let e = one(&[], &[&r.join("m"), &r.join("a/new.csv")]);
+        assert!(matches!(e, Err(OutputError::SameOutput { .. })), "{e:?}");
+        // Spelt as a folder, or a folder: no file of an earlier run is replaced.
+        assert!(one(&[&r.join("a/touches.csv")], &[&r.join("a/results.json/.")]).is_ok());
+        assert!(one(&[&r.join("a/touches.csv")], &[&r.join("a/b")]).is_ok());
+        // But the file itself is.
+        let e = one(&[&r.join("a/touches.csv")], &[&r.join("l/./results.json")]);
+        assert!(matches!(e, Err(OutputError::ReplacesRunOutput { .. })), "{e:?}");
+        // And the lock is exempt.
+        fs::write(r.join("a").join(LOCK_FILE), b"").unwrap();
+        assert!(one(&[&r.join("a/touches.csv")], &[&r.join("a").join(LOCK_FILE)]).is_ok());
     }
 }
