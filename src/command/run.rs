@@ -1,7 +1,7 @@
 //! `pcmm run`: simulate the scenario's touches, identify every case, verify; the tables on the
 //! console, `results.json` and `touches.csv` in the output folder.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use super::CommandError;
 use crate::report::{Console, OutDir, RunReport, attribution_text, physics_touch_lines, run_table};
@@ -44,15 +44,11 @@ pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport
     let (urdf, physics) = match s.mode {
         Mode::Physics => {
             let urdf = s.load_machine()?;
+            console.line(&format!("machine: {}", s.twin.urdf));
             let p = PhysicsSource::with_machine(&s, &urdf, TwinConfig::default())?;
             (Some(Ok(urdf)), Some(p))
         }
-        Mode::Analytic => (
-            req.viz
-                .is_some()
-                .then(|| crate::urdf::load_urdf(Path::new(&s.twin.urdf))),
-            None,
-        ),
+        Mode::Analytic => (req.viz.is_some().then(|| s.twin.urdf.load()), None),
     };
     let source: &dyn TouchSource = match &physics {
         Some(p) => p,

@@ -7,12 +7,13 @@ use super::CommandError;
 use crate::report::{Console, to_json, twin_check_text};
 use crate::scenario::load_scenario;
 use crate::twin::{FidelityOptions, FidelityReport, TwinConfig, fidelity_report};
+use crate::urdf::UrdfSource;
 use crate::viz::{Recorder, Target, ViewerLayout};
 
 /// What to check.
 #[derive(Debug, Clone)]
 pub struct TwinCheckRequest {
-    /// The URDF (default: the scenario's, else `urdf/pcmm.urdf`).
+    /// The URDF (default: the scenario's, else the built-in machine).
     pub urdf: Option<PathBuf>,
     /// The scenario whose `[twin]` overrides to apply.
     pub scenario: Option<PathBuf>,
@@ -34,12 +35,11 @@ pub struct TwinCheckRequest {
 /// status).
 pub fn twin_check(req: &TwinCheckRequest, console: &mut Console) -> Result<FidelityReport, CommandError> {
     let scenario = req.scenario.as_deref().map(load_scenario).transpose()?;
-    let urdf = req
-        .urdf
-        .clone()
-        .or_else(|| scenario.as_ref().map(|s| PathBuf::from(&s.twin.urdf)))
-        .unwrap_or_else(|| PathBuf::from("urdf/pcmm.urdf"));
-    let mut mech = crate::urdf::load_urdf(&urdf)?;
+    let urdf = req.urdf.clone().map_or_else(
+        || scenario.as_ref().map(|s| s.twin.urdf.clone()).unwrap_or_default(),
+        UrdfSource::File,
+    );
+    let mut mech = urdf.load()?;
     if let Some(s) = &scenario {
         s.twin.apply(&mut mech)?;
     }
@@ -63,7 +63,7 @@ pub fn twin_check(req: &TwinCheckRequest, console: &mut Console) -> Result<Fidel
         ..FidelityOptions::default()
     };
     let cfg = TwinConfig::default();
-    let name = urdf.display().to_string();
+    let name = urdf.to_string();
     let report = match &req.viz {
         None => fidelity_report(&mech, &name, cfg, &opts, &mut ())?,
         Some(target) => {

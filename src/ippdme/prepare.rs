@@ -10,7 +10,6 @@ use super::machine::Machine;
 use super::physics::PhysicsMachine;
 use crate::scenario::{Mode, ScenarioError, load_scenario};
 use crate::twin::TwinConfig;
-use crate::urdf::load_urdf;
 
 /// Why there is no machine to serve.
 #[derive(Debug, Error)]
@@ -58,7 +57,10 @@ pub fn prepare(
     let file = scenario.display().to_string();
     let s = load_scenario(scenario)?;
     let mut notes = Vec::new();
-    let drives = match load_urdf(Path::new(&s.twin.urdf))
+    let drives = match s
+        .twin
+        .urdf
+        .load()
         .map_err(|e| e.to_string())
         .and_then(|m| DriveLimits::of(&m))
     {

@@ -64,7 +64,8 @@ pub struct ScenarioFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct TwinFile {
-    /// URDF of the machine (default `urdf/pcmm.urdf`, relative to the working directory).
+    /// URDF of the machine, relative to the scenario file's folder (default: the built-in
+    /// machine, the shipped `urdf/pcmm.urdf`).
     #[serde(default)]
     pub urdf: Option<String>,
     /// Backlash width per drive joint, µm.

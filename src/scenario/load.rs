@@ -17,10 +17,21 @@ fn read_text(path: &Path) -> Result<String, ScenarioError> {
     })
 }
 
-/// Read and validate a scenario file.
+/// Read and validate a scenario file ([`parse_scenario_file`]).
 pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
     let text = read_text(path)?;
-    parse_scenario(&text, &path.display().to_string())
+    parse_scenario_file(&text, path)
+}
+
+/// Validate `text`, the contents of the scenario file at `path`: [`parse_scenario`], then the
+/// paths the file names taken relative to its folder, as Cargo reads the paths in Cargo.toml
+/// (text without a file, given to [`parse_scenario`], keeps them relative to the working
+/// directory).
+pub fn parse_scenario_file(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+    let mut s = parse_scenario(text, &path.display().to_string())?;
+    let dir = path.parent().unwrap_or_else(|| Path::new(""));
+    s.twin.urdf = std::mem::take(&mut s.twin.urdf).relative_to(dir);
+    Ok(s)
 }
 
 /// Read and validate a parameter file ([`parse_params_file`]).

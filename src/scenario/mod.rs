@@ -20,7 +20,7 @@ mod types;
 
 pub use error::ScenarioError;
 pub use file::ScenarioFile;
-pub use load::{load_params_file, load_scenario};
+pub use load::{load_params_file, load_scenario, parse_scenario_file};
 pub(crate) use machine::URDF_KEY;
 pub use mode::Mode;
 pub use probe::ProbeOverrides;

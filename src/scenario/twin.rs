@@ -5,6 +5,7 @@ use super::section::path_name;
 use crate::loader::key_lines::KeyLines;
 use crate::loader::spans::Seg;
 use crate::mechanism::{Mechanism, Override};
+use crate::urdf::UrdfSource;
 
 /// One override of the twin's machine description, with where it was written.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,8 +23,9 @@ pub struct TwinOverride {
 /// The twin section, resolved.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TwinSettings {
-    /// URDF path, as written (default `urdf/pcmm.urdf`).
-    pub urdf: String,
+    /// The machine description: `[twin] urdf`, relative to the scenario file's folder once read
+    /// from a file ([`load_scenario`](super::load_scenario)); the built-in machine when absent.
+    pub urdf: UrdfSource,
     /// Overrides, applied in order.
     pub overrides: Vec<TwinOverride>,
     /// The scenario file (for messages).

@@ -18,10 +18,9 @@ use crate::plan::sample_volume;
 use crate::scenario::Mode;
 use crate::scenario::limits::MAX_JOBS;
 use crate::scenario::sweep::{GridPoint, SweepSpec};
-use crate::scenario::{Scenario, parse_scenario};
+use crate::scenario::{Scenario, parse_scenario_file};
 use crate::simulate::{VERIFICATION_STREAM, rng_for};
 use crate::source::machine_physics;
-use crate::urdf::load_urdf;
 
 /// How to run a sweep.
 #[derive(Debug, Clone)]
@@ -79,13 +78,13 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
     let bytes = std::fs::read(path).map_err(|e| SweepError::io(path, e))?;
     let file = path.display().to_string();
     let text = String::from_utf8(bytes.clone()).map_err(|e| SweepError::io(path, e))?;
-    let scenario = parse_scenario(&text, &file)?;
+    let scenario = parse_scenario_file(&text, path)?;
     let mut spec = scenario.sweep.clone().ok_or_else(|| SweepError::Unavailable {
         file: file.clone(),
         line: 0,
         message: "no [sweep] table: nothing to sweep (see the README's section on sweeps)".into(),
     })?;
-    let machine = load_urdf(Path::new(&scenario.twin.urdf))?;
+    let machine = scenario.twin.urdf.load()?;
     // The URDF's own friction, written out, when the grid does not set it.
     let vl = machine.virtual_link()?;
     let guides: Vec<f64> = vl

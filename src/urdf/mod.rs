@@ -20,9 +20,11 @@ mod joints;
 mod links;
 mod parse;
 mod probe;
+mod source;
 mod standard;
 mod xml;
 
 pub use error::UrdfError;
 pub use parse::{load_urdf, parse_urdf};
+pub use source::{BUILT_IN_NAME, BUILT_IN_URDF, UrdfSource};
 pub use xml::PCMM_NS;

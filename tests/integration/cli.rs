@@ -628,20 +628,77 @@ fn check_notes_the_analytic_noise_in_a_physics_scenario() {
     );
 }
 
-/// A physics scenario without `[twin] urdf`, checked from another folder, says that the default
-/// URDF path is taken from the working directory and how to fix it (it named a line of the file
-/// and a key the file does not contain).
+/// A physics scenario copied alone (no URDF beside it) into a folder elsewhere and run from a
+/// third working directory runs on the built-in machine (the shipped `urdf/pcmm.urdf`, embedded
+/// in the binary), says so, and touches exactly as the shipped scenario does: its touches.csv is
+/// the golden one to the byte (with one repeat and no attribution, the rest of the shipped run).
+/// Before, the default was `urdf/pcmm.urdf` relative to the working directory, and it failed.
 #[test]
-fn the_default_urdf_is_explained_when_missing() {
+fn a_scenario_copied_elsewhere_runs_on_the_built_in_machine() {
     let tmp = tempfile::tempdir().unwrap();
-    let scen = shipped("paper_table1_physics.toml");
-    assert!(!std::fs::read_to_string(&scen).unwrap().contains("urdf ="));
-    let o = pcmm(&["check", scen.to_str().unwrap()], tmp.path());
-    let err = text(&o.stderr);
-    assert!(!o.status.success(), "{}", text(&o.stdout));
+    let (a, c) = (tmp.path().join("a"), tmp.path().join("c"));
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&c).unwrap();
+    let base = std::fs::read_to_string(shipped("paper_table1_physics.toml")).unwrap();
+    assert!(!base.contains("urdf ="));
+    let one = base
+        .replace("repeats = 20", "repeats = 1")
+        .replace("attribution = true", "attribution = false");
+    assert_ne!(one, base);
+    let scen = a.join("t1.toml");
+    std::fs::write(&scen, &one).unwrap();
+    let o = pcmm(&["check", scen.to_str().unwrap()], &c);
+    let stdout = text(&o.stdout);
+    assert!(o.status.success(), "{stdout}{}", text(&o.stderr));
+    assert!(stdout.contains("the built-in machine"), "{stdout}");
+    let out = c.join("out");
+    let o = pcmm(&["run", scen.to_str().unwrap(), "--out", "out"], &c);
+    let stdout = text(&o.stdout);
+    assert!(o.status.success(), "{stdout}{}", text(&o.stderr));
+    assert!(stdout.contains("the built-in machine"), "{stdout}");
+    assert_eq!(
+        std::fs::read(out.join("touches.csv")).unwrap(),
+        std::fs::read(root().join("tests/golden/paper_table1_physics/touches.csv")).unwrap()
+    );
+    assert!(!c.join("urdf").exists() && !a.join("urdf").exists());
+}
+
+/// `[twin] urdf` is read relative to the scenario file (as Cargo reads the paths in
+/// Cargo.toml), not to the working directory; a missing one names the path it tried.
+#[test]
+fn a_scenario_urdf_path_is_relative_to_the_scenario_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, c) = (tmp.path().join("a"), tmp.path().join("c"));
+    std::fs::create_dir_all(a.join("machines")).unwrap();
+    std::fs::create_dir_all(&c).unwrap();
+    std::fs::copy(root().join("urdf/pcmm.urdf"), a.join("machines/m.urdf")).unwrap();
+    let base = std::fs::read_to_string(shipped("paper_table1_physics.toml")).unwrap();
+    let with = |urdf: &str| {
+        base.replace(
+            "[twin.backlash_um]",
+            &format!("[twin]\nurdf = \"{urdf}\"\n\n[twin.backlash_um]"),
+        )
+    };
+    let scen = a.join("t1.toml");
+    std::fs::write(&scen, with("machines/m.urdf")).unwrap();
+    let o = pcmm(&["check", scen.to_str().unwrap()], &c);
+    let stdout = text(&o.stdout);
+    assert!(o.status.success(), "{stdout}{}", text(&o.stderr));
+    let expected = a.join("machines").join("m.urdf");
     assert!(
-        err.contains("no `urdf` key, so the default urdf/pcmm.urdf relative to the working directory"),
+        stdout.contains(&format!("valid on {}", expected.display())),
+        "{stdout}"
+    );
+    // The same relative path, from the scenario's folder as the working directory.
+    let o = pcmm(&["check", "t1.toml"], &a);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    std::fs::write(&scen, with("machines/missing.urdf")).unwrap();
+    let o = pcmm(&["check", scen.to_str().unwrap()], &c);
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    let missing = a.join("machines").join("missing.urdf");
+    assert!(
+        err.contains("twin.urdf") && err.contains(&missing.display().to_string()),
         "{err}"
     );
-    assert!(err.contains("set [twin] urdf = "), "{err}");
 }

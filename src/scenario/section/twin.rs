@@ -10,6 +10,7 @@ use crate::scenario::ScenarioError;
 use crate::scenario::file::TwinFile;
 use crate::scenario::limits::{MAX_FORCE_N, MAX_PLAY_UM, MAX_ZERO_OFFSET_UM};
 use crate::scenario::{TwinOverride, TwinSettings};
+use crate::urdf::UrdfSource;
 
 fn nonneg_um(v: &Validator<'_>, table: &str, name: &str, x: f64) -> Result<f64, ScenarioError> {
     if x.is_finite() && (0.0..=MAX_PLAY_UM).contains(&x) {
@@ -34,14 +35,14 @@ impl Validator<'_> {
         let v = self;
         let k = Seg::Key;
         let mut twin = TwinSettings {
-            urdf: "urdf/pcmm.urdf".into(),
+            urdf: UrdfSource::BuiltIn,
             overrides: Vec::new(),
             file: v.file.to_string(),
             lines: lines.clone(),
         };
         if let Some(t) = raw {
             if let Some(u) = &t.urdf {
-                twin.urdf = u.clone();
+                twin.urdf = UrdfSource::File(u.into());
             }
             let mut push = |table: &'static str, name: &str, what: Override| {
                 let path = [Seg::Key("twin"), Seg::Key(table), Seg::Key(name)];
