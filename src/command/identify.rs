@@ -8,7 +8,7 @@ use super::CommandError;
 use crate::identify::{Identification, Problem, SolverSettings, Touch, predicted_covariance, solve};
 use crate::report::{
     CaseInput, Console, OutDir, ResultsJson, case_json, case_names, check_readings, identify_table,
-    load_touch_lines,
+    load_touch_file,
 };
 use crate::scenario::load_scenario;
 
@@ -56,7 +56,31 @@ pub fn identify_measured(
             })?,
     };
     let file = req.touches.display().to_string();
-    let rows = load_touch_lines(&req.touches, Some(&case.name), s.artifacts.len())?;
+    let read = load_touch_file(&req.touches, Some(&case.name), s.artifacts.len())?;
+    if read.blank_case_rows > 0 {
+        console.note(&format!(
+            "note: {file}: {} row(s) with an empty `case` are not used: they belong to no case",
+            read.blank_case_rows
+        ));
+    }
+    if !read.misses.is_empty() {
+        console.note(&format!(
+            "note: {file}: {} planned point(s) of case `{}` without a touch (misses), listed in results.json",
+            read.misses.len(),
+            case.name
+        ));
+    }
+    for m in &read.misses {
+        if !case.spheres.contains(&m.sphere) {
+            return Err(CommandError::SphereNotInCase {
+                file,
+                line: m.line,
+                sphere: m.sphere + 1,
+                case: case.name.clone(),
+            });
+        }
+    }
+    let rows = read.touches;
     if let Ok(text) = std::fs::read_to_string(&req.touches) {
         for name in case_names(&text) {
             if !s.cases.iter().any(|c| c.name == name) {
@@ -91,7 +115,7 @@ pub fn identify_measured(
     let predicted = (s.sigma_q > 0.0)
         .then(|| predicted_covariance(&problem, &id.model, s.sigma_q, settings.rank_tolerance))
         .flatten();
-    let case_json = case_json(&CaseInput {
+    let mut case_json = case_json(&CaseInput {
         case,
         touches: n,
         misses: &[],
@@ -101,6 +125,7 @@ pub fn identify_measured(
         verification: None,
         summary: None,
     });
+    case_json.set_read_misses(&read.misses);
     let results = ResultsJson {
         scenario: s.name.clone(),
         description: s.description.clone(),

@@ -7,7 +7,9 @@
 //! A physics run adds what the twin knows that a machine would not ([`TRUTH_COLUMNS`]): the
 //! plan index and point, the latched counts, the true ball centre and contact point at the
 //! trigger, the deflection, each nut's flank and load, the time, and for a planned point
-//! without a touch its reason in `miss` with empty q. The reader skips those columns and rows.
+//! without a touch its reason in `miss` with empty q. The reader checks those columns (each
+//! empty or what it says), does not fit them, and lists the misses ([`TouchFile`]); a row with
+//! both a miss reason and readings is refused.
 
 use std::io::Write;
 
@@ -17,6 +19,8 @@ use crate::identify::Touch;
 use crate::kinematics::{KinematicsError, Params, Stroke};
 use crate::plan::PlannedPoint;
 use crate::source::{MissReason, TouchTruth};
+
+use super::touch_file::{MissRow, TouchFile, check_truth_value};
 
 /// A touches file that cannot be used.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -184,13 +188,25 @@ pub fn load_touch_lines(
     case: Option<&str>,
     spheres: usize,
 ) -> Result<Vec<(usize, Touch)>, TouchCsvError> {
+    Ok(load_touch_file(path, case, spheres)?.touches)
+}
+
+/// The rows of `case` in the touches file `path` ([`read_touch_file`]), after checking the
+/// file against its checksum `<path>.sha256` when it has one
+/// ([`verify_checksum`](super::verify_checksum)).
+pub fn load_touch_file(
+    path: &std::path::Path,
+    case: Option<&str>,
+    spheres: usize,
+) -> Result<TouchFile, TouchCsvError> {
     let file = path.display().to_string();
     let text = crate::loader::text::read_utf8(path).map_err(|e| TouchCsvError {
         file: file.clone(),
         line: e.line(),
         message: e.message(),
     })?;
-    read_touch_lines(&text, &file, case, spheres)
+    super::touch_checksum::verify_checksum(path, text.as_bytes())?;
+    read_touch_file(&text, &file, case, spheres)
 }
 
 fn without_lines(rows: Vec<(usize, Touch)>) -> Vec<Touch> {
@@ -308,6 +324,17 @@ pub fn read_touch_lines(
     case: Option<&str>,
     spheres: usize,
 ) -> Result<Vec<(usize, Touch)>, TouchCsvError> {
+    Ok(read_touch_file(text, file, case, spheres)?.touches)
+}
+
+/// The rows of `case` in touches CSV text ([`read_touches`]): the touches with their lines,
+/// the misses, and the count of rows of no case.
+pub fn read_touch_file(
+    text: &str,
+    file: &str,
+    case: Option<&str>,
+    spheres: usize,
+) -> Result<TouchFile, TouchCsvError> {
     let err = |line: usize, message: String| TouchCsvError {
         file: file.to_string(),
         line,
@@ -347,9 +374,17 @@ pub fn read_touch_lines(
         }
     }
     let case_col = col("case");
+    let miss_col = col("miss");
+    let index_col = col("index");
+    let truth_cols: Vec<(usize, &str)> = headers
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| TRUTH_COLUMNS.contains(h))
+        .collect();
     let mut out = Vec::new();
     let mut cases_seen: Vec<String> = Vec::new();
-    let mut misses = 0usize;
+    let mut misses: Vec<MissRow> = Vec::new();
+    let mut blank_case_rows = 0usize;
     // The csv crate counts only `\n` as a line break, and after a `\r\n` it places the next
     // record at the `\n`: lines are counted here on the text, from the record's first byte.
     let lines = crate::loader::text::LineIndex::new(text);
@@ -382,8 +417,12 @@ pub fn read_touch_lines(
                 cases_seen.push(name.to_string());
             }
             if case.is_some_and(|c| c != name) {
+                blank_case_rows += usize::from(name.is_empty());
                 continue;
             }
+        }
+        for &(c, name) in &truth_cols {
+            check_truth_value(name, c + 1, rec.get(c).unwrap_or("")).map_err(|m| err(line, m))?;
         }
         let num = |c: usize, what: &str| -> Result<f64, TouchCsvError> {
             let s = rec.get(c).unwrap_or("");
@@ -394,14 +433,6 @@ pub fn read_touch_lines(
                 )
             })
         };
-        // A planned point without a touch (physics runs): no q.
-        if [c0, c1, c2]
-            .iter()
-            .all(|&c| rec.get(c).is_some_and(str::is_empty))
-        {
-            misses += 1;
-            continue;
-        }
         let s_raw = rec.get(cs).unwrap_or("");
         let sphere: usize = s_raw
             .parse()
@@ -413,6 +444,28 @@ pub fn read_touch_lines(
                     format!("column `sphere`: expected a sphere number 1 … {spheres}, found `{s_raw}`"),
                 )
             })?;
+        let reason = miss_col.and_then(|c| rec.get(c)).unwrap_or("");
+        // A planned point without a touch (physics runs): no q.
+        if [c0, c1, c2]
+            .iter()
+            .all(|&c| rec.get(c).is_some_and(str::is_empty))
+        {
+            misses.push(MissRow {
+                line,
+                index: index_col.and_then(|c| rec.get(c)).and_then(|s| s.parse().ok()),
+                sphere: sphere - 1,
+                reason: reason.to_string(),
+            });
+            continue;
+        }
+        if !reason.is_empty() {
+            return Err(err(
+                line,
+                format!(
+                    "column `miss` says `{reason}` but the row has readings q: a row is a touch (q, no miss reason) or a miss (a reason, no q)"
+                ),
+            ));
+        }
         let q = [
             num(c0, "q0_mm")? * 1e-3,
             num(c1, "q1_mm")? * 1e-3,
@@ -453,9 +506,10 @@ pub fn read_touch_lines(
         };
         return Err(err(
             0,
-            if misses > 0 {
+            if !misses.is_empty() {
                 format!(
-                    "no touches{whose}: its {misses} row(s) are planned points the probe never touched (misses, no q)"
+                    "no touches{whose}: its {} row(s) are planned points the probe never touched (misses, no q)",
+                    misses.len()
                 )
             } else if case_col.is_some() && case.is_some() {
                 format!("no touch rows{whose} (cases in file: {})", cases_seen.join(", "))
@@ -464,7 +518,11 @@ pub fn read_touch_lines(
             },
         ));
     }
-    Ok(out)
+    Ok(TouchFile {
+        touches: out,
+        misses,
+        blank_case_rows,
+    })
 }
 
 #[cfg(test)]

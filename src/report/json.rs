@@ -13,8 +13,9 @@ use crate::source::Miss;
 /// A planned touch that was not made.
 #[derive(Debug, Clone, Serialize)]
 pub struct MissJson {
-    /// Index in the plan.
-    pub index: usize,
+    /// Index in the plan (always known in a run; a touches file may not give it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub index: Option<usize>,
     /// Sphere (from 1).
     pub sphere: usize,
     /// Why.
@@ -190,7 +191,7 @@ pub fn case_json(input: &CaseInput<'_>) -> CaseJson {
         misses: misses
             .iter()
             .map(|m| MissJson {
-                index: m.index,
+                index: Some(m.index),
                 sphere: m.sphere + 1,
                 reason: m.reason.to_string(),
             })

@@ -10,12 +10,14 @@ pub mod output;
 mod physics;
 mod run;
 mod table;
+mod touch_checksum;
+mod touch_file;
 mod twin;
 
 pub use attribution::attribution_text;
 pub use csv_touches::{
-    TRUTH_COLUMNS, TouchCsvError, TouchRow, case_names, check_readings, load_touch_lines, load_touches,
-    read_touch_lines, read_touches, write_touches,
+    TRUTH_COLUMNS, TouchCsvError, TouchRow, case_names, check_readings, load_touch_file, load_touch_lines,
+    load_touches, read_touch_file, read_touch_lines, read_touches, write_touches,
 };
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
 pub use lab::{LabJson, lab_json, lab_table};
@@ -23,4 +25,6 @@ pub use output::{Console, OutDir, OutputError, to_json};
 pub use physics::{physics_touch_lines, touch_rows};
 pub use run::RunReport;
 pub use table::{identify_table, run_table};
+pub use touch_checksum::{checksum_line, checksum_path, sha256_hex, verify_checksum};
+pub use touch_file::{MissRow, TouchFile};
 pub use twin::twin_check_text;

@@ -70,13 +70,27 @@ impl RunReport {
     }
 
     /// Write `results.json` and `touches.csv` (and `lab_touches.csv` after a lab day) into
-    /// `dir`; their paths.
+    /// `dir`; their paths. The checksum of the touches goes beside them (`touches.csv.sha256`,
+    /// [`verify_checksum`](super::verify_checksum)): an old one is removed first, the new one
+    /// written after the touches, so that no checksum ever vouches for another file.
     pub fn write(&self, dir: &OutDir) -> Result<Vec<PathBuf>, OutputError> {
         let json = to_json(&self.results, "results.json")?;
+        let touches = dir.dir().join("touches.csv");
+        let sum = super::checksum_path(&touches);
+        match std::fs::remove_file(&sum) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(OutputError::Write { path: sum, source: e });
+            }
+            _ => {}
+        }
         let mut out = vec![
             dir.write("results.json", json.as_bytes())?,
             dir.write("touches.csv", &self.touches_csv)?,
         ];
+        dir.write(
+            "touches.csv.sha256",
+            super::checksum_line("touches.csv", &self.touches_csv).as_bytes(),
+        )?;
         if let Some(csv) = &self.lab_touches_csv {
             out.push(dir.write("lab_touches.csv", csv)?);
         }

@@ -504,7 +504,10 @@ fn concurrent_runs_into_one_folder_leave_complete_outputs() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, [".pcmm.lock", "results.json", "touches.csv"]);
+    assert_eq!(
+        names,
+        [".pcmm.lock", "results.json", "touches.csv", "touches.csv.sha256"]
+    );
 }
 
 /// While another process holds an output folder, `run` and `identify` into it refuse with exit
@@ -701,4 +704,105 @@ fn a_scenario_urdf_path_is_relative_to_the_scenario_file() {
         err.contains("twin.urdf") && err.contains(&missing.display().to_string()),
         "{err}"
     );
+}
+
+/// `pcmm run` writes the checksum of its touches beside them (`touches.csv.sha256`, in the
+/// format of `sha256sum`); `identify` reads the file while it matches, refuses it with both
+/// names once a byte changed (it read an edited file without a word), and reads it again once
+/// the checksum is deleted (as a real machine's file, which has none).
+#[test]
+fn identify_checks_the_touches_against_their_checksum() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table2.toml");
+    let out = tmp.path().join("run");
+    assert!(run_into(&scen, &out).status.success());
+    let csv = out.join("touches.csv");
+    let sum = out.join("touches.csv.sha256");
+    let line = std::fs::read_to_string(&sum).unwrap();
+    assert_eq!(
+        line,
+        pcmm::report::checksum_line("touches.csv", &std::fs::read(&csv).unwrap())
+    );
+    let o = identify(&csv, &scen, None, &tmp.path().join("id1"));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let body = std::fs::read_to_string(&csv).unwrap();
+    let second = body.lines().nth(1).unwrap();
+    // One digit of an approach direction (renormalised on reading: the fit is as good).
+    let last = second.chars().last().unwrap().to_digit(10).unwrap();
+    let edited = format!("{}{}", &second[..second.len() - 1], (last + 1) % 10);
+    std::fs::write(&csv, body.replacen(second, &edited, 1)).unwrap();
+    let o = identify(&csv, &scen, None, &tmp.path().join("id2"));
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("touches.csv")
+            && err.contains("does not match its checksum")
+            && err.contains("touches.csv.sha256"),
+        "{err}"
+    );
+    std::fs::remove_file(&sum).unwrap();
+    let o = identify(&csv, &scen, None, &tmp.path().join("id3"));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
+
+/// `identify` of a physics touches file lists in results.json the misses it read (index,
+/// sphere, reason; it said `misses: []`), and says how many rows belong to no case (they were
+/// dropped without a count).
+#[test]
+fn identify_lists_the_misses_it_read() {
+    let tmp = tempfile::tempdir().unwrap();
+    let golden =
+        std::fs::read_to_string(root().join("tests/golden/paper_table1_physics/touches.csv")).unwrap();
+    let header = golden.lines().next().unwrap();
+    let cols: Vec<&str> = header.split(',').collect();
+    let row = golden.lines().nth(3).unwrap();
+    let mut f: Vec<String> = row.split(',').map(String::from).collect();
+    assert_eq!(f.len(), cols.len());
+    let at = |name: &str| cols.iter().position(|c| *c == name).unwrap();
+    // Row 3 (plan index 2) as a miss: no q, no truth at the trigger, a reason.
+    for name in [
+        "q0_mm", "q1_mm", "q2_mm", "dir_x", "dir_y", "dir_z", "counts0", "counts1", "counts2",
+    ] {
+        f[at(name)].clear();
+    }
+    for (k, c) in cols.iter().enumerate() {
+        if c.starts_with("true_tip")
+            || c.starts_with("contact")
+            || c.starts_with("flank")
+            || c.starts_with("screw")
+            || ["deflection_um", "time_s"].contains(c)
+        {
+            f[k].clear();
+        }
+    }
+    f[at("miss")] = "no contact within the search".into();
+    let index = f[at("index")].clone();
+    let blank = golden.lines().nth(5).unwrap().replacen("6 parameters", "", 1);
+    let text_csv = golden
+        .replacen(row, &f.join(","), 1)
+        .replacen(golden.lines().nth(6).unwrap(), &blank, 1);
+    let csv = tmp.path().join("touches.csv");
+    std::fs::write(&csv, &text_csv).unwrap();
+    let out = tmp.path().join("id");
+    let o = identify(
+        &csv,
+        &shipped("paper_table1_physics.toml"),
+        Some("6 parameters"),
+        &out,
+    );
+    let (stdout, stderr) = (text(&o.stdout), text(&o.stderr));
+    assert_ne!(o.status.code(), Some(2), "{stdout}{stderr}");
+    assert!(stderr.contains("1 row(s) with an empty `case`"), "{stderr}");
+    assert!(
+        stderr.contains("1 planned point(s) of case `6 parameters` without a touch"),
+        "{stderr}"
+    );
+    let r = json(&out.join("results.json"));
+    let c = &r["cases"][0];
+    assert_eq!(c["touches"], 34);
+    let misses = c["misses"].as_array().unwrap();
+    assert_eq!(misses.len(), 1, "{misses:?}");
+    assert_eq!(misses[0]["index"].to_string(), index);
+    assert_eq!(misses[0]["sphere"], 1);
+    assert_eq!(misses[0]["reason"], "no contact within the search");
 }
