@@ -467,6 +467,12 @@ fn kin(command: KinCommand) -> Result<ExitCode> {
             let p = load_params(params.as_deref())?;
             let q = kinematics::inverse(&p, &(Vector3::new(x, y, z) * 1e-3))?;
             sayln!("q0_mm {}\nq1_mm {}\nq2_mm {}", q[0] * 1e3, q[1] * 1e3, q[2] * 1e3);
+            // As `fk`: a pose near a singularity is reported, with the same limits.
+            if let Err(e) =
+                kinematics::singularity_measures(&p, &q)?.check(&kinematics::SingularityLimits::default())
+            {
+                sayln!("warning: {e}");
+            }
         }
         KinCommand::Fk { q0, q1, q2, params } => {
             let p = load_params(params.as_deref())?;

@@ -80,7 +80,7 @@ impl OutDir {
     /// The folder `explicit`, else `out/<default>`, created and locked.
     pub fn open(explicit: Option<&Path>, default: &str) -> Result<Self, OutputError> {
         let dir = explicit.map_or_else(|| PathBuf::from("out").join(default), Path::to_path_buf);
-        fs::create_dir_all(&dir).map_err(|source| OutputError::CreateDir {
+        crate::loader::create_folder(&dir).map_err(|source| OutputError::CreateDir {
             dir: dir.clone(),
             source,
         })?;

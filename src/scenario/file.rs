@@ -206,7 +206,7 @@ pub struct ArtifactFile {
     pub nominal_center_mm: Option<[f64; 3]>,
     /// Sphere diameter in mm.
     pub diameter_mm: f64,
-    /// Stem diameter in mm (default 8).
+    /// Stem diameter in mm (default 8, or half the sphere's diameter when that is less).
     #[serde(default)]
     pub stem_diameter_mm: Option<f64>,
     /// Stem length from the sphere's surface to the base, in mm (default 80).

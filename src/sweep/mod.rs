@@ -50,11 +50,11 @@ pub enum SweepError {
     #[error(transparent)]
     Mechanism(#[from] crate::mechanism::MechanismError),
     /// Something the grid asks for cannot be realised yet.
-    #[error("{file}:{line}: {message}")]
+    #[error("{file}{}: {message}", crate::loader::text::line_part(*.line))]
     Unavailable {
         /// The scenario file.
         file: String,
-        /// Line of the key.
+        /// Line of the key (0: the file as a whole).
         line: usize,
         /// What and why.
         message: String,

@@ -82,7 +82,7 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
     let mut spec = scenario.sweep.clone().ok_or_else(|| SweepError::Unavailable {
         file: file.clone(),
         line: 0,
-        message: "no [sweep] table: nothing to sweep (see the README's section on sweeps)".into(),
+        message: "no [sweep] section: nothing to sweep (add a [sweep] table of axes: see the README's section on sweeps)".into(),
     })?;
     let machine = scenario.twin.urdf.load()?;
     // The URDF's own friction, written out, when the grid does not set it.
@@ -218,7 +218,7 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
     let l = load(&opts.scenario)?;
     let manifest = manifest_of(&l, opts.quick, opts.shard);
     let dir = run_dir(opts);
-    std::fs::create_dir_all(&dir).map_err(|e| SweepError::io(&dir, e))?;
+    crate::loader::create_folder(&dir).map_err(|e| SweepError::io(&dir, e))?;
     match read_manifest(&dir)? {
         Some(old) => {
             manifest.check_same_sweep(&old, &dir.display().to_string())?;
@@ -354,7 +354,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
             out.display()
         )));
     }
-    std::fs::create_dir_all(out).map_err(|e| SweepError::io(out, e))?;
+    crate::loader::create_folder(out).map_err(|e| SweepError::io(out, e))?;
     if let Some(old) = read_manifest(out)? {
         manifest.check_same_sweep(&old, &out.display().to_string())?;
     }

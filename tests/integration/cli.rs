@@ -806,3 +806,143 @@ fn identify_lists_the_misses_it_read() {
     assert_eq!(misses[0]["sphere"], 1);
     assert_eq!(misses[0]["reason"], "no contact within the search");
 }
+
+/// Finding 13's messages. A scenario without `[sweep]` given to `sweep` says the section is
+/// missing and names the file, without a line 0.
+#[test]
+fn sweep_without_a_sweep_section_names_the_file_not_line_0() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table2.toml");
+    let o = pcmm(
+        &[
+            "sweep",
+            scen.to_str().unwrap(),
+            "--out",
+            tmp.path().join("s").to_str().unwrap(),
+        ],
+        &root(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains(&format!("{}: no [sweep] section", scen.display())) && !err.contains(":0:"),
+        "{err}"
+    );
+}
+
+/// A seed above u64 names its line and key.
+#[test]
+fn a_seed_above_u64_names_its_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(shipped("paper_table2.toml")).unwrap();
+    let line = base.lines().position(|l| l.starts_with("seed = ")).unwrap() + 1;
+    for big in [
+        "18446744073709551616",
+        "99999999999999999999999999999999999999999",
+    ] {
+        let p = tmp.path().join("big.toml");
+        std::fs::write(&p, base.replacen("seed = 2", &format!("seed = {big}"), 1)).unwrap();
+        assert!(std::fs::read_to_string(&p).unwrap().contains(big));
+        let o = pcmm(&["check", p.to_str().unwrap()], &root());
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("big.toml:{line}: key `seed`")),
+            "{big}: {err}"
+        );
+    }
+}
+
+/// `--out` naming an existing file (or a folder under one) says it is a file, not a folder, in
+/// `run`, `identify` and `sweep` (it said "File exists (os error 17)").
+#[test]
+fn an_output_folder_that_is_a_file_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("afile");
+    std::fs::write(&file, "x").unwrap();
+    let t2 = shipped("paper_table2.toml");
+    let touches = root().join("tests/golden/paper_table2/touches.csv");
+    for out in [file.clone(), file.join("sub")] {
+        let o = out.to_str().unwrap();
+        for args in [
+            vec!["run", t2.to_str().unwrap(), "--out", o],
+            vec![
+                "identify",
+                touches.to_str().unwrap(),
+                "--scenario",
+                t2.to_str().unwrap(),
+                "--case",
+                "3 parameters",
+                "--out",
+                o,
+            ],
+            vec![
+                "sweep",
+                shipped("backlash_study.toml").to_str().unwrap(),
+                "--quick",
+                "--out",
+                o,
+            ],
+        ] {
+            let r = pcmm(&args, &root());
+            let err = text(&r.stderr);
+            assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains(&format!("{} is a file, not a folder", file.display()))
+                    && !err.contains("os error"),
+                "{args:?}: {err}"
+            );
+        }
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}
+
+/// A scenario with a 6 mm sphere and no stem keys is not refused over the default 8 mm stem it
+/// never named (the default is thinned to half the sphere's diameter); a stem the file names
+/// is still refused at its key.
+#[test]
+fn a_small_sphere_is_not_refused_over_the_default_stem() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(shipped("paper_table2.toml")).unwrap();
+    assert!(!base.contains("stem_diameter_mm"));
+    let six = base.replacen("diameter_mm = 25.4", "diameter_mm = 6.0", 1);
+    assert_ne!(six, base);
+    let p = tmp.path().join("six.toml");
+    std::fs::write(&p, &six).unwrap();
+    let o = pcmm(&["check", p.to_str().unwrap()], &root());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    std::fs::write(
+        &p,
+        six.replacen(
+            "diameter_mm = 6.0",
+            "diameter_mm = 6.0\nstem_diameter_mm = 8.0",
+            1,
+        ),
+    )
+    .unwrap();
+    let o = pcmm(&["check", p.to_str().unwrap()], &root());
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("stem_diameter_mm") && err.contains("thinner than its sphere (6 mm)"),
+        "{err}"
+    );
+}
+
+/// `kin ik` at a near-singular pose (rods almost in the carriages' plane) warns as `kin fk`
+/// does at the same carriages; away from it neither warns.
+#[test]
+fn kin_ik_warns_at_a_singular_pose_as_fk_does() {
+    let ik = pcmm(&["kin", "ik", "0", "0", "-19.9"], &root());
+    let out = text(&ik.stdout);
+    assert!(ik.status.success(), "{}", text(&ik.stderr));
+    assert!(out.contains("warning:"), "{out}");
+    let q: Vec<String> = numbers(&out).iter().take(3).map(|v| v.to_string()).collect();
+    let fk = pcmm(&["kin", "fk", &q[0], &q[1], &q[2]], &root());
+    let fk_out = text(&fk.stdout);
+    assert!(fk_out.contains("warning:"), "{fk_out}");
+    let warn = |s: &str| s.lines().find(|l| l.starts_with("warning:")).unwrap().to_string();
+    assert_eq!(warn(&out), warn(&fk_out));
+    let ok = pcmm(&["kin", "ik", "0", "0", "150"], &root());
+    assert!(!text(&ok.stdout).contains("warning"), "{}", text(&ok.stdout));
+}

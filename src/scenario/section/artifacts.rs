@@ -40,8 +40,11 @@ impl Validator<'_> {
                     v.coordinate_mm(&[&at("nominal_center_mm")[..], &[Seg::Index(c)]].concat(), nc)?;
             }
             let mut stand = ArtifactStand::new(center, radius);
-            if let Some(d) = a.stem_diameter_mm {
-                stand.stem_diameter = v.positive_mm(&at("stem_diameter_mm"), d)?;
+            match a.stem_diameter_mm {
+                Some(d) => stand.stem_diameter = v.positive_mm(&at("stem_diameter_mm"), d)?,
+                // The default stem (8 mm), no thicker than half the sphere's diameter: a file
+                // that names no stem is not refused over one.
+                None => stand.stem_diameter = stand.stem_diameter.min(radius),
             }
             if let Some(l) = a.stem_length_mm {
                 stand.stem_length = v.positive_mm(&at("stem_length_mm"), l)?;
