@@ -2,7 +2,7 @@
 # Fuzz the loaders with cargo-fuzz (libFuzzer), on the stable toolchain (`-s none`: no
 # sanitizer, so no nightly flags; Rust's checks, debug assertions and overflow checks are on).
 #
-#   fuzz/run.sh SECONDS [TARGET...]      every target (scenario urdf touches check_run ippdme_line)
+#   fuzz/run.sh SECONDS [TARGET...]      every target (scenario urdf touches check_run ippdme_line sweep)
 #
 # Each target runs SECONDS on a corpus seeded from the shipped files (scenarios/, urdf/,
 # fuzz/seeds/; for the URDF target also tests/data/, inputs that once crashed it) and grown in
@@ -18,7 +18,7 @@ cd "$(dirname "$0")/.."
 secs="${1:?usage: fuzz/run.sh SECONDS [TARGET...]}"
 shift
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(scenario urdf touches check_run ippdme_line)
+[ ${#targets[@]} -gt 0 ] || targets=(scenario urdf touches check_run ippdme_line sweep)
 corpus_root="${PCMM_FUZZ_CORPUS:-$HOME/.cache/pcmm/fuzz-corpus}"
 target_dir="${PCMM_FUZZ_TARGET_DIR:-$HOME/.cache/pcmm/fuzz-target}"
 min_execs="${PCMM_FUZZ_MIN_EXECS:-0}"
@@ -43,6 +43,13 @@ seed() { # seed TARGET FILE [PREFIX-BYTE-IN-OCTAL]
 }
 for f in scenarios/*.toml; do seed scenario "$f"; seed check_run "$f"; done
 for f in urdf/*.urdf tests/data/*.urdf; do seed urdf "$f"; done
+# [sweep] tables: each shipped scenario's, from after its `[sweep]` line (the target adds it).
+mkdir -p "$corpus_root/sweep"
+for f in scenarios/*.toml; do
+  if grep -q '^\[sweep\]$' "$f"; then
+    sed -n '/^\[sweep\]$/,$p' "$f" | tail -n +2 > "$corpus_root/sweep/seed-$(basename "$f")"
+  fi
+done
 # I++ DME: every command line of NIST's test-suite files, one per seed.
 ipp_seeds="$corpus_root/ippdme_line"
 mkdir -p "$ipp_seeds"
@@ -68,6 +75,7 @@ for t in "${targets[@]}"; do
     urdf) dict=(-dict=fuzz/dict/urdf.dict) ;;
     touches) dict=(-dict=fuzz/dict/touches.dict) ;;
     ippdme_line) dict=(-dict=fuzz/dict/ippdme.dict) ;;
+    sweep) dict=(-dict=fuzz/dict/sweep.dict) ;;
   esac
   log="$(mktemp)"
   start=$(date +%s)

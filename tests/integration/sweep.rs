@@ -578,6 +578,17 @@ fn sweep_values_have_the_limits_of_the_same_values_elsewhere() {
             "sweep.friction_n[1]",
             "listed twice".into(),
         ),
+        // Apart by less than the grid point's key shows (1e-6 µm): one key for two points.
+        (
+            "mode = [\"physics\"]\nclearance_um = [0, 1e-7]",
+            "sweep.clearance_um[1]",
+            "listed twice".into(),
+        ),
+        (
+            "backlash_um = [[1, 2, 3], [1, 2, 3.0000000001]]",
+            "sweep.backlash_um[1]",
+            "listed twice".into(),
+        ),
     ] {
         let t = study_with(&format!("[sweep]\n{sweep}\n"), 0.5);
         let e = parse_scenario(&t, "study.toml").unwrap_err().to_string();

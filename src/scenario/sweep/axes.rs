@@ -109,7 +109,12 @@ impl Ctx<'_> {
                             }
                         });
                     }
-                    self.once(&kp, &out)?;
+                    // To 10⁻⁶ µm, as the grid point's key shows them.
+                    let shown: Vec<Vec<f64>> = out
+                        .iter()
+                        .map(|b| super::values::key_resolution(&b.map(|x| x * 1e6)))
+                        .collect();
+                    self.once(&kp, &shown)?;
                     a.backlash = out;
                 }
                 "quick" if allow_quick => {}

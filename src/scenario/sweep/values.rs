@@ -95,8 +95,9 @@ impl Ctx<'_> {
             .collect()
     }
 
-    /// Numbers under `path`, each in [0, `max`] (`unit`) and each once: the same limits as
-    /// the same value under `[twin]` or `[probe]`.
+    /// Numbers under `path`, each in [0, `max`] (`unit`) and each once to 10⁻⁶ of the unit (the
+    /// resolution of a grid point's key: closer values would be one point twice): the same
+    /// limits as the same value under `[twin]` or `[probe]`.
     pub(crate) fn bounded_numbers(
         &self,
         path: &[&str],
@@ -109,7 +110,7 @@ impl Ctx<'_> {
         for (i, &x) in x.iter().enumerate() {
             self.at_most(path, Some(i), x, max, what, unit)?;
         }
-        self.once(path, &x)?;
+        self.once(path, &key_resolution(&x))?;
         Ok(x)
     }
 
@@ -194,4 +195,10 @@ impl Ctx<'_> {
 
 pub(crate) fn um(v: Vec<f64>) -> Vec<f64> {
     v.into_iter().map(|x| x * 1e-6).collect()
+}
+
+/// Values as a grid point's key tells them apart: to 10⁻⁶ of their unit (µm for the play and
+/// probe axes; `backlash_um` compares its metres × 10⁶ the same way).
+pub(crate) fn key_resolution(values: &[f64]) -> Vec<f64> {
+    values.iter().map(|v| (v * 1e6).round()).collect()
 }
