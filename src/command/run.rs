@@ -1,7 +1,7 @@
 //! `pcmm run`: simulate the scenario's touches, identify every case, verify; the tables on the
 //! console, `results.json` and `touches.csv` in the output folder.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use super::CommandError;
 use crate::report::{
@@ -47,13 +47,22 @@ pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport
         others.push(FileUse::new("--rrd", p));
     }
     let writes = Writes {
-        files: ["results.json", "touches.csv", "lab_touches.csv"]
-            .map(String::from)
-            .to_vec(),
-        inputs: vec![
-            FileUse::new("the scenario", &req.scenario),
-            FileUse::new("the machine description", &s.twin.urdf),
-        ],
+        files: [
+            "results.json",
+            "touches.csv",
+            "touches.csv.sha256",
+            "lab_touches.csv",
+        ]
+        .map(String::from)
+        .to_vec(),
+        inputs: std::iter::once(FileUse::new("the scenario", &req.scenario))
+            .chain(
+                s.twin
+                    .urdf
+                    .file()
+                    .map(|p| FileUse::new("the machine description", p)),
+            )
+            .collect(),
         others,
     };
     let dir = OutDir::open(req.out.as_deref(), &s.name, &writes)?;
@@ -62,6 +71,7 @@ pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport
     let (urdf, physics) = match s.mode {
         Mode::Physics => {
             let urdf = s.load_machine()?;
+            console.line(&format!("machine: {}", s.twin.urdf));
             let checked = s.check_against(&urdf)?;
             for e in &checked.cannot_work {
                 console.note(&format!("warning: {e}"));
@@ -73,12 +83,7 @@ pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport
             let p = PhysicsSource::checked(machine, TwinConfig::default());
             (Some(Ok(urdf)), Some(p))
         }
-        Mode::Analytic => (
-            req.viz
-                .is_some()
-                .then(|| crate::urdf::load_urdf(Path::new(&s.twin.urdf))),
-            None,
-        ),
+        Mode::Analytic => (req.viz.is_some().then(|| s.twin.urdf.load()), None),
     };
     let source: &dyn TouchSource = match &physics {
         Some(p) => p,

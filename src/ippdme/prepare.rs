@@ -11,7 +11,6 @@ use super::physics::PhysicsMachine;
 use crate::mechanism::Mechanism;
 use crate::scenario::{Mode, Scenario, ScenarioError, load_scenario};
 use crate::twin::TwinConfig;
-use crate::urdf::load_urdf;
 
 /// Why there is no machine to serve.
 #[derive(Debug, Error)]
@@ -64,7 +63,7 @@ pub fn prepare(
     let file = scenario.display().to_string();
     let s = load_scenario(scenario)?;
     let mut notes = Vec::new();
-    let urdf = load_urdf(Path::new(&s.twin.urdf)).map_err(|e| e.to_string());
+    let urdf = s.twin.urdf.load().map_err(|e| e.to_string());
     let drives = match urdf.as_ref().map_err(Clone::clone).and_then(DriveLimits::of) {
         Ok(d) => {
             notes.push(format!(

@@ -26,6 +26,7 @@ pub const LOCK_FILE: &str = ".pcmm.lock";
 pub const OUTPUT_FILES: &[&str] = &[
     "results.json",
     "touches.csv",
+    "touches.csv.sha256",
     "lab_touches.csv",
     "manifest.json",
     "records.jsonl",
@@ -379,7 +380,7 @@ impl OutDir {
             .collect();
         outputs.extend(writes.others.iter().cloned());
         check_writes(&writes.inputs, &outputs)?;
-        fs::create_dir_all(&dir).map_err(|source| OutputError::CreateDir {
+        super::create_folder(&dir).map_err(|source| OutputError::CreateDir {
             dir: dir.clone(),
             source,
         })?;

@@ -14,8 +14,9 @@ mod twin;
 
 pub use attribution::attribution_text;
 pub use csv_touches::{
-    TRUTH_COLUMNS, TouchCsvError, TouchRow, case_names, check_readings, load_touch_lines, load_touches,
-    read_touch_lines, read_touches, write_touches,
+    MissRow, TRUTH_COLUMNS, TouchCsvError, TouchFile, TouchRow, case_names, check_readings, checksum_line,
+    checksum_path, load_touch_file, load_touch_lines, load_touches, read_touch_file, read_touch_lines,
+    read_touches, sha256_hex, verify_checksum, write_touches,
 };
 pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
 pub use lab::{LabJson, lab_json, lab_table};

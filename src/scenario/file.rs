@@ -64,7 +64,8 @@ pub struct ScenarioFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct TwinFile {
-    /// URDF of the machine (default `urdf/pcmm.urdf`, relative to the working directory).
+    /// URDF of the machine, relative to the scenario file's folder (default: the built-in
+    /// machine, the shipped `urdf/pcmm.urdf`).
     #[serde(default)]
     pub urdf: Option<String>,
     /// Backlash width per drive joint, µm.
@@ -205,7 +206,7 @@ pub struct ArtifactFile {
     pub nominal_center_mm: Option<[f64; 3]>,
     /// Sphere diameter in mm.
     pub diameter_mm: f64,
-    /// Stem diameter in mm (default 8).
+    /// Stem diameter in mm (default 8, or half the sphere's diameter when that is less).
     #[serde(default)]
     pub stem_diameter_mm: Option<f64>,
     /// Stem length from the sphere's surface to the base, in mm (default 80).

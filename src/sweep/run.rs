@@ -19,10 +19,9 @@ use crate::plan::sample_volume;
 use crate::scenario::Mode;
 use crate::scenario::limits::MAX_JOBS;
 use crate::scenario::sweep::{GridPoint, SweepSpec};
-use crate::scenario::{Scenario, parse_scenario};
+use crate::scenario::{Scenario, parse_scenario_file};
 use crate::simulate::{VERIFICATION_STREAM, rng_for};
 use crate::source::machine_physics;
-use crate::urdf::load_urdf;
 
 /// The files a sweep writes into its folder (`*.ext`: the plots, named after the grid).
 pub const SWEEP_FILES: &[&str] = &[
@@ -93,13 +92,13 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
     let bytes = std::fs::read(path).map_err(|e| SweepError::io(path, e))?;
     let file = path.display().to_string();
     let text = String::from_utf8(bytes.clone()).map_err(|e| SweepError::io(path, e))?;
-    let scenario = parse_scenario(&text, &file)?;
+    let scenario = parse_scenario_file(&text, path)?;
     let mut spec = scenario.sweep.clone().ok_or_else(|| SweepError::Unavailable {
         file: file.clone(),
         line: 0,
-        message: "no [sweep] table: nothing to sweep (see the README's section on sweeps)".into(),
+        message: "no [sweep] section: nothing to sweep (add a [sweep] table of axes: see the README's section on sweeps)".into(),
     })?;
-    let machine = load_urdf(Path::new(&scenario.twin.urdf))?;
+    let machine = scenario.twin.urdf.load()?;
     // What `check` checks against the machine, before any task runs.
     scenario.check_against(&machine)?;
     // The URDF's own friction, written out, when the grid does not set it.
@@ -250,10 +249,15 @@ pub fn run_sweep(opts: &SweepOptions, progress: &dyn Progress) -> Result<SweepOu
     // one folder would mix their records), for as long as the sweep writes into it.
     let writes = Writes {
         files: SWEEP_FILES.iter().map(|s| (*s).to_string()).collect(),
-        inputs: vec![
-            FileUse::new("the scenario", &opts.scenario),
-            FileUse::new("the machine description", &l.scenario.twin.urdf),
-        ],
+        inputs: std::iter::once(FileUse::new("the scenario", &opts.scenario))
+            .chain(
+                l.scenario
+                    .twin
+                    .urdf
+                    .file()
+                    .map(|p| FileUse::new("the machine description", p)),
+            )
+            .collect(),
         others: Vec::new(),
     };
     let _held = OutDir::open(Some(&dir), "", &writes)?;

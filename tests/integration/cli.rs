@@ -504,7 +504,10 @@ fn concurrent_runs_into_one_folder_leave_complete_outputs() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, [".pcmm.lock", "results.json", "touches.csv"]);
+    assert_eq!(
+        names,
+        [".pcmm.lock", "results.json", "touches.csv", "touches.csv.sha256"]
+    );
 }
 
 /// While another process holds an output folder, `run` and `identify` into it refuse with exit
@@ -628,20 +631,318 @@ fn check_notes_the_analytic_noise_in_a_physics_scenario() {
     );
 }
 
-/// A physics scenario without `[twin] urdf`, checked from another folder, says that the default
-/// URDF path is taken from the working directory and how to fix it (it named a line of the file
-/// and a key the file does not contain).
+/// A physics scenario copied alone (no URDF beside it) into a folder elsewhere and run from a
+/// third working directory runs on the built-in machine (the shipped `urdf/pcmm.urdf`, embedded
+/// in the binary), says so, and touches exactly as the shipped scenario does: its touches.csv is
+/// the golden one to the byte (with one repeat and no attribution, the rest of the shipped run).
+/// Before, the default was `urdf/pcmm.urdf` relative to the working directory, and it failed.
 #[test]
-fn the_default_urdf_is_explained_when_missing() {
+fn a_scenario_copied_elsewhere_runs_on_the_built_in_machine() {
     let tmp = tempfile::tempdir().unwrap();
-    let scen = shipped("paper_table1_physics.toml");
-    assert!(!std::fs::read_to_string(&scen).unwrap().contains("urdf ="));
-    let o = pcmm(&["check", scen.to_str().unwrap()], tmp.path());
-    let err = text(&o.stderr);
-    assert!(!o.status.success(), "{}", text(&o.stdout));
+    let (a, c) = (tmp.path().join("a"), tmp.path().join("c"));
+    std::fs::create_dir_all(&a).unwrap();
+    std::fs::create_dir_all(&c).unwrap();
+    let base = std::fs::read_to_string(shipped("paper_table1_physics.toml")).unwrap();
+    assert!(!base.contains("urdf ="));
+    let one = base
+        .replace("repeats = 20", "repeats = 1")
+        .replace("attribution = true", "attribution = false");
+    assert_ne!(one, base);
+    let scen = a.join("t1.toml");
+    std::fs::write(&scen, &one).unwrap();
+    let o = pcmm(&["check", scen.to_str().unwrap()], &c);
+    let stdout = text(&o.stdout);
+    assert!(o.status.success(), "{stdout}{}", text(&o.stderr));
+    assert!(stdout.contains("the built-in machine"), "{stdout}");
+    let out = c.join("out");
+    let o = pcmm(&["run", scen.to_str().unwrap(), "--out", "out"], &c);
+    let stdout = text(&o.stdout);
+    assert!(o.status.success(), "{stdout}{}", text(&o.stderr));
+    assert!(stdout.contains("the built-in machine"), "{stdout}");
+    assert_eq!(
+        std::fs::read(out.join("touches.csv")).unwrap(),
+        std::fs::read(root().join("tests/golden/paper_table1_physics/touches.csv")).unwrap()
+    );
+    assert!(!c.join("urdf").exists() && !a.join("urdf").exists());
+}
+
+/// `[twin] urdf` is read relative to the scenario file (as Cargo reads the paths in
+/// Cargo.toml), not to the working directory; a missing one names the path it tried.
+#[test]
+fn a_scenario_urdf_path_is_relative_to_the_scenario_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, c) = (tmp.path().join("a"), tmp.path().join("c"));
+    std::fs::create_dir_all(a.join("machines")).unwrap();
+    std::fs::create_dir_all(&c).unwrap();
+    std::fs::copy(root().join("urdf/pcmm.urdf"), a.join("machines/m.urdf")).unwrap();
+    let base = std::fs::read_to_string(shipped("paper_table1_physics.toml")).unwrap();
+    let with = |urdf: &str| {
+        base.replace(
+            "[twin.backlash_um]",
+            &format!("[twin]\nurdf = \"{urdf}\"\n\n[twin.backlash_um]"),
+        )
+    };
+    let scen = a.join("t1.toml");
+    std::fs::write(&scen, with("machines/m.urdf")).unwrap();
+    let o = pcmm(&["check", scen.to_str().unwrap()], &c);
+    let stdout = text(&o.stdout);
+    assert!(o.status.success(), "{stdout}{}", text(&o.stderr));
+    let expected = a.join("machines").join("m.urdf");
     assert!(
-        err.contains("no `urdf` key, so the default urdf/pcmm.urdf relative to the working directory"),
+        stdout.contains(&format!("valid on {}", expected.display())),
+        "{stdout}"
+    );
+    // The same relative path, from the scenario's folder as the working directory.
+    let o = pcmm(&["check", "t1.toml"], &a);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    std::fs::write(&scen, with("machines/missing.urdf")).unwrap();
+    let o = pcmm(&["check", scen.to_str().unwrap()], &c);
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    let missing = a.join("machines").join("missing.urdf");
+    assert!(
+        err.contains("twin.urdf") && err.contains(&missing.display().to_string()),
         "{err}"
     );
-    assert!(err.contains("set [twin] urdf = "), "{err}");
+}
+
+/// `pcmm run` writes the checksum of its touches beside them (`touches.csv.sha256`, in the
+/// format of `sha256sum`); `identify` reads the file while it matches, refuses it with both
+/// names once a byte changed (it read an edited file without a word), and reads it again once
+/// the checksum is deleted (as a real machine's file, which has none).
+#[test]
+fn identify_checks_the_touches_against_their_checksum() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table2.toml");
+    let out = tmp.path().join("run");
+    assert!(run_into(&scen, &out).status.success());
+    let csv = out.join("touches.csv");
+    let sum = out.join("touches.csv.sha256");
+    let line = std::fs::read_to_string(&sum).unwrap();
+    assert_eq!(
+        line,
+        pcmm::report::checksum_line("touches.csv", &std::fs::read(&csv).unwrap())
+    );
+    let o = identify(&csv, &scen, None, &tmp.path().join("id1"));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let body = std::fs::read_to_string(&csv).unwrap();
+    let second = body.lines().nth(1).unwrap();
+    // One digit of an approach direction (renormalised on reading: the fit is as good).
+    let last = second.chars().last().unwrap().to_digit(10).unwrap();
+    let edited = format!("{}{}", &second[..second.len() - 1], (last + 1) % 10);
+    std::fs::write(&csv, body.replacen(second, &edited, 1)).unwrap();
+    let o = identify(&csv, &scen, None, &tmp.path().join("id2"));
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("touches.csv")
+            && err.contains("does not match its checksum")
+            && err.contains("touches.csv.sha256"),
+        "{err}"
+    );
+    std::fs::remove_file(&sum).unwrap();
+    let o = identify(&csv, &scen, None, &tmp.path().join("id3"));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+}
+
+/// `identify` of a physics touches file lists in results.json the misses it read (index,
+/// sphere, reason; it said `misses: []`), and says how many rows belong to no case (they were
+/// dropped without a count).
+#[test]
+fn identify_lists_the_misses_it_read() {
+    let tmp = tempfile::tempdir().unwrap();
+    let golden =
+        std::fs::read_to_string(root().join("tests/golden/paper_table1_physics/touches.csv")).unwrap();
+    let header = golden.lines().next().unwrap();
+    let cols: Vec<&str> = header.split(',').collect();
+    let row = golden.lines().nth(3).unwrap();
+    let mut f: Vec<String> = row.split(',').map(String::from).collect();
+    assert_eq!(f.len(), cols.len());
+    let at = |name: &str| cols.iter().position(|c| *c == name).unwrap();
+    // Row 3 (plan index 2) as a miss: no q, no truth at the trigger, a reason.
+    for name in [
+        "q0_mm", "q1_mm", "q2_mm", "dir_x", "dir_y", "dir_z", "counts0", "counts1", "counts2",
+    ] {
+        f[at(name)].clear();
+    }
+    for (k, c) in cols.iter().enumerate() {
+        if c.starts_with("true_tip")
+            || c.starts_with("contact")
+            || c.starts_with("flank")
+            || c.starts_with("screw")
+            || ["deflection_um", "time_s"].contains(c)
+        {
+            f[k].clear();
+        }
+    }
+    f[at("miss")] = "no contact within the search".into();
+    let index = f[at("index")].clone();
+    let blank = golden.lines().nth(5).unwrap().replacen("6 parameters", "", 1);
+    let text_csv = golden
+        .replacen(row, &f.join(","), 1)
+        .replacen(golden.lines().nth(6).unwrap(), &blank, 1);
+    let csv = tmp.path().join("touches.csv");
+    std::fs::write(&csv, &text_csv).unwrap();
+    let out = tmp.path().join("id");
+    let o = identify(
+        &csv,
+        &shipped("paper_table1_physics.toml"),
+        Some("6 parameters"),
+        &out,
+    );
+    let (stdout, stderr) = (text(&o.stdout), text(&o.stderr));
+    assert_ne!(o.status.code(), Some(2), "{stdout}{stderr}");
+    assert!(stderr.contains("1 row(s) with an empty `case`"), "{stderr}");
+    assert!(
+        stderr.contains("1 planned point(s) of case `6 parameters` without a touch"),
+        "{stderr}"
+    );
+    let r = json(&out.join("results.json"));
+    let c = &r["cases"][0];
+    assert_eq!(c["touches"], 34);
+    let misses = c["misses"].as_array().unwrap();
+    assert_eq!(misses.len(), 1, "{misses:?}");
+    assert_eq!(misses[0]["index"].to_string(), index);
+    assert_eq!(misses[0]["sphere"], 1);
+    assert_eq!(misses[0]["reason"], "no contact within the search");
+}
+
+/// Finding 13's messages. A scenario without `[sweep]` given to `sweep` says the section is
+/// missing and names the file, without a line 0.
+#[test]
+fn sweep_without_a_sweep_section_names_the_file_not_line_0() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table2.toml");
+    let o = pcmm(
+        &[
+            "sweep",
+            scen.to_str().unwrap(),
+            "--out",
+            tmp.path().join("s").to_str().unwrap(),
+        ],
+        &root(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains(&format!("{}: no [sweep] section", scen.display())) && !err.contains(":0:"),
+        "{err}"
+    );
+}
+
+/// A seed above u64 names its line and key.
+#[test]
+fn a_seed_above_u64_names_its_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(shipped("paper_table2.toml")).unwrap();
+    let line = base.lines().position(|l| l.starts_with("seed = ")).unwrap() + 1;
+    for big in [
+        "18446744073709551616",
+        "99999999999999999999999999999999999999999",
+    ] {
+        let p = tmp.path().join("big.toml");
+        std::fs::write(&p, base.replacen("seed = 2", &format!("seed = {big}"), 1)).unwrap();
+        assert!(std::fs::read_to_string(&p).unwrap().contains(big));
+        let o = pcmm(&["check", p.to_str().unwrap()], &root());
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("big.toml:{line}: key `seed`")),
+            "{big}: {err}"
+        );
+    }
+}
+
+/// `--out` naming an existing file (or a folder under one) says it is a file, not a folder, in
+/// `run`, `identify` and `sweep` (it said "File exists (os error 17)").
+#[test]
+fn an_output_folder_that_is_a_file_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("afile");
+    std::fs::write(&file, "x").unwrap();
+    let t2 = shipped("paper_table2.toml");
+    let touches = root().join("tests/golden/paper_table2/touches.csv");
+    for out in [file.clone(), file.join("sub")] {
+        let o = out.to_str().unwrap();
+        for args in [
+            vec!["run", t2.to_str().unwrap(), "--out", o],
+            vec![
+                "identify",
+                touches.to_str().unwrap(),
+                "--scenario",
+                t2.to_str().unwrap(),
+                "--case",
+                "3 parameters",
+                "--out",
+                o,
+            ],
+            vec![
+                "sweep",
+                shipped("backlash_study.toml").to_str().unwrap(),
+                "--quick",
+                "--out",
+                o,
+            ],
+        ] {
+            let r = pcmm(&args, &root());
+            let err = text(&r.stderr);
+            assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+            assert!(
+                err.contains(&format!("{} is a file, not a folder", file.display()))
+                    && !err.contains("os error"),
+                "{args:?}: {err}"
+            );
+        }
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}
+
+/// A scenario with a 6 mm sphere and no stem keys is not refused over the default 8 mm stem it
+/// never named (the default is thinned to half the sphere's diameter); a stem the file names
+/// is still refused at its key.
+#[test]
+fn a_small_sphere_is_not_refused_over_the_default_stem() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(shipped("paper_table2.toml")).unwrap();
+    assert!(!base.contains("stem_diameter_mm"));
+    let six = base.replacen("diameter_mm = 25.4", "diameter_mm = 6.0", 1);
+    assert_ne!(six, base);
+    let p = tmp.path().join("six.toml");
+    std::fs::write(&p, &six).unwrap();
+    let o = pcmm(&["check", p.to_str().unwrap()], &root());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    std::fs::write(
+        &p,
+        six.replacen(
+            "diameter_mm = 6.0",
+            "diameter_mm = 6.0\nstem_diameter_mm = 8.0",
+            1,
+        ),
+    )
+    .unwrap();
+    let o = pcmm(&["check", p.to_str().unwrap()], &root());
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("stem_diameter_mm") && err.contains("thinner than its sphere (6 mm)"),
+        "{err}"
+    );
+}
+
+/// `kin ik` at a near-singular pose (rods almost in the carriages' plane) warns as `kin fk`
+/// does at the same carriages; away from it neither warns.
+#[test]
+fn kin_ik_warns_at_a_singular_pose_as_fk_does() {
+    let ik = pcmm(&["kin", "ik", "0", "0", "-19.9"], &root());
+    let out = text(&ik.stdout);
+    assert!(ik.status.success(), "{}", text(&ik.stderr));
+    assert!(out.contains("warning:"), "{out}");
+    let q: Vec<String> = numbers(&out).iter().take(3).map(|v| v.to_string()).collect();
+    let fk = pcmm(&["kin", "fk", &q[0], &q[1], &q[2]], &root());
+    let fk_out = text(&fk.stdout);
+    assert!(fk_out.contains("warning:"), "{fk_out}");
+    let warn = |s: &str| s.lines().find(|l| l.starts_with("warning:")).unwrap().to_string();
+    assert_eq!(warn(&out), warn(&fk_out));
+    let ok = pcmm(&["kin", "ik", "0", "0", "150"], &root());
+    assert!(!text(&ok.stdout).contains("warning"), "{}", text(&ok.stdout));
 }

@@ -36,8 +36,8 @@ fn refused_naming(o: &std::process::Output, a: &Path, b: &Path) {
     }
 }
 
-/// `run --rrd` over the scenario it reads, over the touches it writes, over its results, over
-/// the lock, through `./`, `..`, a symbolic link and a hard link: each refused naming both
+/// `run --rrd` over the scenario it reads, over the touches it writes or their checksum, over
+/// its results, over the lock, through `./`, `..`, a symbolic link and a hard link: each refused naming both
 /// paths, before any work, the files left as they were.
 #[test]
 fn run_never_writes_over_its_inputs_or_its_other_outputs() {
@@ -68,7 +68,7 @@ fn run_never_writes_over_its_inputs_or_its_other_outputs() {
     // The same, with the scenario given relative to the working folder.
     let o = pcmm(&["run", "s.toml", "--out", "x", "--rrd", "./s.toml"], tmp.path());
     refused_naming(&o, Path::new("./s.toml"), Path::new("s.toml"));
-    for name in ["touches.csv", "results.json", ".pcmm.lock"] {
+    for name in ["touches.csv", "touches.csv.sha256", "results.json", ".pcmm.lock"] {
         let rrd = out.join(name);
         let o = pcmm(&["run", s(&scen), "--out", s(&out), "--rrd", s(&rrd)], &root());
         refused_naming(&o, &rrd, &rrd);

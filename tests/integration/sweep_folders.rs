@@ -137,7 +137,10 @@ fn dead_temporary_files_are_removed() {
         &root(),
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
-    assert_eq!(names(&r), [".pcmm.lock", "results.json", "touches.csv"]);
+    assert_eq!(
+        names(&r),
+        [".pcmm.lock", "results.json", "touches.csv", "touches.csv.sha256"]
+    );
 }
 
 /// Issue 19.9: a manifest written by a sweep that recorded no task (it failed at start) made

@@ -7,20 +7,30 @@
 //! A physics run adds what the twin knows that a machine would not ([`TRUTH_COLUMNS`]): the
 //! plan index and point, the latched counts, the true ball centre and contact point at the
 //! trigger, the deflection, each nut's flank and load, the time, and for a planned point
-//! without a touch its reason in `miss` with empty q. The reader skips those columns and rows.
+//! without a touch its reason in `miss` with empty q. The reader checks those columns (each
+//! empty or what it says), does not fit them, and lists the misses ([`TouchFile`]); a row with
+//! both a miss reason and readings is refused.
 //!
 //! [`write_touches`] (in `writer`) writes it; [`read_touches`] and [`load_touches`] (in
 //! `reader`) read it back for `pcmm identify`; [`check_readings`] (in `check`) refuses readings
-//! the machine cannot give.
+//! the machine cannot give. `pcmm run` writes a checksum beside the file (`touches.csv.sha256`,
+//! in `touch_checksum`), which the reader checks when it is there.
 
 mod check;
 mod reader;
+mod touch_checksum;
+mod touch_file;
 mod writer;
 
 use thiserror::Error;
 
 pub use check::check_readings;
-pub use reader::{case_names, load_touch_lines, load_touches, read_touch_lines, read_touches};
+pub use reader::{
+    case_names, load_touch_file, load_touch_lines, load_touches, read_touch_file, read_touch_lines,
+    read_touches,
+};
+pub use touch_checksum::{checksum_line, checksum_path, sha256_hex, verify_checksum};
+pub use touch_file::{MissRow, TouchFile};
 pub use writer::{TouchRow, write_touches};
 
 /// A touches file that cannot be used.
