@@ -29,10 +29,10 @@ pub const ROOMS: [&str; 23] = [
     "lab",
     "run",
     "sweep",
+    "ippdme",
     "report",
     "viz",
     "command",
-    "ippdme",
     "cli",
 ];
 
