@@ -167,6 +167,10 @@ struct RunArgs {
     /// Override the scenario's mode: the paper's analytic simulation or the physics twin.
     #[arg(long, value_enum)]
     mode: Option<ModeArg>,
+    /// Worker threads for the physics runs (the plans and the attribution's runs run in
+    /// parallel; the results do not depend on it). Default: one per core.
+    #[arg(long, value_parser = jobs_in_range)]
+    jobs: Option<usize>,
     #[command(flatten)]
     viz: VizArgs,
 }
@@ -492,7 +496,17 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
         mode: a.mode.map(Into::into),
         viz: a.viz.target(),
     };
-    let report = command::run_scenario(&req, &mut Console::stdio())?;
+    let progress: std::sync::Arc<dyn pcmm::source::TouchProgress> =
+        std::sync::Arc::new(crate::progress::RunProgress::new());
+    let go = || command::run_scenario_with(&req, &mut Console::stdio(), &progress);
+    let report = match a.jobs {
+        None => go()?,
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| anyhow::anyhow!("cannot start {n} worker threads: {e}"))?
+            .install(go)?,
+    };
     Ok(exit_status(report.failed_cases.is_empty()))
 }
 

@@ -1,6 +1,7 @@
 //! `pcmm` command-line interface: a thin layer over the library (see `cli.rs`).
 
 mod cli;
+mod progress;
 
 use std::process::ExitCode;
 

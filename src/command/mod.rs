@@ -18,7 +18,7 @@ mod twin;
 
 pub use check::{CheckReport, check};
 pub use identify::{IdentifyReport, IdentifyRequest, identify_measured};
-pub use run::{RunRequest, run_scenario};
+pub use run::{RunRequest, run_scenario, run_scenario_with};
 pub use serve::{ServeRequest, serve};
 pub use twin::{TwinCheckRequest, twin_check};
 

@@ -2,13 +2,14 @@
 //! console, `results.json` and `touches.csv` in the output folder.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use super::CommandError;
 use crate::report::{
     Console, FileUse, OutDir, RunReport, Writes, attribution_text, physics_touch_lines, run_table,
 };
 use crate::scenario::{self, Mode, Scenario};
-use crate::source::{AnalyticSource, PhysicsSource, TouchSource};
+use crate::source::{AnalyticSource, PhysicsSource, TouchProgress, TouchSource};
 use crate::twin::TwinConfig;
 use crate::viz::{Recorder, Target, ViewerLayout};
 
@@ -30,6 +31,16 @@ pub struct RunRequest {
 /// Run the scenario of `req`: notes, tables and the files through `console` and the output
 /// folder; the report (its `failed_cases` give the exit status).
 pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport, CommandError> {
+    run_scenario_with(req, console, &(Arc::new(()) as Arc<dyn TouchProgress>))
+}
+
+/// [`run_scenario`], telling `progress` of the physics runs' plans and points: the run's own
+/// (labelled "run") and the attribution's (labelled by their rows).
+pub fn run_scenario_with(
+    req: &RunRequest,
+    console: &mut Console,
+    progress: &Arc<dyn TouchProgress>,
+) -> Result<RunReport, CommandError> {
     let mut s: Scenario = scenario::load_scenario(&req.scenario)?;
     if let Some(seed) = req.seed {
         s.seed = seed;
@@ -70,7 +81,8 @@ pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport
                 Some(m) => m,
                 None => s.physics_machine(&urdf)?,
             };
-            let p = PhysicsSource::checked(machine, TwinConfig::default());
+            let p =
+                PhysicsSource::checked(machine, TwinConfig::default()).with_progress(progress.clone(), "run");
             (Some(Ok(urdf)), Some(p))
         }
         Mode::Analytic => (
@@ -123,7 +135,7 @@ pub fn run_scenario(req: &RunRequest, console: &mut Console) -> Result<RunReport
     let attribution = match (&urdf, &physics) {
         (Some(Ok(urdf)), Some(_)) if s.attribution => {
             let t = std::time::Instant::now();
-            let a = crate::run::attribution(&s, urdf)?;
+            let a = crate::run::attribution_with(&s, urdf, progress)?;
             console.print(&attribution_text(&a, &s));
             console.line(&format!(
                 "  ({} runs in {:.1} s)",

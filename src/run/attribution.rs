@@ -10,6 +10,8 @@
 //! probe's direction-dependent pre-travel and the encoders' resolution: what no machine is
 //! without.
 
+use std::sync::Arc;
+
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -17,7 +19,7 @@ use super::runner::{RunResult, run_with};
 use crate::identify::Unknown;
 use crate::mechanism::{Clearance, Mechanism, Override};
 use crate::scenario::{Scenario, ScenarioError, TwinOverride};
-use crate::source::{PhysicsSource, SourceError, URDF_KEY};
+use crate::source::{PhysicsSource, SourceError, TouchProgress, URDF_KEY};
 use crate::twin::TwinConfig;
 
 /// One case of one attribution run (µm).
@@ -205,6 +207,15 @@ fn summarise(label: &str, magnitude_um: Option<f64>, r: &RunResult) -> Attributi
 /// Run the attribution of `s` (a physics scenario) on the machine description `machine` (the
 /// URDF as read): the runs in parallel, each on its own twins.
 pub fn attribution(s: &Scenario, machine: &Mechanism) -> Result<Attribution, SourceError> {
+    attribution_with(s, machine, &(Arc::new(()) as Arc<dyn TouchProgress>))
+}
+
+/// [`attribution`], telling `progress` of each run's plans (labelled by their rows).
+pub fn attribution_with(
+    s: &Scenario,
+    machine: &Mechanism,
+    progress: &Arc<dyn TouchProgress>,
+) -> Result<Attribution, SourceError> {
     use Imperfection::*;
     let all = [ZeroOffset, Backlash, Clearance, ProbeScatter];
     let mut runs: Vec<(String, Vec<Imperfection>, Option<Imperfection>)> = vec![(
@@ -221,7 +232,9 @@ pub fn attribution(s: &Scenario, machine: &Mechanism) -> Result<Attribution, Sou
         .par_iter()
         .map(|(label, on, single)| {
             let v = variant(s, machine, on).map_err(err)?;
-            let source = PhysicsSource::with_machine(&v, machine, TwinConfig::default()).map_err(err)?;
+            let source = PhysicsSource::with_machine(&v, machine, TwinConfig::default())
+                .map_err(err)?
+                .with_progress(progress.clone(), label);
             let r = run_with(&v, &source, &mut ())?;
             let mag = single
                 .map(|i| magnitude(s, machine, i))

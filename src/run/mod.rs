@@ -6,7 +6,7 @@ mod attribution;
 mod runner;
 mod summary;
 
-pub use attribution::{Attribution, AttributionCase, AttributionRow, attribution};
+pub use attribution::{Attribution, AttributionCase, AttributionRow, attribution, attribution_with};
 pub use runner::{CaseOutcome, RunObserver, RunResult, identify_case, run, run_with};
 pub(crate) use summary::mean_std;
 pub use summary::{CaseSummary, ParamSummary};

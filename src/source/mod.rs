@@ -15,6 +15,7 @@ mod error;
 mod measured;
 mod miss;
 mod physics;
+mod progress;
 
 pub use crate::scenario::true_machine;
 pub use analytic::AnalyticSource;
@@ -24,6 +25,7 @@ pub use measured::{Measured, TouchTruth};
 pub use miss::{Miss, MissReason};
 pub(crate) use physics::URDF_KEY;
 pub use physics::{PhysicsSource, visiting_order};
+pub use progress::TouchProgress;
 
 use crate::plan::PlannedPoint;
 use crate::scenario::Scenario;

@@ -13,6 +13,7 @@
 
 use std::sync::{Arc, Mutex, OnceLock};
 
+use super::progress::{Counted, TouchProgress};
 use super::{Measured, Miss, SourceError, TouchSource, TouchTruth};
 use crate::cycle::{Cycle, CycleObserver, CycleRun};
 use crate::identify::Touch;
@@ -38,6 +39,7 @@ pub struct PhysicsSource {
     planned_obstacles: Vec<Obstacle>,
     runs: Mutex<Vec<Cached>>,
     observer: Mutex<Option<Box<dyn CycleObserver + Send>>>,
+    progress: Option<(Arc<dyn TouchProgress>, String)>,
 }
 
 impl std::fmt::Debug for PhysicsSource {
@@ -112,7 +114,16 @@ impl PhysicsSource {
             mech: m.machine,
             runs: Mutex::new(Vec::new()),
             observer: Mutex::new(None),
+            progress: None,
         }
+    }
+
+    /// Tell `progress` of every plan this source runs and of each of its points, as the run
+    /// `label`; what is measured does not change.
+    #[must_use]
+    pub fn with_progress(mut self, progress: Arc<dyn TouchProgress>, label: &str) -> Self {
+        self.progress = Some((progress, label.to_string()));
+        self
     }
 
     /// Watch the next runs (rerun logging); plans then run one after another.
@@ -173,7 +184,21 @@ impl PhysicsSource {
             settings: scenario.cycle,
             draws: &draws,
         };
-        cycle.run_plan(&points, &order, observer).map_err(err)
+        match &self.progress {
+            None => cycle.run_plan(&points, &order, observer).map_err(err),
+            Some((progress, label)) => {
+                progress.plan_started(label, points.len());
+                let mut counted = Counted {
+                    inner: observer,
+                    progress: progress.as_ref(),
+                    label,
+                    open: false,
+                };
+                let run = cycle.run_plan(&points, &order, &mut counted).map_err(err);
+                progress.plan_finished(label);
+                run
+            }
+        }
     }
 
     /// The slot of `planned` in the cache (made empty when new).

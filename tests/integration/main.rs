@@ -13,6 +13,7 @@ mod layering;
 mod mechanism;
 mod outputs;
 mod probe;
+mod progress;
 mod report;
 mod scenarios;
 mod sweep;

@@ -1,0 +1,65 @@
+//! `pcmm run` of a physics scenario shows its progress (plain lines when stderr is not a
+//! terminal, as here) for the run and each attribution run, and `--jobs` changes nothing in
+//! the results.
+
+use crate::harness::{pcmm, root, shipped, text};
+
+#[test]
+fn physics_runs_show_progress_and_jobs_do_not_change_results() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = shipped("paper_table1_physics.toml");
+    let mut outs = Vec::new();
+    for jobs in ["1", "2"] {
+        let out = tmp.path().join(format!("j{jobs}"));
+        let o = pcmm(
+            &[
+                "run",
+                scen.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--jobs",
+                jobs,
+            ],
+            &root(),
+        );
+        let err = text(&o.stderr);
+        assert!(o.status.success(), "{err}");
+        // The run's own plan, then the attribution's six runs, each from start to end with
+        // its quarters in between (36 points: 9, 18 and 27 touches).
+        let labels = [
+            "run",
+            "ideal machine (true rods; probe pre-travel, encoder counts)",
+            "zero-offset errors Δq alone",
+            "ball-screw backlash alone",
+            "bearing clearance alone",
+            "probe lobing and scatter alone",
+            "all together (the scenario)",
+        ];
+        for l in labels {
+            assert_eq!(
+                err.matches(&format!("physics: {l}: 36 planned points\n")).count(),
+                1,
+                "{l}: {err}"
+            );
+            for k in [9, 18, 27] {
+                assert!(
+                    err.contains(&format!("physics: {l}: {k}/36 touches, ")),
+                    "{l} {k}: {err}"
+                );
+            }
+            assert!(
+                err.contains(&format!("physics: {l}: 36 points done in ")),
+                "{l}: {err}"
+            );
+        }
+        outs.push((
+            std::fs::read(out.join("results.json")).unwrap(),
+            std::fs::read(out.join("touches.csv")).unwrap(),
+        ));
+    }
+    assert!(outs[0] == outs[1], "--jobs 1 and --jobs 2 differ");
+    // --jobs is bounded as the sweep's is.
+    let o = pcmm(&["run", scen.to_str().unwrap(), "--jobs", "0"], &root());
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("--jobs"), "{}", text(&o.stderr));
+}
