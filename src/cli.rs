@@ -497,7 +497,7 @@ fn run_scenario(a: &RunArgs) -> Result<ExitCode> {
         viz: a.viz.target(),
     };
     let progress: std::sync::Arc<dyn pcmm::source::TouchProgress> =
-        std::sync::Arc::new(crate::progress::RunProgress::new());
+        std::sync::Arc::new(crate::cli_progress::RunProgress::new());
     let go = || command::run_scenario_with(&req, &mut Console::stdio(), &progress);
     let report = match a.jobs {
         None => go()?,

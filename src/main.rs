@@ -1,7 +1,7 @@
 //! `pcmm` command-line interface: a thin layer over the library (see `cli.rs`).
 
 mod cli;
-mod progress;
+mod cli_progress;
 
 use std::process::ExitCode;
 

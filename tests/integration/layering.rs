@@ -53,7 +53,7 @@ fn room_of(src: &Path, file: &Path) -> Option<String> {
     let first = rel.components().next()?.as_os_str().to_str()?.to_string();
     match first.as_str() {
         "lib.rs" => None,
-        "main.rs" | "cli.rs" => Some("cli".into()),
+        "main.rs" | "cli.rs" | "cli_progress.rs" => Some("cli".into()),
         s => Some(s.trim_end_matches(".rs").to_string()),
     }
 }
