@@ -65,8 +65,60 @@ pub fn check(path: &Path, mode: Option<Mode>, console: &mut Console) -> Result<C
             sw.methods.len()
         ));
     }
+    if let Some(sw) = &s.sweep
+        && let Some(line) = physics_cost(&s, sw)?
+    {
+        console.line(&line);
+    }
     Ok(CheckReport {
         scenario: s,
         machine_checked,
     })
+}
+
+/// Touches per second of one core on the physics twin, the range measured by
+/// `cargo bench --bench probe -- prehit` and `examples/touch_cost.rs` on the 2-core machine
+/// the README's speed figures come from (loaded / idle).
+pub const TWIN_TOUCHES_PER_CORE_S: [f64; 2] = [25.0, 60.0];
+
+/// What the physics points of a `[sweep]` cost: the twin's planned touches over the grid (full
+/// and `--quick`; an upper bound, the cycle refuses unreachable points without moving) and the
+/// wall time they take at [`TWIN_TOUCHES_PER_CORE_S`] on this machine's cores; `None` without
+/// physics points.
+fn physics_cost(
+    s: &Scenario,
+    sw: &crate::scenario::sweep::SweepSpec,
+) -> Result<Option<String>, CommandError> {
+    use crate::scenario::Mode;
+    let touches = |axes: &crate::scenario::sweep::Axes, machine: &crate::mechanism::Mechanism| {
+        let mut n = (0usize, 0usize);
+        for p in axes.points().into_iter().filter(|p| p.mode == Mode::Physics) {
+            let prepared = crate::sweep::prepare_point(s, sw, machine, p)?;
+            n.0 += 1;
+            n.1 += crate::sweep::twin_touches(&prepared);
+        }
+        Ok::<_, crate::sweep::SweepError>(n)
+    };
+    if ![&sw.full, &sw.quick]
+        .iter()
+        .any(|a| a.points().iter().any(|p| p.mode == Mode::Physics))
+    {
+        return Ok(None);
+    }
+    let machine = s.load_machine()?;
+    let (full, quick) = (touches(&sw.full, &machine)?, touches(&sw.quick, &machine)?);
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get) as f64;
+    let minutes = |t: usize| {
+        let [slow, fast] = TWIN_TOUCHES_PER_CORE_S.map(|r| t as f64 / (r * cores) / 60.0);
+        format!("{fast:.1}-{slow:.1} min")
+    };
+    Ok(Some(format!(
+        "  [sweep] physics: {} grid points, {} planned twin touches (the repeats reuse their runs; a point the cycle refuses as unreachable costs nothing): at most about {} on {cores} core(s); --quick: {} points, {} touches, at most about {}",
+        full.0,
+        full.1,
+        minutes(full.1),
+        quick.0,
+        quick.1,
+        minutes(quick.1)
+    )))
 }

@@ -37,6 +37,9 @@ pub enum CommandError {
     /// The touch source failed.
     #[error(transparent)]
     Source(#[from] crate::source::SourceError),
+    /// A sweep's grid point cannot be prepared.
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
     /// The twin.
     #[error(transparent)]
     Twin(#[from] crate::twin::TwinError),

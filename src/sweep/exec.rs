@@ -262,6 +262,24 @@ fn fit(
 
 /// The slot of the longest plan of `plans` that holds every point of `plans[slot]` (bit for
 /// bit; `slot` itself when none is longer).
+/// The touches the twin makes at a physics point for all its repeats (the repeats reuse each
+/// plan's run, [`run_task`]): the points of each distinct plan its cases measure; 0 at an
+/// analytic point.
+#[must_use]
+pub fn twin_touches(p: &PreparedPoint) -> usize {
+    if p.point.mode != Mode::Physics {
+        return 0;
+    }
+    let mut runs: Vec<&Vec<PlannedPoint>> = Vec::new();
+    for slot in 0..p.plans.len() {
+        let whole = &p.plans[superset(&p.plans, slot)];
+        if !runs.iter().any(|r| *r == whole) {
+            runs.push(whole);
+        }
+    }
+    runs.iter().map(|r| r.len()).sum()
+}
+
 fn superset(plans: &[Vec<PlannedPoint>], slot: usize) -> usize {
     let part = &plans[slot];
     plans

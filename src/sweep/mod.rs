@@ -28,7 +28,7 @@ pub mod store;
 pub mod summary;
 
 pub use crate::scenario::sweep::{GridPoint, Method, PlanKind, SweepSpec, parse_sweep};
-pub use exec::{FitRecord, PreparedPoint, TaskRecord, plan_points, run_task};
+pub use exec::{FitRecord, PreparedPoint, TaskRecord, plan_points, run_task, twin_touches};
 pub use run::{Progress, SweepOptions, SweepOutcome, merge, prepare_point, run_sweep};
 pub use shard::Shard;
 pub use source::{point_scenario, source_for};

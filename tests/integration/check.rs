@@ -189,3 +189,36 @@ fn the_sweep_tables_are_read_with_the_file() {
         "{err}"
     );
 }
+
+/// `check` says what a physics grid costs: the backlash study's 36 physics grid points (4 with
+/// `--quick`) each plan 36 points on each of the 4 spheres of its largest case (its 1-sphere
+/// case's plan is a part of that one, so the twin runs it once), for every repeat together.
+#[test]
+fn check_estimates_the_cost_of_a_physics_grid() {
+    let (code, out, err) = check(&[shipped("backlash_study.toml").to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{err}");
+    let (points, per_sphere, spheres) = (36, 36, 4);
+    let line = out
+        .lines()
+        .find(|l| l.contains("[sweep] physics:"))
+        .unwrap_or_else(|| panic!("{out}"));
+    assert!(
+        line.contains(&format!(
+            "physics: {points} grid points, {} planned twin touches",
+            points * per_sphere * spheres
+        )),
+        "{line}"
+    );
+    assert!(
+        line.contains(&format!(
+            "--quick: 4 points, {} touches",
+            4 * per_sphere * spheres
+        )),
+        "{line}"
+    );
+    assert!(line.contains(" min on "), "{line}");
+    // An analytic grid costs the twin nothing and gets no such line.
+    let (code, out, err) = check(&[shipped("paper_table2.toml").to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(!out.contains("[sweep] physics:"), "{out}");
+}
