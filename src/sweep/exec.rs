@@ -273,7 +273,7 @@ pub fn twin_touches(p: &PreparedPoint) -> usize {
     let mut runs: Vec<&Vec<PlannedPoint>> = Vec::new();
     for slot in 0..p.plans.len() {
         let whole = &p.plans[superset(&p.plans, slot)];
-        if !runs.iter().any(|r| *r == whole) {
+        if !runs.contains(&whole) {
             runs.push(whole);
         }
     }
