@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use super::CommandError;
 use crate::ippdme::server::Log;
 use crate::ippdme::{Observed, Pacing, Server, SessionObserver, prepare};
-use crate::report::Console;
+use crate::report::{Console, FileUse, check_writes};
 use crate::viz::{Recorder, SessionRecorder, Target, ViewerLayout};
 
 /// What to serve, and how.
@@ -39,6 +39,15 @@ pub fn serve(req: &ServeRequest, console: &mut Console, log: Log) -> Result<(), 
         });
     }
     let prepared = prepare(&req.scenario, req.calibration.as_deref(), req.case.as_deref())?;
+    // Never the recording over a file the server reads (the scenario, its machine, the
+    // calibration), checked before the server listens.
+    if let Some(Target::File(rrd)) = &req.viz {
+        let mut inputs = vec![FileUse::new("the scenario", &req.scenario)];
+        let urdf = prepared.scenario.twin.urdf.file();
+        inputs.extend(urdf.map(|u| FileUse::new("the machine description", u)));
+        inputs.extend(req.calibration.iter().map(|c| FileUse::new("the calibration", c)));
+        check_writes(&inputs, &[FileUse::new("--rrd", rrd)])?;
+    }
     let server = Server::bind(&req.listen).map_err(|source| CommandError::Listen {
         addr: req.listen.clone(),
         source,

@@ -143,3 +143,49 @@ fn twin_check_never_writes_over_its_inputs() {
     refused_naming(&o, &urdf, &urdf);
     assert_eq!(std::fs::read(&urdf).unwrap(), before);
 }
+
+/// `serve --rrd` over the scenario or the calibration it reads is refused before it listens
+/// (a server runs until it is stopped: the test stops one that did not refuse).
+#[test]
+fn serve_never_records_over_its_inputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = scenario_copy(tmp.path());
+    let out = tmp.path().join("cal");
+    let o = pcmm(&["run", s(&scen), "--out", s(&out)], &root());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let cal = out.join("results.json");
+    let serve = |extra: &[&str], rrd: &Path| {
+        let mut args = vec!["serve", s(&scen), "--listen", "127.0.0.1:0", "--rrd", s(rrd)];
+        args.extend_from_slice(extra);
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pcmm"))
+            .args(&args)
+            .current_dir(root())
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        for _ in 0..200 {
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+        }
+        child.wait_with_output().unwrap()
+    };
+    for (extra, input) in [(vec![], &scen), (vec!["--calibration", s(&cal)], &cal)] {
+        let before = std::fs::read(input).unwrap();
+        let o = serve(&extra, input);
+        refused_naming(&o, input, input);
+        assert!(text(&o.stdout).is_empty(), "it listened: {}", text(&o.stdout));
+        assert_eq!(
+            &std::fs::read(input).unwrap(),
+            &before,
+            "{} was written",
+            input.display()
+        );
+    }
+}
