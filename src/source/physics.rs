@@ -40,6 +40,8 @@ pub struct PhysicsSource {
     runs: Mutex<Vec<Cached>>,
     observer: Mutex<Option<Box<dyn CycleObserver + Send>>>,
     progress: Option<(Arc<dyn TouchProgress>, String)>,
+    /// Plans run so far (their labels' numbers).
+    plans_started: std::sync::atomic::AtomicUsize,
 }
 
 impl std::fmt::Debug for PhysicsSource {
@@ -115,6 +117,7 @@ impl PhysicsSource {
             runs: Mutex::new(Vec::new()),
             observer: Mutex::new(None),
             progress: None,
+            plans_started: std::sync::atomic::AtomicUsize::new(0),
         }
     }
 
@@ -187,15 +190,21 @@ impl PhysicsSource {
         match &self.progress {
             None => cycle.run_plan(&points, &order, observer).map_err(err),
             Some((progress, label)) => {
-                progress.plan_started(label, points.len());
+                // One label per plan: plans of one source may run at the same time.
+                let n = self
+                    .plans_started
+                    .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+                    + 1;
+                let label = format!("{label}, plan {n}");
+                progress.plan_started(&label, points.len());
                 let mut counted = Counted {
                     inner: observer,
                     progress: progress.as_ref(),
-                    label,
+                    label: &label,
                     open: false,
                 };
                 let run = cycle.run_plan(&points, &order, &mut counted).map_err(err);
-                progress.plan_finished(label);
+                progress.plan_finished(&label);
                 run
             }
         }

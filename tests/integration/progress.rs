@@ -25,7 +25,8 @@ fn physics_runs_show_progress_and_jobs_do_not_change_results() {
         let err = text(&o.stderr);
         assert!(o.status.success(), "{err}");
         // The run's own plan, then the attribution's six runs, each from start to end with
-        // its quarters in between (36 points: 9, 18 and 27 touches).
+        // its quarters in between (36 points: 9, 18 and 27 touches), and no plan 2.
+        assert!(!err.contains(", plan 2:"), "{err}");
         let labels = [
             "run",
             "ideal machine (true rods; probe pre-travel, encoder counts)",
@@ -37,18 +38,19 @@ fn physics_runs_show_progress_and_jobs_do_not_change_results() {
         ];
         for l in labels {
             assert_eq!(
-                err.matches(&format!("physics: {l}: 36 planned points\n")).count(),
+                err.matches(&format!("physics: {l}, plan 1: 36 planned points\n"))
+                    .count(),
                 1,
                 "{l}: {err}"
             );
             for k in [9, 18, 27] {
                 assert!(
-                    err.contains(&format!("physics: {l}: {k}/36 touches, ")),
+                    err.contains(&format!("physics: {l}, plan 1: {k}/36 touches, ")),
                     "{l} {k}: {err}"
                 );
             }
             assert!(
-                err.contains(&format!("physics: {l}: 36 points done in ")),
+                err.contains(&format!("physics: {l}, plan 1: 36 points done in ")),
                 "{l}: {err}"
             );
         }
@@ -58,6 +60,34 @@ fn physics_runs_show_progress_and_jobs_do_not_change_results() {
         ));
     }
     assert!(outs[0] == outs[1], "--jobs 1 and --jobs 2 differ");
+    // Plans that run at the same time (Table 3 in physics mode: four plans on two threads)
+    // each count their own points: every plan that starts ends with all its points done.
+    let out = tmp.path().join("t3");
+    let o = pcmm(
+        &[
+            "run",
+            shipped("paper_table3.toml").to_str().unwrap(),
+            "--mode",
+            "physics",
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "2",
+        ],
+        &root(),
+    );
+    let err = text(&o.stderr);
+    let started: Vec<&str> = err.lines().filter(|l| l.ends_with(" planned points")).collect();
+    assert!(started.len() >= 2, "{err}");
+    for line in started {
+        let (head, n) = line.rsplit_once(": ").unwrap();
+        let n = n.trim_end_matches(" planned points");
+        assert_eq!(
+            err.matches(&format!("{head}: {n} points done in ")).count(),
+            1,
+            "{line}: {err}"
+        );
+    }
     // --jobs is bounded as the sweep's is.
     let o = pcmm(&["run", scen.to_str().unwrap(), "--jobs", "0"], &root());
     assert_eq!(o.status.code(), Some(2));
