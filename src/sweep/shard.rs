@@ -82,8 +82,13 @@ impl Shard {
             };
             let (Some(id), Some(count)) = (get("SLURM_ARRAY_TASK_ID")?, get("SLURM_ARRAY_TASK_COUNT")?)
             else {
+                let missing: Vec<&str> = ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT"]
+                    .into_iter()
+                    .filter(|k| !slurm.iter().any(|(n, _)| n == k))
+                    .collect();
                 return Err(format!(
-                    "Slurm's {names} set without both SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT: every array task would run the whole grid; give --shard K/N"
+                    "Slurm's {names} set but not {}: a shard needs both SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT, or every array task would run the whole grid; give --shard K/N",
+                    missing.join(" nor ")
                 ));
             };
             let min = get("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
