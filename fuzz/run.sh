@@ -84,6 +84,8 @@ for t in "${targets[@]}"; do
   if ! cargo fuzz run -s none --target-dir "$target_dir" "$t" "$corpus_root/$t" -- \
     -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 "${dict[@]}" ${runs[@]+"${runs[@]}"} > "$log" 2>&1; then
     tail -n 60 "$log"
+    # The panic itself (libFuzzer's backtrace can push it out of the tail).
+    grep -m 3 -A 4 "panicked at" "$log" || true
     echo "fuzz: target $t FAILED (input saved under fuzz/artifacts/$t/)"
     exit 1
   fi

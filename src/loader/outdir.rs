@@ -165,19 +165,34 @@ pub enum OutputError {
 }
 
 /// A path as the file system resolves it: its folder (symbolic links followed, `.` and `..`
-/// applied), its name (or `*.ext` pattern), and the file's identity when it exists.
+/// applied), its name (or `*.ext` pattern), and the file's identity when it exists; or
+/// nowhere, when it goes on past a file (no write reaches it, so it is no other path's file).
 #[derive(Debug)]
 struct Resolved {
     dir: PathBuf,
     name: std::ffi::OsString,
     file: Option<(u64, u64)>,
+    nowhere: bool,
+}
+
+impl Resolved {
+    fn nowhere() -> Self {
+        Self {
+            dir: PathBuf::new(),
+            name: std::ffi::OsString::new(),
+            file: None,
+            nowhere: true,
+        }
+    }
 }
 
 /// The longest existing ancestor of `path`, canonical, then the rest applied lexically (a
 /// folder that does not exist has no links to follow; a write creates it first, so its `..`
 /// is its parent), and again while that climbed; a dangling symbolic link is followed to its
-/// target, as a write would follow it.
-fn resolve_path(path: &Path) -> PathBuf {
+/// target, as a write would follow it. `None` when the path goes on past an existing file
+/// (`a/results.json/../touches.csv`): the kernel resolves no such path (ENOTDIR), so it names
+/// no file and a write to it fails.
+fn resolve_path(path: &Path) -> Option<PathBuf> {
     let mut path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     // Bounded as the kernel bounds link chains (ELOOP after 40).
     for _ in 0..40 {
@@ -186,6 +201,9 @@ fn resolve_path(path: &Path) -> PathBuf {
         for k in (0..=comps.len()).rev() {
             let prefix: PathBuf = comps[..k].iter().collect();
             if let Ok(base) = prefix.canonicalize() {
+                if k < comps.len() && !base.is_dir() {
+                    return None;
+                }
                 let mut out = base;
                 let mut climbed = false;
                 for c in &comps[k..] {
@@ -201,7 +219,7 @@ fn resolve_path(path: &Path) -> PathBuf {
                 // A `..` out of a folder still to be made can land among existing ones again
                 // (`new/../link/x`): resolve the result once more (it has fewer `..`).
                 if !climbed {
-                    return out;
+                    return Some(out);
                 }
                 relinked = Some(out);
                 break;
@@ -217,10 +235,10 @@ fn resolve_path(path: &Path) -> PathBuf {
         }
         match relinked {
             Some(next) => path = next,
-            None => return path,
+            None => return Some(path),
         }
     }
-    path
+    Some(path)
 }
 
 fn file_id(path: &Path) -> Option<(u64, u64)> {
@@ -248,13 +266,19 @@ fn spelt_as_folder(path: &Path) -> bool {
 fn resolve(path: &Path) -> Resolved {
     let name = path.file_name().map(OsStr::to_os_string);
     match name.filter(|n| n.to_string_lossy().starts_with("*.")) {
-        Some(pattern) => Resolved {
-            dir: resolve_path(path.parent().unwrap_or(Path::new("."))),
-            name: pattern,
-            file: None,
+        Some(pattern) => match resolve_path(path.parent().unwrap_or(Path::new("."))) {
+            Some(dir) => Resolved {
+                dir,
+                name: pattern,
+                file: None,
+                nowhere: false,
+            },
+            None => Resolved::nowhere(),
         },
         None => {
-            let full = resolve_path(path);
+            let Some(full) = resolve_path(path) else {
+                return Resolved::nowhere();
+            };
             Resolved {
                 dir: full.parent().map_or_else(PathBuf::new, Path::to_path_buf),
                 name: full.file_name().map(OsStr::to_os_string).unwrap_or_default(),
@@ -263,6 +287,7 @@ fn resolve(path: &Path) -> Resolved {
                 // file the resolved path names, also through folders a write will create
                 // first (`x/new/../touches.csv` is `x/touches.csv` once `x/new` exists).
                 file: (!spelt_as_folder(path)).then(|| file_id(&full)).flatten(),
+                nowhere: false,
             }
         }
     }
@@ -276,6 +301,9 @@ impl Resolved {
 
     /// Whether `self` and `other` can be one file.
     fn same(&self, other: &Self) -> bool {
+        if self.nowhere || other.nowhere {
+            return false;
+        }
         match (self.pattern(), other.pattern()) {
             (Some(a), Some(b)) => self.dir == other.dir && a == b,
             (Some(ext), None) => self.dir == other.dir && other.name.to_string_lossy().ends_with(&ext),
@@ -332,7 +360,7 @@ pub fn check_writes(inputs: &[FileUse], outputs: &[FileUse]) -> Result<(), Outpu
                             .any(|e| e.file_name().to_string_lossy().ends_with(&ext))
                     })
                 });
-            if ro.dir == ri.dir && ro.name != OsStr::new(LOCK_FILE) && exists {
+            if !ro.nowhere && ro.dir == ri.dir && ro.name != OsStr::new(LOCK_FILE) && exists {
                 return Err(OutputError::ReplacesRunOutput {
                     output: o.path.clone(),
                     output_role: o.role.clone(),
@@ -470,6 +498,18 @@ mod tests {
         // But the file itself is.
         let e = one(&[&r.join("a/touches.csv")], &[&r.join("l/./results.json")]);
         assert!(matches!(e, Err(OutputError::ReplacesRunOutput { .. })), "{e:?}");
+        // Past a file, `..` does not climb back (the kernel says ENOTDIR): no file is
+        // replaced, and the write itself fails.
+        let past = r.join("a/results.json/../touches.csv");
+        assert!(one(&[&r.join("a/results.json")], &[&past]).is_ok());
+        assert!(fs::write(&past, b"x").is_err());
+        assert!(
+            one(
+                &[&r.join("a/touches.csv")],
+                &[&past, &r.join("a/touches.csv/../x")]
+            )
+            .is_ok()
+        );
         // And the lock is exempt.
         fs::write(r.join("a").join(LOCK_FILE), b"").unwrap();
         assert!(one(&[&r.join("a/touches.csv")], &[&r.join("a").join(LOCK_FILE)]).is_ok());
