@@ -11,7 +11,7 @@
 //!   P_Form / P_Size through that model;
 //! - [`LabOutcome`] / [`summarize`]: one repeat's figures per model, and their statistics.
 
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::Vector3;
 use serde::Serialize;
 use thiserror::Error;
 
@@ -23,18 +23,14 @@ use crate::metrology::qualification::{
     QualificationError, QualificationSettings, QualifiedProbe, ReferenceSphere, qualify,
 };
 use crate::metrology::sphere_fit::SphereFitSettings;
-use crate::plan::{Layout, PlannedPoint, normals};
+use crate::plan::PlannedPoint;
 use crate::scenario::Scenario;
 use crate::scenario::lab_sections::QualificationSpec;
 
 pub mod length;
 
+pub use crate::scenario::plans::{PROBING_TEST_TURN_DEG, probing_test_plan, qualification_plan};
 pub use length::{LengthFigures, LengthReadings, length_plan, length_test_through, read_lengths_analytic};
-
-/// The ISO 10360-5 test's pattern is the qualification's turned by this much about the stylus
-/// axis (degrees): the test probes the sphere anew, at points the qualification did not use
-/// (ISO 10360-5 leaves the pattern's orientation free).
-pub const PROBING_TEST_TURN_DEG: f64 = 11.25;
 
 /// Why a lab step has no figure.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -66,56 +62,6 @@ pub enum LabError {
     /// A length could not be measured or judged.
     #[error("ISO 10360-2: {0}")]
     Length(String),
-}
-
-/// The planned points on sphere `k` with the normals of `layout` (`count` of them), turned
-/// by `turn` (rad) about +z.
-fn sphere_plan(s: &Scenario, k: usize, layout: Layout, count: usize, turn: f64) -> Vec<PlannedPoint> {
-    let a = &s.artifacts[k];
-    let r = a.radius + s.ball_radius;
-    let rot = Rotation3::from_axis_angle(&Vector3::z_axis(), turn);
-    normals(layout, count)
-        .into_iter()
-        .map(|n0| {
-            let n = rot * n0;
-            PlannedPoint {
-                sphere: k,
-                normal: n,
-                tip: a.center + n * r,
-                direction: -n,
-            }
-        })
-        .collect()
-}
-
-fn layout_of(spec: &QualificationSpec) -> Layout {
-    if spec.points == 25 {
-        Layout::Iso10360
-    } else {
-        Layout::Cap {
-            max_polar: spec.max_polar,
-        }
-    }
-}
-
-/// The qualification's points on the reference sphere (`None` without `[qualification]`).
-#[must_use]
-pub fn qualification_plan(s: &Scenario) -> Option<Vec<PlannedPoint>> {
-    let q = s.qualification.as_ref()?;
-    Some(sphere_plan(s, q.artifact, layout_of(q), q.points, 0.0))
-}
-
-/// The ISO 10360-5 test's 25 points on its sphere (`None` without `[acceptance]`).
-#[must_use]
-pub fn probing_test_plan(s: &Scenario) -> Option<Vec<PlannedPoint>> {
-    let a = s.acceptance.as_ref()?;
-    Some(sphere_plan(
-        s,
-        a.probing_sphere,
-        Layout::Iso10360,
-        25,
-        PROBING_TEST_TURN_DEG.to_radians(),
-    ))
 }
 
 /// The ball centres at the latched readings through `params`, with the approach directions.

@@ -339,21 +339,7 @@ pub fn run_with(
     source: &dyn TouchSource,
     observer: &mut dyn RunObserver,
 ) -> Result<RunResult, SourceError> {
-    let mut plans: Vec<Vec<PlannedPoint>> = Vec::new();
-    for c in &scenario.cases {
-        let p = scenario.plan_for(c);
-        if !plans.contains(&p) {
-            plans.push(p);
-        }
-    }
-    for p in [qualification_plan(scenario), probing_test_plan(scenario)]
-        .into_iter()
-        .flatten()
-    {
-        if !plans.contains(&p) {
-            plans.push(p);
-        }
-    }
+    let plans = scenario.plans();
     source.prepare(scenario, &plans)?;
     let mut vrng = rng_for(scenario.seed, VERIFICATION_STREAM);
     let points = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);

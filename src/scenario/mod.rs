@@ -13,6 +13,7 @@ mod load;
 mod machine;
 mod mode;
 mod notes;
+pub mod plans;
 mod probe;
 mod section;
 pub mod sweep;
