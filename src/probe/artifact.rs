@@ -301,6 +301,23 @@ pub fn fixed_parts(mech: &crate::mechanism::Mechanism) -> Vec<FixedPart> {
     out
 }
 
+/// Whether two placed shapes intersect (touching counts).
+#[must_use]
+pub fn shapes_meet(pose1: &Pose, shape1: &dyn Shape, pose2: &Pose, shape2: &dyn Shape) -> bool {
+    query::intersection_test(pose1, shape1, pose2, shape2).is_ok_and(|i| i.intersecting)
+}
+
+/// The first pair (in the order of `a`, then of `b`) of an obstacle of `a` and one of `b` that
+/// intersect: two artifacts in one place.
+#[must_use]
+pub fn obstacles_meet<'a>(a: &'a [Obstacle], b: &'a [Obstacle]) -> Option<(&'a Obstacle, &'a Obstacle)> {
+    a.iter().find_map(|x| {
+        b.iter()
+            .find(|y| shapes_meet(&x.pose, x.shape.as_ref(), &y.pose, y.shape.as_ref()))
+            .map(|y| (x, y))
+    })
+}
+
 /// The first fixed part of the machine (in the order of `fixed`) that an artifact's sphere,
 /// stem or base intersects, with that obstacle: a stand that would go through the base plate
 /// or a rail.
@@ -312,10 +329,7 @@ pub fn stand_in_machine<'a>(
     fixed.iter().find_map(|f| {
         obstacles
             .iter()
-            .find(|o| {
-                query::intersection_test(&o.pose, o.shape.as_ref(), &f.pose, f.shape.as_ref())
-                    .is_ok_and(|i| i.intersecting)
-            })
+            .find(|o| shapes_meet(&o.pose, o.shape.as_ref(), &f.pose, f.shape.as_ref()))
             .map(|o| (o, f))
     })
 }

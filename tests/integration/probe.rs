@@ -584,8 +584,8 @@ fn a_blocked_move_is_rerouted_over_the_safe_height() {
             .replace(
                 "[[artifact]]\ncenter_mm = [-4.7, -27.0, 114.0]\ndiameter_mm = 25.4\n",
                 &format!(
-                    "[[artifact]]\ncenter_mm = [-80.0, -40.0, 140.0]\ndiameter_mm = 25.4\n\n\
-                     [[artifact]]\ncenter_mm = [80.0, -40.0, 140.0]\ndiameter_mm = 25.4\n{third}"
+                    "[[artifact]]\ncenter_mm = [-100.0, 40.0, 140.0]\ndiameter_mm = 25.4\n\n\
+                     [[artifact]]\ncenter_mm = [100.0, 40.0, 140.0]\ndiameter_mm = 25.4\n{third}"
                 ),
             )
             .replace(
@@ -608,7 +608,7 @@ fn a_blocked_move_is_rerouted_over_the_safe_height() {
     let free = transfer(&layout(""));
     assert!(free < top + 0.004, "without the third sphere: {} mm", free * 1e3);
     let blocked = transfer(&layout(
-        "\n[[artifact]]\ncenter_mm = [0.0, -40.0, 140.0]\ndiameter_mm = 25.4\n",
+        "\n[[artifact]]\ncenter_mm = [0.0, 40.0, 140.0]\ndiameter_mm = 25.4\n",
     ));
     assert!(blocked >= top + 0.010 - 1e-6, "with it: {} mm", blocked * 1e3);
     // Over the safe height, not higher (the servo's overshoot is well under 0.5 mm).
@@ -945,7 +945,8 @@ fn twin_play_overrides_are_bounded_like_the_urdf() {
 }
 
 /// Artifacts that cannot stand where the scenario puts them are refused naming the entry: two
-/// spheres that intersect, a sphere inside another's stem, a stem as thick as its sphere.
+/// spheres that intersect, a sphere inside another's stem or base, two bases in one place, a
+/// stem as thick as its sphere.
 #[test]
 fn impossible_artifact_layouts_are_refused() {
     let second = |entry: &str| {
@@ -969,6 +970,18 @@ fn impossible_artifact_layouts_are_refused() {
                 "diameter_mm = 25.4\nstem_diameter_mm = 30.0\n",
             ),
             "expected a stem thinner than its sphere",
+        ),
+        // The default base (50 x 60 x 55 mm under an 80 mm stem) of sphere 1 spans x from
+        // -29.7 to 20.3 mm and z from -33.7 to 21.3 mm: a small sphere inside it, and a second
+        // stand whose base (x from 10 to 60 mm) overlaps it.
+        (
+            second("center_mm = [10.0, -27.0, 0.0]")
+                .replace("diameter_mm = 25.4\n\n[plan]", "diameter_mm = 10.0\n\n[plan]"),
+            "sphere 2 would intersect the base of sphere 1",
+        ),
+        (
+            second("center_mm = [35.0, -27.0, 114.0]"),
+            "the base of sphere 2 would intersect the base of sphere 1",
         ),
     ] {
         let e = parse_scenario(&text, "layout.toml").unwrap_err().to_string();

@@ -290,7 +290,7 @@ fn shared_radius_belongs_to_the_case_spheres() {
     let t = base()
         .replace(
             "diameter_mm = 25.4",
-            "diameter_mm = 25.4\n\n[[artifact]]\ncenter_mm = [30.0, 20.0, 150.0]\ndiameter_mm = 30.0",
+            "diameter_mm = 25.4\n\n[[artifact]]\ncenter_mm = [90.0, 20.0, 150.0]\ndiameter_mm = 30.0",
         )
         .replace(
             "unknowns = [\"l0\", \"l1\", \"l2\"]",

@@ -6,7 +6,7 @@ use crate::numerics::unit_direction;
 use crate::scenario::ScenarioError;
 use nalgebra::Vector3;
 
-use crate::probe::ArtifactStand;
+use crate::probe::{ArtifactStand, Part, obstacles, obstacles_meet};
 use crate::scenario::Artifact;
 use crate::scenario::file::ArtifactFile;
 use crate::scenario::limits::MAX_ARTIFACTS;
@@ -74,30 +74,26 @@ impl Validator<'_> {
                     ),
                 ));
             }
-            // A sphere may not stand inside another one or its stem (where they really are).
-            for (j, b) in artifacts.iter().enumerate() {
-                let b: &Artifact = b;
-                let gap = (center - b.center).norm() - radius - b.radius;
-                let near_stem = |from: &ArtifactStand, c: &Vector3<f64>, r: f64| {
-                    let d = from.stem_direction;
-                    let t = (c - from.center).dot(&d).clamp(0.0, from.stem_length);
-                    (c - (from.center + d * t)).norm() - r - from.stem_diameter / 2.0
+            // No part of an artifact (sphere, stem, base) may be inside a part of another, where
+            // they really are: a sphere inside another's base has half its points missed, two
+            // bases cannot stand in one place.
+            let mine = obstacles(std::slice::from_ref(&stand));
+            let others: Vec<ArtifactStand> = artifacts.iter().map(|b: &Artifact| b.stand).collect();
+            let theirs = obstacles(&others);
+            let meeting = obstacles_meet(&mine, &theirs);
+            if let Some((m, o)) = meeting {
+                let mine = match m.part {
+                    Part::Sphere => format!("sphere {}", i + 1),
+                    Part::Stem => format!("the stem of sphere {}", i + 1),
+                    Part::Base => format!("the base of sphere {}", i + 1),
                 };
-                let what = if gap < 0.0 {
-                    Some(format!("sphere {}", j + 1))
-                } else if near_stem(&b.stand, &center, radius) < 0.0 {
-                    Some(format!("the stem of sphere {}", j + 1))
-                } else if near_stem(&stand, &b.center, b.radius) < 0.0 {
-                    Some(format!("sphere {}, which its stem passes through", j + 1))
-                } else {
-                    None
-                };
-                if let Some(w) = what {
-                    return Err(v.err(
-                        &at("center_mm"),
-                        format!("sphere {} would intersect {w}: expected artifacts apart", i + 1),
-                    ));
-                }
+                return Err(v.err(
+                    &at("center_mm"),
+                    format!(
+                        "{mine} would intersect {}: expected artifacts apart, their stands too (the default stand is an 8 mm stem of 80 mm on a 50 x 60 x 55 mm base; stem_length_mm, stem_direction and base_size_mm move it)",
+                        o.name()
+                    ),
+                ));
             }
             artifacts.push(Artifact {
                 center,
