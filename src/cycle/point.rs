@@ -180,11 +180,7 @@ impl Cycle<'_> {
     /// How far past the contact the probe goes before it stops: the pre-travel band, the
     /// latency at the probing speed and the stopping distance, plus 50 µm.
     fn overrun(&self) -> f64 {
-        let s = self.settings;
-        self.probe.spec.pretravel_band(6.0).1
-            + s.probing_speed * self.probe.spec.latency
-            + s.probing_speed * s.probing_speed / (2.0 * self.stop_accel())
-            + 50e-6
+        self.settings.stop_past_contact(&self.probe.spec) + 50e-6
     }
 
     /// Why a contact along the normal `n` (from the artifact to the ball) makes no touch, if

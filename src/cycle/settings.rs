@@ -34,6 +34,20 @@ pub struct CycleSettings {
     pub fine_distance: f64,
 }
 
+impl CycleSettings {
+    /// How far past the contact the ball travels before it stops, at most, for a probe
+    /// `spec`: the largest pre-travel over the directions it senses (6σ of repeatability
+    /// included), the latency at the probing speed, and the stop at the probing
+    /// acceleration, v²/(2a) (m). Beyond the probe's overtravel, every touch is an overtravel
+    /// miss.
+    #[must_use]
+    pub fn stop_past_contact(&self, spec: &crate::mechanism::ProbeSpec) -> f64 {
+        spec.pretravel_band(6.0).1
+            + self.probing_speed * spec.latency
+            + self.probing_speed * self.probing_speed / (2.0 * self.probing_accel)
+    }
+}
+
 impl Default for CycleSettings {
     fn default() -> Self {
         Self {

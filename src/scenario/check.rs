@@ -197,21 +197,24 @@ impl Scenario {
                 ..a.stand
             })
             .collect();
-        Ok(PhysicsMachine {
+        let physics = PhysicsMachine {
             obstacles: real,
             planned_obstacles: obstacles(&believed),
             parts,
             probe,
             machine: mech,
-        })
+        };
+        Ok(physics)
     }
 
-    /// The stop after a trigger (from the probing speed at the probing acceleration,
-    /// v²/(2a)) must stay within the stylus's overtravel: else every touch is refused as an
-    /// overtravel miss. Named by the `[cycle]` key the file sets (the speed when it sets both).
+    /// How far the ball goes past the contact before it stops
+    /// ([`crate::cycle::CycleSettings::stop_past_contact`]: the largest pre-travel, the latency at the
+    /// probing speed and v²/(2a)) must stay within the stylus's overtravel: else every touch is
+    /// refused as an overtravel miss. Named by the `[cycle]` key the file sets (the speed when
+    /// it sets both).
     fn check_stop(&self, probe: &ProbeSpec) -> Result<(), ScenarioError> {
         let (v, a) = (self.cycle.probing_speed, self.cycle.probing_accel);
-        let stop = v * v / (2.0 * a);
+        let stop = self.cycle.stop_past_contact(probe);
         if stop <= probe.overtravel {
             return Ok(());
         }
@@ -226,10 +229,13 @@ impl Scenario {
         Err(twin.invalid(
             &path,
             format!(
-                "probing at {} mm/s with {} mm/s² stops {} mm past the trigger (v²/(2a)), beyond the probe's overtravel of {} mm: every touch would be an overtravel miss; lower probing_speed_mm_s or raise probing_accel_mm_s2",
+                "probing at {} mm/s with {} mm/s² stops up to {} mm past the contact (pre-travel up to {} mm, latency {} ms at the probing speed, then v²/(2a) = {} mm), beyond the probe's overtravel of {} mm: every touch would be an overtravel miss; lower probing_speed_mm_s or raise probing_accel_mm_s2",
                 mm(v),
                 mm(a),
                 mm(stop),
+                mm(probe.pretravel_band(6.0).1),
+                shown((probe.latency * 1e9).round() / 1e6),
+                mm(v * v / (2.0 * a)),
                 mm(probe.overtravel)
             ),
         ))

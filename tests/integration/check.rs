@@ -156,6 +156,33 @@ fn check_refuses_a_stop_past_the_overtravel() {
             "{key}: {err}"
         );
     }
+    // The stop is more than v²/(2a): the ball travels its pre-travel and the latency before
+    // the stop begins. 10 mm/s at 25.0125 mm/s² stops 1.999 mm after the trigger, inside the
+    // TP20's 2 mm, but a few µm more past the contact.
+    for (name, accel, refused) in [("close.toml", "25.0125", true), ("fits.toml", "25.1256", false)] {
+        let p = edited(
+            tmp.path(),
+            "paper_table1_physics.toml",
+            name,
+            &[(
+                "prehit_mm = 3.0",
+                &format!("prehit_mm = 3.0\nprobing_speed_mm_s = 10.0\nprobing_accel_mm_s2 = {accel}"),
+            )],
+        );
+        let (code, out, err) = check(&[p.to_str().unwrap()]);
+        if refused {
+            assert_eq!(code, Some(2), "{out}{err}");
+            assert!(
+                err.contains("v²/(2a) = 1.999 mm")
+                    && err.contains("up to 2.00")
+                    && err.contains("latency 0.02 ms"),
+                "{err}"
+            );
+        } else {
+            // 10 µm less of a stop is accepted.
+            assert_eq!(code, Some(0), "{out}{err}");
+        }
+    }
 }
 
 /// `[sweep]` is read by serde with the rest of the file: an unknown key of `[sweep.quick]` and a
