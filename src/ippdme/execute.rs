@@ -25,6 +25,7 @@ fn move_code(e: &MachineError) -> ErrorCode {
         MachineError::NoContact { .. } => ErrorCode::SurfaceNotFound,
         MachineError::NoDirection => ErrorCode::VectorHasNoNorm,
         MachineError::Aborted => ErrorCode::TransactionAborted,
+        MachineError::PastOvertravel { .. } => ErrorCode::BadArgument,
         _ => ErrorCode::ErrorProcessingMethod,
     }
 }

@@ -146,6 +146,19 @@ pub enum MachineError {
     /// Stopped by the abort flag; the machine stands where it stopped.
     #[error("aborted")]
     Aborted,
+    /// At the PtMeasPar speed and acceleration the probe would stop further past the contact
+    /// than its stylus's overtravel (pre-travel, latency and v²/(2a)); nothing moved.
+    #[error(
+        "at this Tool.PtMeasPar Speed and Accel the probe stops up to {:.4} mm past the contact, beyond the stylus's overtravel of {:.4} mm: lower Speed or raise Accel",
+        .stop * 1e3,
+        .overtravel * 1e3
+    )]
+    PastOvertravel {
+        /// The stop past the contact (m).
+        stop: f64,
+        /// The stylus's overtravel (m).
+        overtravel: f64,
+    },
     /// Something the model cannot answer (a pose without a solution, a non-finite value).
     #[error("{0}")]
     Internal(String),

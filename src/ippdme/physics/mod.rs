@@ -38,7 +38,7 @@ use crate::cycle::{Cycle, CycleMissReason, CycleObserver, CycleSettings, Latched
 use crate::kinematics::{Params, forward};
 use crate::mechanism::Mechanism;
 use crate::plan::PlannedPoint;
-use crate::probe::artifact::first_collision;
+use crate::probe::artifact::{ball_contact, first_collision};
 use crate::probe::{ArtifactStand, Obstacle, Part, ProbeModel, ProbePart, obstacles, probe_parts};
 use crate::scenario::Scenario;
 use crate::source::PhysicsSource;
@@ -141,6 +141,9 @@ impl CycleObserver for Sampler<'_> {
         self.abort.load(Ordering::SeqCst).then_some(self.stop_accel)
     }
 }
+
+/// How far past the largest pre-travel a PtMeas ends at least, off the surface (m).
+const RETRACT_CLEARANCE: f64 = 10e-6;
 
 fn twin_error(e: &TwinError) -> MachineError {
     MachineError::Internal(format!("the twin: {e}"))
@@ -278,7 +281,20 @@ impl PhysicsMachine {
     /// The first obstacle the ball's straight move from the commanded tip to `to` meets.
     fn blocked(&self, to: &Vector3<f64>) -> Option<MachineError> {
         let from = self.twin.commanded_tip();
-        first_collision(&self.parts, &self.obstacles, &from, to, 0.0, None).map(|(part, o, _)| {
+        // A ball left inside a sphere (an AbortE that cut short the stop after a trigger) may
+        // move out of it: on a straight line whose start moves away from the centre, the
+        // distance to the centre only grows, so the ball does not meet that sphere again (its
+        // stylus and body are still checked against it).
+        let r = self.probe.spec.ball_radius;
+        let leaving = self
+            .obstacles
+            .iter()
+            .filter(|o| o.part == Part::Sphere)
+            .find(|o| {
+                ball_contact(&from, r, o, 0.0).is_some_and(|(d, n, _)| d < 0.0 && (to - from).dot(&n) > 0.0)
+            })
+            .map(|o| o.artifact);
+        first_collision(&self.parts, &self.obstacles, &from, to, 0.0, leaving).map(|(part, o, _)| {
             MachineError::Collision {
                 obstacle: format!("{} (the {})", o.name(), part.link),
             }
@@ -436,6 +452,15 @@ impl PhysicsMachine {
             approach_margin: self.settings.approach_margin.min(0.5 * params.approach),
             ..self.settings
         };
+        // A stop past the stylus's overtravel would fail every touch, after the move: refused
+        // before anything moves (as `check` refuses such a [cycle]).
+        let stop = settings.stop_past_contact(&self.probe.spec);
+        if stop > self.probe.spec.overtravel {
+            return Err(MachineError::PastOvertravel {
+                stop,
+                overtravel: self.probe.spec.overtravel,
+            });
+        }
         // One draw per PtMeas, whether it touches or not: the session's stream.
         let z: f64 = StandardNormal.sample(&mut self.rng);
         self.points += 1;
@@ -448,8 +473,12 @@ impl PhysicsMachine {
         let (_, latched) = touched??;
         let centre =
             forward(&self.model, &latched.q).map_err(|e| MachineError::Internal(format!("latch: {e}")))?;
+        // The ball ends clear of the surface: a Retract shorter than the largest pre-travel
+        // (6σ) and 10 µm ends there (the twin's ball does not rest on a surface after a
+        // touch; the point reported is the latch's either way).
+        let clear = self.probe.spec.pretravel_band(6.0).1 + RETRACT_CLEARANCE;
         let back = if params.retract >= 0.0 {
-            centre + dir * params.retract
+            centre + dir * params.retract.max(clear)
         } else {
             approach
         };

@@ -30,6 +30,18 @@ fn motion() -> Motion {
     }
 }
 
+/// PtMeas parameters: approach 0.5 mm, search 1 mm, `retract`, probing at `speed` and
+/// `accel`, positioning at [`motion`].
+fn probing(retract: f64, speed: f64, accel: f64) -> Probing {
+    Probing {
+        approach: 0.5e-3,
+        search: 1e-3,
+        retract,
+        probing: Motion { speed, accel },
+        positioning: motion(),
+    }
+}
+
 /// The sphere's centre and radius, and the ball's radius (m).
 fn sphere(s: &Scenario) -> (Vector3<f64>, f64, f64) {
     let a = &s.artifacts[0];
@@ -171,16 +183,7 @@ fn ptmeas_into_air_finds_no_contact_and_returns_to_the_approach_point() {
     let (s, mut m) = homed();
     let (c, big_r, _) = sphere(&s);
     let never = AtomicBool::new(false);
-    let p = Probing {
-        approach: 0.5e-3,
-        search: 1e-3,
-        retract: 0.5e-3,
-        probing: Motion {
-            speed: 5e-3,
-            accel: 0.25,
-        },
-        positioning: motion(),
-    };
+    let p = probing(0.5e-3, 5e-3, 0.25);
     // 5 mm above the top of the sphere: the search of 1 mm ends 4 mm above it.
     let nominal = c + Vector3::new(0.0, 0.0, big_r + 5e-3);
     let e = m
@@ -217,4 +220,120 @@ fn an_abort_stops_a_goto_short_of_its_target() {
     let went = (m.position() - from).norm();
     assert!(went < 6e-3 && went > 0.5e-3, "{} mm", went * 1e3);
     assert!((m.position() - target).norm() > 5e-3);
+}
+
+/// A PtMeas whose stop after the trigger would run past the stylus's overtravel fails every
+/// touch: refused before anything moves, the stop counted as the cycle counts it (pre-travel,
+/// latency at the speed, then v²/(2a)). v²/(2a) alone 1 µm inside the overtravel is refused;
+/// at the same speed with a stop of 0.2 mm the point is probed. (A stop of nearly the whole
+/// overtravel is refused by the cycle anyway: the undeflected stylus would run into the
+/// sphere.)
+#[test]
+fn a_ptmeas_that_would_stop_past_the_overtravel_is_refused_before_it_moves() {
+    let (s, mut m) = homed();
+    let (c, big_r, r) = sphere(&s);
+    let never = AtomicBool::new(false);
+    let spec = m.probe.spec;
+    let v = 10e-3;
+    let extra = spec.pretravel_band(6.0).1 + v * spec.latency;
+    assert!(extra > 2e-6, "{extra}");
+    let stopping_in = |stop: f64| probing(0.5e-3, v, v * v / (2.0 * stop));
+    let nominal = c + Vector3::z() * big_r;
+    let at = (m.position(), m.twin.reading().counts);
+    let e = m
+        .ptmeas(
+            &nominal,
+            Some(Vector3::z()),
+            &stopping_in(spec.overtravel - 1e-6),
+            &mut |_| {},
+            &never,
+        )
+        .expect_err("past the overtravel");
+    let MachineError::PastOvertravel { stop, overtravel } = e else {
+        panic!("{e}");
+    };
+    assert_eq!(overtravel, spec.overtravel);
+    assert!((stop - (spec.overtravel - 1e-6 + extra)).abs() < 1e-12, "{stop}");
+    assert_eq!(at, (m.position(), m.twin.reading().counts));
+    let p = m
+        .ptmeas(
+            &nominal,
+            Some(Vector3::z()),
+            &stopping_in(0.2e-3),
+            &mut |_| {},
+            &never,
+        )
+        .expect("inside the overtravel");
+    assert!(
+        (p.centre - (c + Vector3::z() * (big_r + r))).norm() < 10e-6,
+        "{:?}",
+        p.centre
+    );
+}
+
+/// `Retract(0)` reports the point and ends clear of the surface (the largest pre-travel and
+/// 10 µm out along the probing direction), not in a Collision of its own return move; the
+/// machine then moves on.
+#[test]
+fn a_ptmeas_with_no_retract_reports_its_point_and_ends_clear_of_the_sphere() {
+    let (s, mut m) = homed();
+    let (c, big_r, r) = sphere(&s);
+    let never = AtomicBool::new(false);
+    let p = probing(0.0, 5e-3, 0.25);
+    let nominal = c + Vector3::z() * big_r;
+    let got = m
+        .ptmeas(&nominal, Some(Vector3::z()), &p, &mut |_| {}, &never)
+        .expect("a point");
+    assert!(
+        (got.centre - (c + Vector3::z() * (big_r + r))).norm() < 10e-6,
+        "{:?}",
+        got.centre
+    );
+    let clear = m.probe.spec.pretravel_band(6.0).1 + RETRACT_CLEARANCE;
+    let end = m.twin.commanded_tip();
+    assert!(
+        (end - (got.centre + Vector3::z() * clear)).norm() < 1e-9,
+        "{end:?}"
+    );
+    m.goto(&(end + Vector3::z() * 5e-3), motion(), &mut |_| {}, &never)
+        .expect("up");
+}
+
+/// An AbortE in the stop after a trigger leaves the ball inside the sphere (the stop cut
+/// short): a move out of the sphere is then allowed, and a move further into it still
+/// refused. The abort is set at the first sample whose ball overlaps the sphere: at 1 mm/s
+/// and 10 mm/s² the stop runs 50 µm past the trigger for 100 ms, some 10 samples.
+#[test]
+fn after_an_abort_in_the_stop_window_the_ball_may_leave_the_sphere() {
+    let (s, mut m) = homed();
+    let (c, big_r, r) = sphere(&s);
+    let abort = AtomicBool::new(false);
+    let p = probing(0.5e-3, 1e-3, 0.01);
+    let nominal = c + Vector3::z() * big_r;
+    let e = m
+        .ptmeas(
+            &nominal,
+            Some(Vector3::z()),
+            &p,
+            &mut |sample| {
+                if (sample.position - c).norm() < big_r + r - 5e-6 {
+                    abort.store(true, Ordering::SeqCst);
+                }
+            },
+            &abort,
+        )
+        .expect_err("aborted");
+    assert_eq!(e, MachineError::Aborted);
+    let at = m.twin.commanded_tip();
+    let depth = big_r + r - (at - c).norm();
+    assert!(depth > 5e-6 && depth < 60e-6, "{} µm in", depth * 1e6);
+    abort.store(false, Ordering::SeqCst);
+    let never = AtomicBool::new(false);
+    let down = at - Vector3::z() * 0.1e-3;
+    let e = m
+        .goto(&down, motion(), &mut |_| {}, &never)
+        .expect_err("further in");
+    assert!(matches!(e, MachineError::Collision { .. }), "{e}");
+    m.goto(&(at + Vector3::z() * 2e-3), motion(), &mut |_| {}, &never)
+        .expect("out of the sphere");
 }
