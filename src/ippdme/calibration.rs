@@ -44,6 +44,53 @@ pub enum CalibrationError {
 #[derive(Deserialize)]
 struct ResultsFile {
     cases: Vec<CaseFile>,
+    #[serde(default)]
+    lab: Option<LabFile>,
+}
+
+#[derive(Deserialize)]
+struct LabFile {
+    #[serde(default)]
+    models: Vec<LabModelFile>,
+}
+
+#[derive(Deserialize)]
+struct LabModelFile {
+    model: String,
+    probe: Option<LabProbeFile>,
+}
+
+#[derive(Deserialize)]
+struct LabProbeFile {
+    effective_radius_mm: f64,
+}
+
+/// The stylus's effective radius (m) the lab day of a results file qualified through the
+/// model of case `case` (its `lab.models` entry of that name), if it has one: what a
+/// calibrated machine's ER() reports.
+pub fn qualified_radius(text: &str, file: &str, case: &str) -> Result<Option<f64>, CalibrationError> {
+    let r: ResultsFile = serde_json::from_str(text).map_err(|e| CalibrationError::Format {
+        file: file.into(),
+        message: e.to_string(),
+    })?;
+    let Some(probe) = r
+        .lab
+        .iter()
+        .flat_map(|l| &l.models)
+        .find(|m| m.model == case)
+        .and_then(|m| m.probe.as_ref())
+    else {
+        return Ok(None);
+    };
+    let v = probe.effective_radius_mm;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(CalibrationError::Unusable {
+            file: file.into(),
+            case: case.into(),
+            message: format!("lab: qualified effective_radius_mm = {v}: expected a positive number"),
+        });
+    }
+    Ok(Some(v * 1e-3))
 }
 
 #[derive(Deserialize)]
@@ -124,6 +171,26 @@ mod tests {
         {"name": "all", "converged": true, "identified": {"l0": 290.0, "dq1": 0.7, "lp": 20.002, "R": 13.7}},
         {"name": "bad", "converged": false, "identified": {"l0": 291.0}}
     ]}"#;
+
+    /// The qualified radius is the lab day's for the case named, through its model; none
+    /// without a lab day or for a case it did not qualify through.
+    #[test]
+    fn the_qualified_radius_is_the_lab_days_through_the_case() {
+        let with_lab = r#"{"cases": [{"name": "rods", "converged": true, "identified": {}}],
+            "lab": {"models": [
+                {"model": "nominal", "probe": {"effective_radius_mm": 0.9986}},
+                {"model": "rods", "probe": {"effective_radius_mm": 0.99981}},
+                {"model": "other", "probe": null}]}}"#;
+        assert_eq!(
+            qualified_radius(with_lab, "r.json", "rods").unwrap(),
+            Some(0.99981e-3)
+        );
+        assert_eq!(qualified_radius(with_lab, "r.json", "other").unwrap(), None);
+        assert_eq!(qualified_radius(RESULTS, "r.json", "rods").unwrap(), None);
+        let bad = with_lab.replace("0.99981", "-1");
+        let e = qualified_radius(&bad, "r.json", "rods").unwrap_err().to_string();
+        assert!(e.contains("r.json") && e.contains("effective_radius_mm"), "{e}");
+    }
 
     #[test]
     fn identified_parameters_replace_the_nominal_ones() {

@@ -5,7 +5,7 @@ use std::path::Path;
 use thiserror::Error;
 
 use super::analytic::{AnalyticConfig, AnalyticMachine, DriveLimits};
-use super::calibration::{CalibrationError, calibrated_model};
+use super::calibration::{CalibrationError, calibrated_model, qualified_radius};
 use super::machine::Machine;
 use super::physics::PhysicsMachine;
 use crate::mechanism::Mechanism;
@@ -80,6 +80,7 @@ pub fn prepare(
             DriveLimits::unquantised()
         }
     };
+    let mut effective_radius = None;
     let model = match calibration {
         None => {
             notes.push("positions through the nominal model [machine.nominal]".into());
@@ -95,6 +96,13 @@ pub fn prepare(
             notes.push(format!(
                 "positions through the model identified by case {name:?} of {cfile}"
             ));
+            effective_radius = qualified_radius(&text, &cfile, &name)?;
+            if let Some(r) = effective_radius {
+                notes.push(format!(
+                    "ER() reports the stylus radius the lab day qualified through that model: {:.6} mm",
+                    r * 1e3
+                ));
+            }
             p
         }
     };
@@ -102,7 +110,9 @@ pub fn prepare(
         file: file.clone(),
         message,
     };
-    let cfg = AnalyticConfig::from_scenario(&s, drives, model).map_err(machine_error)?;
+    let mut cfg = AnalyticConfig::from_scenario(&s, drives, model).map_err(machine_error)?;
+    cfg.effective_radius = effective_radius;
+    cfg.validate().map_err(machine_error)?;
     let (machine, mechanism): (Box<dyn Machine>, _) = if s.mode == Mode::Physics {
         let urdf = s.load_machine()?;
         notes.push(format!(

@@ -741,3 +741,56 @@ fn a_physics_session_on_the_imperfect_machine_measures_within_backlash_and_clear
     let dr = rad - (big_r + r);
     assert!((-5.5e-3..-3.5e-3).contains(&dr), "radius {dr} mm from R + r");
 }
+
+/// Served with `--calibration` of a run with a lab day, ER() reports the stylus radius that
+/// run qualified through the case's model, and the server says so.
+#[test]
+fn a_calibrated_server_reports_the_qualified_radius() {
+    let tmp = tempfile::tempdir().unwrap();
+    let results = tmp.path().join("results.json");
+    std::fs::write(
+        &results,
+        r#"{"cases": [{"name": "c", "converged": true, "identified": {}}],
+            "lab": {"models": [{"model": "nominal", "probe": {"effective_radius_mm": 0.9981}},
+                               {"model": "c", "probe": {"effective_radius_mm": 0.998765}}]}}"#,
+    )
+    .unwrap();
+    let prepared = prepare(&ideal(), Some(&results), None).unwrap();
+    assert!(
+        prepared
+            .notes
+            .iter()
+            .any(|n| n.contains("ER() reports the stylus radius") && n.contains("0.998765 mm")),
+        "{:?}",
+        prepared.notes
+    );
+    let scenario = pcmm::scenario::load_scenario(&ideal()).unwrap();
+    let a = &scenario.artifacts[0];
+    let (big_r, r) = (a.radius * 1e3, scenario.ball_radius * 1e3);
+    let c0 = a.center * 1e3;
+    let s = Server::bind("127.0.0.1:0").unwrap();
+    let addr = s.local_addr().unwrap();
+    let stop = s.stop_handle().unwrap();
+    std::thread::spawn(move || {
+        s.run(
+            prepared.machine,
+            Pacing { time_scale: 0.0 },
+            Arc::new(|_: &str| {}),
+        )
+        .unwrap();
+    });
+    let mut c = Client::connect(addr);
+    c.ok("StartSession()");
+    c.ok("Home()");
+    c.ok("ChangeTool(\"Stylus1\")");
+    c.ok("OnPtMeasReport(X(), Y(), Z(), ER())");
+    c.ok(&format!("GoTo({})", mm(&(c0 + Vector3::z() * (big_r + r + 5.0)))));
+    let rep = c.ok(&format!(
+        "PtMeas({}, IJK(0, 0, 1))",
+        mm(&(c0 + Vector3::z() * big_r))
+    ));
+    let v = values(&rep[0]);
+    assert_eq!(v[3], 0.998765, "{rep:?}");
+    c.ok("EndSession()");
+    stop.stop();
+}

@@ -90,6 +90,17 @@ pub struct AnalyticConfig {
     pub sample_period: f64,
     /// Deceleration of a stop on abort (m/s²): the drives' limit over [`DRIVE_SPEED_RATIO`].
     pub stop_accel: f64,
+    /// The stylus's effective radius from a qualification through the model (m), which ER()
+    /// reports; `None`: the ball's radius.
+    pub effective_radius: Option<f64>,
+}
+
+impl AnalyticConfig {
+    /// What ER() reports: the qualified effective radius, else the ball's (m).
+    #[must_use]
+    pub fn reported_radius(&self, ball_radius: f64) -> f64 {
+        self.effective_radius.unwrap_or(ball_radius)
+    }
 }
 
 fn range(min: f64, max: f64, default: f64) -> Range {
@@ -134,6 +145,7 @@ impl AnalyticConfig {
             limits,
             sample_period: 0.01,
             stop_accel: a,
+            effective_radius: None,
         };
         cfg.validate()?;
         Ok(cfg)
@@ -147,6 +159,14 @@ impl AnalyticConfig {
         let positive = |x: f64| x.is_finite() && x > 0.0;
         if !positive(self.ball_radius) {
             return Err(format!("probe-ball radius {} m: expected > 0", self.ball_radius));
+        }
+        if let Some(r) = self.effective_radius
+            && !(positive(r) && r < 2.0 * self.ball_radius)
+        {
+            return Err(format!(
+                "qualified stylus radius {r} m: expected > 0 and under twice the ball's {} m",
+                self.ball_radius
+            ));
         }
         if !(positive(self.sample_period) && positive(self.stop_accel)) {
             return Err("sample period and stop deceleration must be > 0".into());

@@ -333,7 +333,7 @@ impl Machine for AnalyticMachine {
                 Ok(Probed {
                     centre,
                     direction: dir,
-                    radius: r,
+                    radius: self.cfg.reported_radius(r),
                 })
             }
             End::Done => {

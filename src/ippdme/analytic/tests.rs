@@ -47,6 +47,7 @@ fn config(truth: Params) -> AnalyticConfig {
         },
         sample_period: 0.01,
         stop_accel: 0.5,
+        effective_radius: None,
     }
 }
 
@@ -139,6 +140,42 @@ fn a_probed_point_is_the_true_contact_read_to_the_count() {
             assert!(off > 80e-6, "the model error shows: {off}");
         }
     }
+}
+
+/// With a qualification through the model, ER() reports its effective radius (the point is
+/// the same: the tip centre at the latched readings); a radius that is no stylus is refused.
+#[test]
+fn er_reports_the_qualified_radius_when_there_is_one() {
+    let measure = |cfg: AnalyticConfig| {
+        let mut m = AnalyticMachine::new(cfg).unwrap();
+        m.home(&mut |_| {}, &AtomicBool::new(false)).unwrap();
+        let n = Vector3::z();
+        m.goto(
+            &(centre() + n * (R + 0.01)),
+            motion(),
+            &mut |_| {},
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        let p = probing(&m);
+        m.ptmeas(
+            &(centre() + n * R),
+            Some(n),
+            &p,
+            &mut |_| {},
+            &AtomicBool::new(false),
+        )
+        .unwrap()
+    };
+    let plain = measure(config(Params::nominal()));
+    let mut cfg = config(Params::nominal());
+    cfg.effective_radius = Some(BALL - 1.3e-6);
+    let qualified = measure(cfg.clone());
+    assert_eq!(plain.radius, BALL);
+    assert_eq!(qualified.radius, BALL - 1.3e-6);
+    assert_eq!(plain.centre, qualified.centre);
+    cfg.effective_radius = Some(-1e-3);
+    assert!(AnalyticMachine::new(cfg).is_err());
 }
 
 #[test]

@@ -61,6 +61,8 @@ pub struct PhysicsMachine {
     model: Params,
     tool: ToolInfo,
     stop_accel: f64,
+    /// What ER() reports when a qualification gave it (m).
+    reported_radius: Option<f64>,
     rng: ChaCha20Rng,
     homed: bool,
     home: Option<Vector3<f64>>,
@@ -207,6 +209,7 @@ impl PhysicsMachine {
             model,
             tool,
             stop_accel: limits.stop_accel,
+            reported_radius: limits.effective_radius,
             rng: crate::simulate::rng_for(scenario.seed, SCATTER_STREAM),
             homed: false,
             home: None,
@@ -488,7 +491,7 @@ impl PhysicsMachine {
         Ok(Probed {
             centre,
             direction: dir,
-            radius: r,
+            radius: self.reported_radius.unwrap_or(r),
         })
     }
 }
