@@ -32,14 +32,20 @@ probe_length_mm = 20.0
 ball_diameter_mm = 2.0
 {probe}
 [[artifact]]
-center_mm = [0.0, 0.0, 120.0]
+center_mm = [0.0, 0.0, 80.0]
 diameter_mm = 25.4
+stem_length_mm = 50.0
+base_size_mm = [40.0, 40.0, 20.0]
 [[artifact]]
-center_mm = [60.0, -60.0, 125.0]
+center_mm = [40.0, -20.0, 90.0]
 diameter_mm = 10.0
+stem_length_mm = 50.0
+base_size_mm = [30.0, 30.0, 20.0]
 [[artifact]]
-center_mm = [-60.0, -60.0, 125.0]
+center_mm = [-40.0, -20.0, 90.0]
 diameter_mm = 10.0
+stem_length_mm = 50.0
+base_size_mm = [30.0, 30.0, 20.0]
 [plan]
 layout = "cap"
 max_polar_deg = 60.0

@@ -79,8 +79,18 @@ fn without_backlash_the_analytic_machine_is_the_papers_simulation() {
 fn backlash_aware_identification_recovers_the_widths_and_the_rods() {
     let sweep = "[sweep]\ncases = [\"4 spheres\"]\nflank_models = [\"none\", \"load\", \"direction\"]\n";
     // The analytic machine reaches past the twin's 60° cap: the 80° cap conditions the rods
-    // better (on 60° the aware rods are within 1.6 µm at σ 0.05 µm).
-    let text = study_with(sweep, 0.05).replace("max_polar_deg = 60.0", "max_polar_deg = 80.0");
+    // better (on 60° the aware rods are within 1.6 µm at σ 0.05 µm). It has no rods to meet
+    // the stands either: sphere 4 stands where paper Table 3 has it, at the centre at
+    // z = 120 mm, where the 2 N of guide friction beat the gravity preload on every axis (with
+    // the shipped study's sphere 4, low on a short stand under shallow rods, the direction
+    // model is right on 84 % of the touches only).
+    let text = study_with(sweep, 0.05)
+        .replace("max_polar_deg = 60.0", "max_polar_deg = 80.0")
+        .replace(
+            "center_mm = [0.0, 0.0, 80.0]\ndiameter_mm = 25.4\nstem_length_mm = 50.0\nbase_size_mm = [40.0, 40.0, 20.0]",
+            "center_mm = [0.0, 0.0, 120.0]\ndiameter_mm = 25.4",
+        );
+    assert!(text.contains("[0.0, 0.0, 120.0]"));
     let (s, spec) = parsed(&text);
     let p = prepare_point(&s, &spec, &machine(), point(&spec, PlanKind::Bidirectional, 10.0)).unwrap();
     let (mut worst_b, mut worst_rod, mut best_paper) = (0.0f64, 0.0f64, f64::INFINITY);
