@@ -334,6 +334,67 @@ pub fn stand_in_machine<'a>(
     })
 }
 
+/// A moving part of the machine that is not the probe: a collision shape of a carriage, a
+/// nut or a rod (a link rigid neither with the base nor with the effector), in its link's
+/// frame.
+#[derive(Clone)]
+pub struct MovingPart {
+    /// Index of its link.
+    pub link: usize,
+    /// Name of its link.
+    pub name: String,
+    /// Its pose in its link's frame.
+    pub offset: Isometry3<f64>,
+    /// Its shape.
+    pub shape: SharedShape,
+}
+
+/// The machine's moving parts that are not the probe ([`MovingPart`]).
+#[must_use]
+pub fn moving_parts(mech: &crate::mechanism::Mechanism, effector: usize) -> Vec<MovingPart> {
+    let fixed = mech.rigid_group(0);
+    let probe = mech.rigid_group(effector);
+    let mut out = Vec::new();
+    for (l, link) in mech.links.iter().enumerate() {
+        if fixed.contains(&l) || probe.contains(&l) {
+            continue;
+        }
+        for c in &link.collisions {
+            let (shape, extra) = parry_shape(c.kind);
+            out.push(MovingPart {
+                link: l,
+                name: link.name.clone(),
+                offset: c.origin * extra,
+                shape,
+            });
+        }
+    }
+    out
+}
+
+/// The first of `parts` (in their order) that comes within `clearance` (m) of one of
+/// `obstacles` with the machine's links at `poses` (world poses of every link, e.g.
+/// [`crate::mechanism::Mechanism::analytic_poses`]), with that obstacle and the distance
+/// between them (m; 0 when they intersect): a rod that would pass through a stem, a carriage
+/// through a sphere.
+#[must_use]
+pub fn machine_in_stand<'a>(
+    parts: &'a [MovingPart],
+    poses: &[Isometry3<f64>],
+    obstacles: &'a [Obstacle],
+    clearance: f64,
+) -> Option<(&'a MovingPart, &'a Obstacle, f64)> {
+    parts.iter().find_map(|p| {
+        let pose = to_pose(&(poses[p.link] * p.offset));
+        obstacles.iter().find_map(|o| {
+            let d = query::distance(&pose, p.shape.as_ref(), &o.pose, o.shape.as_ref())
+                .ok()?
+                .distance;
+            (d < clearance).then_some((p, o, d))
+        })
+    })
+}
+
 /// The probe's shapes from the machine description: every collision shape of the links rigid
 /// with the effector, relative to the tip (the effector translates); the part of the link of
 /// `ball` (the stylus ball) is marked as the ball.

@@ -15,8 +15,8 @@ pub mod model;
 pub mod trigger;
 
 pub use artifact::{
-    ArtifactStand, FixedPart, Obstacle, Part, ProbePart, fixed_parts, obstacles, obstacles_meet, probe_parts,
-    shapes_meet, stand_in_machine,
+    ArtifactStand, FixedPart, MovingPart, Obstacle, Part, ProbePart, fixed_parts, machine_in_stand,
+    moving_parts, obstacles, obstacles_meet, probe_parts, shapes_meet, stand_in_machine,
 };
 
 pub use model::ProbeModel;

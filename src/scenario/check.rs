@@ -6,12 +6,13 @@
 //! result ([`PhysicsMachine`]).
 
 use super::{Mode, Scenario, ScenarioError, URDF_KEY};
+use crate::kinematics::inverse_virtual;
 use crate::loader::spans::Seg;
 use crate::loader::text::shown;
 use crate::mechanism::{Mechanism, Override, ProbeSpec};
 use crate::probe::{
-    ArtifactStand, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts, obstacles, probe_parts,
-    stand_in_machine,
+    ArtifactStand, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts, machine_in_stand, moving_parts,
+    obstacles, probe_parts, stand_in_machine,
 };
 
 /// The machine of physics mode, checked: what the twin and its probing cycle are built from.
@@ -98,6 +99,12 @@ fn stand_error(scenario: &Scenario, all: &[Obstacle], hit: &Obstacle, part: &Fix
     )
 }
 
+/// How close a moving part of the machine (a rod, a carriage, a nut) may come to an artifact
+/// or its stand at a planned point (m): a rod sags and swings by tenths of a millimetre in a
+/// real machine, and an artifact is placed to a millimetre or so; a layout that needs less is
+/// one a lab would not set up.
+pub const MOVING_PART_CLEARANCE: f64 = 1e-3;
+
 /// `v` in mm, rounded to the nm (for messages).
 fn mm(v: f64) -> String {
     shown((v * 1e9).round() / 1e6)
@@ -146,7 +153,8 @@ impl Scenario {
 
     /// The machine of physics mode on the machine description `urdf`: the true machine, its
     /// probe, the probe's shapes and the artifacts' stands, each checked (a probe whose lobing
-    /// or scatter reaches its pre-travel, a stand through a fixed part of the machine).
+    /// or scatter reaches its pre-travel, a stand through a fixed part of the machine, a rod
+    /// through a stand at a planned point).
     pub fn physics_machine(&self, urdf: &Mechanism) -> Result<PhysicsMachine, ScenarioError> {
         let mech = true_machine(self, urdf)?;
         let vl = mech
@@ -204,7 +212,64 @@ impl Scenario {
             probe,
             machine: mech,
         };
+        if self.uses_physics() {
+            self.check_moving_parts(&physics)?;
+        }
         Ok(physics)
+    }
+
+    /// The machine's moving parts (rods, carriages, nuts) against the artifacts and their
+    /// stands, with the tip at every planned contact and at its pre-hit point (where the probe
+    /// waits before it probes) of every plan a run probes ([`Scenario::plans`]): the twin's
+    /// rods do not collide with the stands, so a layout in which a rod would pass through a
+    /// stem (or within [`MOVING_PART_CLEARANCE`] of it) is refused here, naming the artifact,
+    /// the link and the point. The rods at a point
+    /// are those of the analytic model's pose there (their axes exact; a rod is round about
+    /// its axis).
+    fn check_moving_parts(&self, physics: &PhysicsMachine) -> Result<(), ScenarioError> {
+        let mech = &physics.machine;
+        let Ok(vl) = mech.virtual_link() else {
+            return Ok(());
+        };
+        let parts = moving_parts(mech, vl.effector);
+        for plan in self.plans() {
+            for (index, p) in plan.iter().enumerate() {
+                let prehit = p.tip - p.direction * self.cycle.prehit;
+                for (what, tip) in [("contact", p.tip), ("pre-hit point", prehit)] {
+                    // A point out of reach is reported by the run as such.
+                    let Ok(q) = inverse_virtual(&vl.params, &tip) else {
+                        continue;
+                    };
+                    let poses = mech.analytic_poses(&vl, &q, &tip);
+                    let Some((part, o, d)) =
+                        machine_in_stand(&parts, &poses, &physics.obstacles, MOVING_PART_CLEARANCE)
+                    else {
+                        continue;
+                    };
+                    let target = p.sphere + 1;
+                    let how = if d > 0.0 {
+                        format!("would pass {} mm from", mm(d))
+                    } else {
+                        "would pass through".to_string()
+                    };
+                    return Err(self.twin.invalid(
+                        &[Seg::Key("artifact"), Seg::Index(o.artifact), Seg::Key("center_mm")],
+                        format!(
+                            "the machine's link `{}` {how} {} (a moving part keeps {} mm from every artifact) with the probe at the {what} of planned point {} of its plan, on sphere {target} (tip at ({}, {}, {}) mm): the twin's rods do not stop at stands, so this layout cannot be measured; move sphere {} or that sphere, or turn its stand (stem_direction)",
+                            part.name,
+                            o.name(),
+                            mm(MOVING_PART_CLEARANCE),
+                            index + 1,
+                            mm(tip.x),
+                            mm(tip.y),
+                            mm(tip.z),
+                            o.artifact + 1,
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// How far the ball goes past the contact before it stops

@@ -93,8 +93,30 @@ fn check_names_the_sweep_probe_key_and_line() {
 /// its machine, `--mode analytic` does not (and notes what the mode ignores).
 #[test]
 fn check_accepts_the_mode_of_run() {
+    // Table 3's layout is the paper's, analytic: on the twin a carriage passes within 1 mm of
+    // the central sphere's base (and rods through that sphere), so in physics mode it is
+    // refused; with that sphere 60 mm towards sphere 1 it is checked and passes.
     let t3 = shipped("paper_table3.toml");
     let (code, out, err) = check(&["--mode", "physics", t3.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{out}{err}");
+    assert!(
+        err.contains("key `artifact[3].center_mm`: the machine's link `carriage_0` would pass"),
+        "{err}"
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let moved = edited(
+        tmp.path(),
+        "paper_table3.toml",
+        "t3.toml",
+        &[
+            ("center_mm = [0.0, 0.0, 120.0]", "center_mm = [0.0, -60.0, 120.0]"),
+            (
+                "nominal_center_mm = [0.0, 0.0, 120.0]",
+                "nominal_center_mm = [0.0, -60.0, 120.0]",
+            ),
+        ],
+    );
+    let (code, out, err) = check(&["--mode", "physics", moved.to_str().unwrap()]);
     assert_eq!(code, Some(0), "{out}{err}");
     assert!(
         out.contains("physics: the twin's overrides and the probe are valid"),
@@ -248,4 +270,129 @@ fn check_estimates_the_cost_of_a_physics_grid() {
     let (code, out, err) = check(&[shipped("paper_table2.toml").to_str().unwrap()]);
     assert_eq!(code, Some(0), "{err}");
     assert!(!out.contains("[sweep] physics:"), "{out}");
+}
+
+/// The layout of the backlash study before the check on moving parts: sphere 1 at
+/// (0, −120, 180) mm, sphere 4 at (0, 0, 120) mm, 25.4 mm each, probed by a 25-point cap.
+const RODS_LAYOUT: &str = r#"
+name = "rods"
+seed = 1
+mode = "physics"
+[machine.nominal]
+rod_length_mm = [290.0, 290.0, 290.0]
+probe_length_mm = 20.0
+[machine.true]
+rod_length_mm = [290.0, 290.0, 290.0]
+probe_length_mm = 20.0
+[probe]
+ball_diameter_mm = 2.0
+[[artifact]]
+center_mm = [0.0, -120.0, 180.0]
+diameter_mm = 25.4
+[[artifact]]
+center_mm = [0.0, 0.0, 120.0]
+diameter_mm = 25.4
+[plan]
+layout = "cap"
+max_polar_deg = 60.0
+points_per_sphere = 25
+[cycle]
+prehit_mm = 3.0
+search_mm = 3.0
+[[case]]
+name = "spheres"
+spheres = [1, 2]
+unknowns = ["sphere1.x", "sphere1.y", "sphere1.z"]
+"#;
+
+/// Distance from `p` to the segment `a`–`b`.
+fn to_segment(p: &nalgebra::Vector3<f64>, a: &nalgebra::Vector3<f64>, b: &nalgebra::Vector3<f64>) -> f64 {
+    let d = b - a;
+    let t = ((p - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+    (p - (a + d * t)).norm()
+}
+
+/// A rod that would pass through an artifact at a planned point is refused by `check`,
+/// naming the link, the artifact, the point and the artifact's key; and the refusal is true
+/// of the twin: with the rapier twin moved to the point named, that rod's cylinder (its axis
+/// from the twin's link pose, its radius from the URDF; no parry) is as far from the sphere as
+/// the check says, less than the 1 mm a moving part keeps.
+#[test]
+fn a_rod_through_an_artifact_at_a_planned_point_is_refused_and_is_so_on_the_twin() {
+    use nalgebra::Vector3;
+    use pcmm::mechanism::ShapeKind;
+    use pcmm::scenario::{parse_scenario, true_machine};
+    use pcmm::twin::{Twin, TwinConfig};
+
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("rods.toml");
+    std::fs::write(&p, RODS_LAYOUT).unwrap();
+    let (code, out, err) = check(&[p.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{out}{err}");
+    let line = line_of(&p, "center_mm = [0.0, 0.0, 120.0]");
+    assert!(
+        err.contains(&format!("rods.toml:{line}: key `artifact[1].center_mm`"))
+            && err.contains(" sphere 2 (a moving part keeps 1 mm from every artifact) with the probe at the"),
+        "{err}"
+    );
+    // "would pass D mm from" (or "through": 0).
+    let reported = err
+        .split("would pass ")
+        .nth(1)
+        .unwrap()
+        .split(" mm from")
+        .next()
+        .unwrap()
+        .parse::<f64>()
+        .map_or(0.0, |d| d * 1e-3);
+    // The link, the point and the tip as the message gives them.
+    let link = err
+        .split("link `")
+        .nth(1)
+        .unwrap()
+        .split('`')
+        .next()
+        .unwrap()
+        .to_string();
+    let tip: Vec<f64> = err
+        .split("tip at (")
+        .nth(1)
+        .unwrap()
+        .split(") mm")
+        .next()
+        .unwrap()
+        .split(", ")
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let tip = Vector3::new(tip[0], tip[1], tip[2]) * 1e-3;
+
+    let s = parse_scenario(RODS_LAYOUT, "rods.toml").unwrap();
+    let urdf = s.load_machine().unwrap();
+    let mech = true_machine(&s, &urdf).unwrap();
+    let l = mech.links.iter().position(|k| k.name == link).unwrap();
+    let ShapeKind::Cylinder { radius, length } = mech.links[l].collisions[0].kind else {
+        panic!("{link} is no cylinder");
+    };
+    let origin = mech.links[l].collisions[0].origin;
+    let mut twin = Twin::new(mech, TwinConfig::default()).unwrap();
+    twin.move_to(&tip, &mut ()).unwrap();
+    assert!((twin.tip() - tip).norm() < 5e-6, "{:?}", twin.tip());
+    let pose = twin.link_pose(l) * origin;
+    let a = pose * nalgebra::Point3::new(0.0, 0.0, -length / 2.0);
+    let b = pose * nalgebra::Point3::new(0.0, 0.0, length / 2.0);
+    let centre = Vector3::new(0.0, 0.0, 0.120);
+    let gap = to_segment(&centre, &a.coords, &b.coords) - radius - 0.0127;
+    eprintln!(
+        "{link}: {} mm from sphere 2 on the twin, {} mm by the check",
+        gap * 1e3,
+        reported * 1e3
+    );
+    assert!(
+        gap < 1e-3,
+        "{link} is {} mm clear of sphere 2 on the twin",
+        gap * 1e3
+    );
+    // The check's distance is the twin's: the analytic pose puts the rod's axis where rapier
+    // has it (measured 0.11 µm apart, with the servo's settling and the mm's 6 decimals).
+    assert!((gap.max(0.0) - reported).abs() < 1e-6, "{gap} vs {reported}");
 }

@@ -63,10 +63,16 @@ fn physics_runs_show_progress_and_jobs_do_not_change_results() {
     // Plans that run at the same time (Table 3 in physics mode: four plans on two threads)
     // each count their own points: every plan that starts ends with all its points done.
     let out = tmp.path().join("t3");
+    // (With sphere 4 off the centre: on the twin the rods pass through it there.)
+    let t3 = tmp.path().join("t3.toml");
+    let text3 = std::fs::read_to_string(shipped("paper_table3.toml"))
+        .unwrap()
+        .replace("center_mm = [0.0, 0.0, 120.0]", "center_mm = [0.0, -60.0, 120.0]");
+    std::fs::write(&t3, text3).unwrap();
     let o = pcmm(
         &[
             "run",
-            shipped("paper_table3.toml").to_str().unwrap(),
+            t3.to_str().unwrap(),
             "--mode",
             "physics",
             "--out",
