@@ -6,7 +6,7 @@
 //! result ([`PhysicsMachine`]).
 
 use super::{Mode, Scenario, ScenarioError, URDF_KEY};
-use crate::kinematics::inverse_virtual;
+use crate::kinematics::{forward, inverse};
 use crate::loader::spans::Seg;
 use crate::loader::text::shown;
 use crate::mechanism::{Mechanism, Override, ProbeSpec};
@@ -223,9 +223,11 @@ impl Scenario {
     /// waits before it probes) of every plan a run probes ([`Scenario::plans`]): the twin's
     /// rods do not collide with the stands, so a layout in which a rod would pass through a
     /// stem (or within [`MOVING_PART_CLEARANCE`] of it) is refused here, naming the artifact,
-    /// the link and the point. The rods at a point
-    /// are those of the analytic model's pose there (their axes exact; a rod is round about
-    /// its axis).
+    /// the link and the point. The machine is posed where the uncalibrated controller puts it
+    /// for the commanded point (the nominal model's readings on the true machine: the true tip
+    /// is millimetres from the commanded one when Δq and the rods are off), its rods by the
+    /// analytic model's pose there (their axes exact; a rod is round about its axis). The moves
+    /// between points are not posed (the probe's own shapes are checked along them).
     fn check_moving_parts(&self, physics: &PhysicsMachine) -> Result<(), ScenarioError> {
         let mech = &physics.machine;
         let Ok(vl) = mech.virtual_link() else {
@@ -234,13 +236,27 @@ impl Scenario {
         let parts = moving_parts(mech, vl.effector);
         for plan in self.plans() {
             for (index, p) in plan.iter().enumerate() {
-                let prehit = p.tip - p.direction * self.cycle.prehit;
-                for (what, tip) in [("contact", p.tip), ("pre-hit point", prehit)] {
+                // Where the program commands the tip (the plan on the nominal centres, as the
+                // physics source runs it), and where the machine then is: the controller's
+                // readings for that tip through the nominal model, the true carriages those
+                // readings are (+ the true Δq), the true tip they carry.
+                let a = &self.artifacts[p.sphere];
+                let commanded = p.tip - a.center + a.nominal_center;
+                let prehit = commanded - p.direction * self.cycle.prehit;
+                for (what, tip) in [("contact", commanded), ("pre-hit point", prehit)] {
                     // A point out of reach is reported by the run as such.
-                    let Ok(q) = inverse_virtual(&vl.params, &tip) else {
+                    let Ok(qm) = inverse(&self.nominal, &tip) else {
                         continue;
                     };
-                    let poses = mech.analytic_poses(&vl, &q, &tip);
+                    let Ok(true_tip) = forward(&self.truth, &qm) else {
+                        continue;
+                    };
+                    let q = [
+                        qm[0] + self.truth.dq[0],
+                        qm[1] + self.truth.dq[1],
+                        qm[2] + self.truth.dq[2],
+                    ];
+                    let poses = mech.analytic_poses(&vl, &q, &true_tip);
                     let Some((part, o, d)) =
                         machine_in_stand(&parts, &poses, &physics.obstacles, MOVING_PART_CLEARANCE)
                     else {
@@ -255,7 +271,7 @@ impl Scenario {
                     return Err(self.twin.invalid(
                         &[Seg::Key("artifact"), Seg::Index(o.artifact), Seg::Key("center_mm")],
                         format!(
-                            "the machine's link `{}` {how} {} (a moving part keeps {} mm from every artifact) with the probe at the {what} of planned point {} of its plan, on sphere {target} (tip at ({}, {}, {}) mm): the twin's rods do not stop at stands, so this layout cannot be measured; move sphere {} or that sphere, or turn its stand (stem_direction)",
+                            "the machine's link `{}` {how} {} (a moving part keeps {} mm from every artifact) with the probe at the {what} of planned point {} of its plan, on sphere {target} (commanded tip ({}, {}, {}) mm): the twin's rods do not stop at stands, so this layout cannot be measured; move sphere {} or that sphere, or turn its stand (stem_direction)",
                             part.name,
                             o.name(),
                             mm(MOVING_PART_CLEARANCE),

@@ -272,8 +272,10 @@ fn check_estimates_the_cost_of_a_physics_grid() {
     assert!(!out.contains("[sweep] physics:"), "{out}");
 }
 
-/// The layout of the backlash study before the check on moving parts: sphere 1 at
-/// (0, −120, 180) mm, sphere 4 at (0, 0, 120) mm, 25.4 mm each, probed by a 25-point cap.
+/// The layout of the backlash study before the check on moving parts (sphere 1 near
+/// (0, −120, 180) mm, sphere 4 at (0, 0, 120) mm, 25.4 mm each, probed by a 25-point cap), on
+/// the machine of paper Table 3 (rods and Δq off by up to 1 mm, the controller's model the
+/// nominal one: the tip lands millimetres from where it is commanded).
 const RODS_LAYOUT: &str = r#"
 name = "rods"
 seed = 1
@@ -282,12 +284,14 @@ mode = "physics"
 rod_length_mm = [290.0, 290.0, 290.0]
 probe_length_mm = 20.0
 [machine.true]
-rod_length_mm = [290.0, 290.0, 290.0]
+rod_length_mm = [290.20, 290.10, 290.05]
+carriage_offset_error_mm = [-1.0, 0.8, 0.3]
 probe_length_mm = 20.0
 [probe]
 ball_diameter_mm = 2.0
 [[artifact]]
-center_mm = [0.0, -120.0, 180.0]
+center_mm = [0.3, -119.5, 179.9]
+nominal_center_mm = [0.0, -120.0, 180.0]
 diameter_mm = 25.4
 [[artifact]]
 center_mm = [0.0, 0.0, 120.0]
@@ -314,7 +318,7 @@ fn to_segment(p: &nalgebra::Vector3<f64>, a: &nalgebra::Vector3<f64>, b: &nalgeb
 
 /// A rod that would pass through an artifact at a planned point is refused by `check`,
 /// naming the link, the artifact, the point and the artifact's key; and the refusal is true
-/// of the twin: with the rapier twin moved to the point named, that rod's cylinder (its axis
+/// of the twin: with the rapier twin commanded to the point named, that rod's cylinder (its axis
 /// from the twin's link pose, its radius from the URDF; no parry) is as far from the sphere as
 /// the check says, less than the 1 mm a moving part keeps.
 #[test]
@@ -355,7 +359,7 @@ fn a_rod_through_an_artifact_at_a_planned_point_is_refused_and_is_so_on_the_twin
         .unwrap()
         .to_string();
     let tip: Vec<f64> = err
-        .split("tip at (")
+        .split("commanded tip (")
         .nth(1)
         .unwrap()
         .split(") mm")
@@ -374,9 +378,19 @@ fn a_rod_through_an_artifact_at_a_planned_point_is_refused_and_is_so_on_the_twin
         panic!("{link} is no cylinder");
     };
     let origin = mech.links[l].collisions[0].origin;
-    let mut twin = Twin::new(mech, TwinConfig::default()).unwrap();
+    // The twin as a run drives it: its controller on the nominal model, homed, commanded to
+    // the tip the message names; it stands where the true machine puts that command.
+    let mut twin = Twin::with_controller(mech, TwinConfig::default(), s.nominal).unwrap();
+    twin.home(&mut ()).unwrap();
     twin.move_to(&tip, &mut ()).unwrap();
-    assert!((twin.tip() - tip).norm() < 5e-6, "{:?}", twin.tip());
+    let expected =
+        pcmm::kinematics::forward(&s.truth, &pcmm::kinematics::inverse(&s.nominal, &tip).unwrap()).unwrap();
+    assert!((twin.tip() - tip).norm() > 0.5e-3, "the model error shows");
+    assert!(
+        (twin.tip() - expected).norm() < 5e-6,
+        "{:?} vs {expected:?}",
+        twin.tip()
+    );
     let pose = twin.link_pose(l) * origin;
     let a = pose * nalgebra::Point3::new(0.0, 0.0, -length / 2.0);
     let b = pose * nalgebra::Point3::new(0.0, 0.0, length / 2.0);
