@@ -67,8 +67,14 @@ struct LabProbeFile {
 
 /// The stylus's effective radius (m) the lab day of a results file qualified through the
 /// model of case `case` (its `lab.models` entry of that name), if it has one: what a
-/// calibrated machine's ER() reports.
-pub fn qualified_radius(text: &str, file: &str, case: &str) -> Result<Option<f64>, CalibrationError> {
+/// calibrated machine's ER() reports. It must be a radius of the machine's stylus, whose
+/// ball has the radius `ball_radius` (m): positive and under twice it.
+pub fn qualified_radius(
+    text: &str,
+    file: &str,
+    case: &str,
+    ball_radius: f64,
+) -> Result<Option<f64>, CalibrationError> {
     let r: ResultsFile = serde_json::from_str(text).map_err(|e| CalibrationError::Format {
         file: file.into(),
         message: e.to_string(),
@@ -83,11 +89,16 @@ pub fn qualified_radius(text: &str, file: &str, case: &str) -> Result<Option<f64
         return Ok(None);
     };
     let v = probe.effective_radius_mm;
-    if !(v.is_finite() && v > 0.0) {
+    let ball_mm = ball_radius * 1e3;
+    if !(v.is_finite() && v > 0.0 && v < 2.0 * ball_mm) {
         return Err(CalibrationError::Unusable {
             file: file.into(),
             case: case.into(),
-            message: format!("lab: qualified effective_radius_mm = {v}: expected a positive number"),
+            message: format!(
+                "lab: qualified effective_radius_mm = {}: expected a radius of this machine's stylus, > 0 and under {} mm (twice its ball's)",
+                crate::loader::text::shown(v),
+                crate::loader::text::shown(2.0 * ball_mm)
+            ),
         });
     }
     Ok(Some(v * 1e-3))
@@ -181,15 +192,22 @@ mod tests {
                 {"model": "nominal", "probe": {"effective_radius_mm": 0.9986}},
                 {"model": "rods", "probe": {"effective_radius_mm": 0.99981}},
                 {"model": "other", "probe": null}]}}"#;
-        assert_eq!(
-            qualified_radius(with_lab, "r.json", "rods").unwrap(),
-            Some(0.99981e-3)
-        );
-        assert_eq!(qualified_radius(with_lab, "r.json", "other").unwrap(), None);
-        assert_eq!(qualified_radius(RESULTS, "r.json", "rods").unwrap(), None);
-        let bad = with_lab.replace("0.99981", "-1");
-        let e = qualified_radius(&bad, "r.json", "rods").unwrap_err().to_string();
-        assert!(e.contains("r.json") && e.contains("effective_radius_mm"), "{e}");
+        let q = |text: &str, case: &str| qualified_radius(text, "r.json", case, 1e-3);
+        assert_eq!(q(with_lab, "rods").unwrap(), Some(0.99981e-3));
+        assert_eq!(q(with_lab, "other").unwrap(), None);
+        assert_eq!(q(RESULTS, "rods").unwrap(), None);
+        // Not a radius of this stylus (its ball 1 mm): named in mm, with the file and case.
+        for bad in ["-1", "50", "1e308"] {
+            let e = q(&with_lab.replace("0.99981", bad), "rods")
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with("r.json: case \"rods\": lab: qualified effective_radius_mm = ")
+                    && e.contains("under 2 mm")
+                    && e.len() < 200,
+                "{e}"
+            );
+        }
     }
 
     #[test]

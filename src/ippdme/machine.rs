@@ -116,7 +116,7 @@ pub enum MachineError {
     #[error("the machine is not homed")]
     NotHomed,
     /// A target (or a point of the path to it) is outside the machine's reach; nothing moved.
-    #[error("({x:.6}, {y:.6}, {z:.6}) m is out of reach: {why}")]
+    #[error("({:.6}, {:.6}, {:.6}) mm is out of reach: {why}", .x * 1e3, .y * 1e3, .z * 1e3)]
     OutOfReach {
         /// x of the point (m).
         x: f64,

@@ -96,7 +96,7 @@ pub fn prepare(
             notes.push(format!(
                 "positions through the model identified by case {name:?} of {cfile}"
             ));
-            effective_radius = qualified_radius(&text, &cfile, &name)?;
+            effective_radius = qualified_radius(&text, &cfile, &name, s.ball_radius)?;
             if let Some(r) = effective_radius {
                 notes.push(format!(
                     "ER() reports the stylus radius the lab day qualified through that model: {:.6} mm",
