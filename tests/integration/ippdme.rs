@@ -561,17 +561,85 @@ fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
         worst * 1e3,
         probe.spec.repeatability * 1e6,
     );
-    // Bounds from the measured values (1 seed): per point 0.82 µm (the count's ≤ ~0.5 µm, the
-    // scatter's 3σ ≈ 0.5 µm, the twin's settling); centre x, y 0.067 and 0.053 µm; on a 60° cap
-    // the centre's z and the radius trade off (z +1.71 µm, radius 1.02 µm below R + r less
-    // the mean pre-travel of 1.22 µm).
-    assert!(worst < 1.0e-3, "worst point {worst} mm");
-    assert!(err.x.abs() < 0.15e-3 && err.y.abs() < 0.15e-3, "{err}");
-    assert!(err.z.abs() < 2.0e-3, "{err}");
-    assert!(
-        (radius - (big_r + r - mean_pre)).abs() < 1.3e-3,
-        "radius {radius}"
+    // Derived bounds. Per point: the readings are within half a count of the carriages, which
+    // moves the tip radially by at most (c/2)·Σ_j |(nᵀJ)_j|; the trigger's scatter is within
+    // 4σ of the repeatability along the normal (P ≈ 6e-5 per point); what is left (the twin's
+    // settling at the latch, the latency's travel) is not in the bound.
+    let urdf = scenario.load_machine().unwrap();
+    let count = pcmm::ippdme::DriveLimits::of(&urdf)
+        .unwrap()
+        .count_length
+        .iter()
+        .fold(0.0f64, |m, c| m.max(*c));
+    let p = scenario.truth;
+    // (Per point also its standard deviation: the count's error uniform over a count on each
+    // axis, c²/12 · Σ_j (nᵀJ)_j², and the scatter's σ².)
+    let (bound, sigma): (Vec<f64>, Vec<f64>) = dirs
+        .iter()
+        .map(|n| {
+            let tip = a.center + n * (a.radius + scenario.ball_radius);
+            let j = joint_jacobian(&p, &inverse(&p, &tip).unwrap()).unwrap();
+            let nj = n.transpose() * j;
+            let c = 0.5 * count * nj.iter().map(|v| v.abs()).sum::<f64>();
+            let var = count * count / 12.0 * nj.iter().map(|v| v * v).sum::<f64>()
+                + probe.spec.repeatability.powi(2);
+            ((c + 4.0 * probe.spec.repeatability) * 1e3, var.sqrt() * 1e3)
+        })
+        .unzip();
+    // The fit moves linearly in the radial errors, Δθ = M e with M = (AᵀA)⁻¹Aᵀ, rows of A
+    // (n_iᵀ, 1), against the fit of the points the pre-travel law alone gives: within 4 of its
+    // standard deviations, sqrt(Σ_i M_ki² σ_i²).
+    let a_mat = DMatrix::from_fn(dirs.len(), 4, |i, k| if k < 3 { dirs[i][k] } else { 1.0 });
+    let m = (a_mat.transpose() * &a_mat).try_inverse().unwrap() * a_mat.transpose();
+    let fit_bound: Vec<f64> = (0..4)
+        .map(|k| {
+            4.0 * (0..dirs.len())
+                .map(|i| (m[(k, i)] * sigma[i]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    let law: Vec<Vector3<f64>> = dirs
+        .iter()
+        .zip(&pre)
+        .map(|(n, p)| c0 + n * (big_r + r - p))
+        .collect();
+    let (law_c, law_r) = fit_sphere(&law);
+    let change = [
+        centre.x - law_c.x,
+        centre.y - law_c.y,
+        centre.z - law_c.z,
+        radius - law_r,
+    ];
+    eprintln!(
+        "  per-point bounds {:.3} … {:.3} µm; fit vs the law's fit ({:.4}, {:.4}, {:.4}) µm, radius {:.4} µm; bounds ({:.3}, {:.3}, {:.3}, {:.3}) µm",
+        bound.iter().fold(f64::INFINITY, |m, b| m.min(*b)) * 1e3,
+        bound.iter().fold(0.0f64, |m, b| m.max(*b)) * 1e3,
+        change[0] * 1e3,
+        change[1] * 1e3,
+        change[2] * 1e3,
+        change[3] * 1e3,
+        fit_bound[0] * 1e3,
+        fit_bound[1] * 1e3,
+        fit_bound[2] * 1e3,
+        fit_bound[3] * 1e3
     );
+    for (k, ((e, p), b)) in radial.iter().zip(&pre).zip(&bound).enumerate() {
+        assert!(
+            (e + p).abs() <= *b,
+            "point {k}: {} µm off R + r − its pre-travel, bound {} µm",
+            (e + p) * 1e3,
+            b * 1e3
+        );
+    }
+    for k in 0..4 {
+        assert!(
+            change[k].abs() <= fit_bound[k],
+            "{k}: {} > {}",
+            change[k],
+            fit_bound[k]
+        );
+    }
     // The probe does show: every point inside R + r.
     assert!(radial.iter().all(|e| *e < 0.0), "{radial:?}");
 }
