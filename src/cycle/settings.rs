@@ -39,7 +39,10 @@ impl CycleSettings {
     /// `spec`: the largest pre-travel over the directions it senses (6σ of repeatability
     /// included), the latency at the probing speed, and the stop at the probing
     /// acceleration, v²/(2a) (m). Beyond the probe's overtravel, every touch is an overtravel
-    /// miss.
+    /// miss. Not in it: the trigger's lateness within a fine step (v·dt, about 1 µm at 5 mm/s)
+    /// and the servo's overshoot of the stop (the cycle's overrun adds 50 µm for them). Before
+    /// the overtravel is reached the undeflected stylus may meet the sphere: the cycle refuses
+    /// such an approach (`approach_blocked`), which `check` does not foresee.
     #[must_use]
     pub fn stop_past_contact(&self, spec: &crate::mechanism::ProbeSpec) -> f64 {
         spec.pretravel_band(6.0).1
