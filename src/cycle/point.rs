@@ -8,7 +8,9 @@ use super::Cycle;
 use super::miss::{CycleMiss, CycleMissReason, MoveRefusal, StopRun, Unsensed};
 use super::observer::CycleObserver;
 use super::observer::CycleStage;
+use super::settings::CycleSettings;
 use super::trace::TouchTrace;
+use crate::mechanism::ProbeSpec;
 use crate::plan::PlannedPoint;
 use crate::probe::artifact::{first_collision, time_of_impact};
 use crate::probe::{Obstacle, Part, ProbePart, Sample};
@@ -177,12 +179,6 @@ impl Cycle<'_> {
         Ok(())
     }
 
-    /// How far past the contact the probe goes before it stops: the pre-travel band, the
-    /// latency at the probing speed and the stopping distance, plus 50 µm.
-    fn overrun(&self) -> f64 {
-        self.settings.stop_past_contact(&self.probe.spec) + 50e-6
-    }
-
     /// Why a contact along the normal `n` (from the artifact to the ball) makes no touch, if
     /// it does not: it pulls the stylus out of its seat too close to straight down for the
     /// seat to open ([`crate::mechanism::ProbeSpec::senses`]).
@@ -198,51 +194,25 @@ impl Cycle<'_> {
         })
     }
 
-    /// Why the approach to `p` from `prehit` along `d` is refused, if it is.
+    /// Why the approach to `p` from `prehit` along `d` is refused, if it is
+    /// ([`approach_refusal`]).
     fn approach_blocked(
         &self,
         p: &PlannedPoint,
         prehit: &Vector3<f64>,
         d: &Vector3<f64>,
     ) -> Option<CycleMissReason> {
-        let s = self.settings;
-        let end = p.tip + d * self.overrun();
-        let (target, others): (Vec<Obstacle>, Vec<Obstacle>) = self
-            .planned_obstacles
-            .iter()
-            .cloned()
-            .partition(|o| o.part == Part::Sphere && o.artifact == p.sphere);
-        let say = |part: &ProbePart, o: &Obstacle, m: f64, stop| CycleMissReason::ApproachBlocked {
-            part: part.link.clone(),
-            obstacle: o.name(),
-            margin: m,
-            stop,
-        };
-        if let Some((part, o, _)) = first_collision(
+        approach_refusal(
             self.parts,
-            &target,
+            self.planned_obstacles,
+            &self.settings,
+            &self.probe.spec,
+            p,
             prehit,
-            &end,
-            s.approach_margin,
-            Some(p.sphere),
-        ) {
-            let run = self.overrun();
-            // Say what makes the stop so long when it is the cycle's settings, not the layout.
-            let stop = (run > s.prehit).then(|| StopRun {
-                run,
-                speed: s.probing_speed,
-                latency: self.probe.spec.latency,
-                accel: self.stop_accel(),
-            });
-            return Some(say(part, o, s.approach_margin, stop));
-        }
-        let search_end = p.tip + d * s.search;
-        first_collision(self.parts, &others, prehit, &search_end, s.margin, None)
-            .map(|(part, o, _)| say(part, o, s.margin, None))
+            d,
+        )
     }
 
-    /// Deceleration of a stop: the drives' limit along the probing direction (what the
-    /// controller uses for the approach, at most).
     fn stop_accel(&self) -> f64 {
         self.settings.probing_accel
     }
@@ -368,4 +338,49 @@ impl Cycle<'_> {
             }
         }
     }
+}
+
+/// Why the approach to the planned point `p` from `prehit` along `d` is refused, if it is: a
+/// part of the probe (`parts`) that would come within the approach margin of the sphere being
+/// probed before the ball stops past the contact ([`CycleSettings::overrun`]), or within the
+/// move margin of another obstacle before the search's end; on the
+/// obstacles where the program believes them (`planned`). Pure geometry: the cycle asks it
+/// before every approach, and `check` of every planned point.
+#[must_use]
+pub fn approach_refusal(
+    parts: &[ProbePart],
+    planned: &[Obstacle],
+    s: &CycleSettings,
+    spec: &ProbeSpec,
+    p: &PlannedPoint,
+    prehit: &Vector3<f64>,
+    d: &Vector3<f64>,
+) -> Option<CycleMissReason> {
+    let run = s.overrun(spec);
+    let end = p.tip + d * run;
+    let (target, others): (Vec<Obstacle>, Vec<Obstacle>) = planned
+        .iter()
+        .cloned()
+        .partition(|o| o.part == Part::Sphere && o.artifact == p.sphere);
+    let say = |part: &ProbePart, o: &Obstacle, m: f64, stop| CycleMissReason::ApproachBlocked {
+        part: part.link.clone(),
+        obstacle: o.name(),
+        margin: m,
+        stop,
+    };
+    if let Some((part, o, _)) =
+        first_collision(parts, &target, prehit, &end, s.approach_margin, Some(p.sphere))
+    {
+        // Say what makes the stop so long when it is the cycle's settings, not the layout.
+        let stop = (run > s.prehit).then_some(StopRun {
+            run,
+            speed: s.probing_speed,
+            latency: spec.latency,
+            accel: s.probing_accel,
+        });
+        return Some(say(part, o, s.approach_margin, stop));
+    }
+    let search_end = p.tip + d * s.search;
+    first_collision(parts, &others, prehit, &search_end, s.margin, None)
+        .map(|(part, o, _)| say(part, o, s.margin, None))
 }

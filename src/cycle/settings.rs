@@ -51,6 +51,16 @@ impl CycleSettings {
     }
 }
 
+impl CycleSettings {
+    /// How far past the contact an approach is checked for room: the stop
+    /// ([`CycleSettings::stop_past_contact`]) and 50 µm for the trigger's lateness within a
+    /// step and the servo's overshoot (m).
+    #[must_use]
+    pub fn overrun(&self, spec: &crate::mechanism::ProbeSpec) -> f64 {
+        self.stop_past_contact(spec) + 50e-6
+    }
+}
+
 impl Default for CycleSettings {
     fn default() -> Self {
         Self {

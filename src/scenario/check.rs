@@ -6,10 +6,12 @@
 //! result ([`PhysicsMachine`]).
 
 use super::{Mode, Scenario, ScenarioError, URDF_KEY};
+use crate::cycle::approach_refusal;
 use crate::kinematics::{forward, inverse};
 use crate::loader::spans::Seg;
 use crate::loader::text::shown;
 use crate::mechanism::{Mechanism, Override, ProbeSpec};
+use crate::plan::PlannedPoint;
 use crate::probe::{
     ArtifactStand, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts, machine_in_stand, moving_parts,
     obstacles, probe_parts, stand_in_machine,
@@ -144,7 +146,11 @@ impl Scenario {
         }
         let physics = self.physics_machine(urdf)?;
         self.check_sweep_probe(urdf)?;
-        let cannot_work = self.check_stop(&physics.probe.spec).err().into_iter().collect();
+        let mut cannot_work: Vec<ScenarioError> =
+            self.check_stop(&physics.probe.spec).err().into_iter().collect();
+        if cannot_work.is_empty() && self.uses_physics() {
+            cannot_work.extend(self.check_approaches(&physics));
+        }
         Ok(MachineCheck {
             physics: Some(physics),
             cannot_work,
@@ -288,6 +294,68 @@ impl Scenario {
         Ok(())
     }
 
+    /// A plan of which the cycle would refuse every point before it moves (its approach
+    /// blocked: a part of the probe within the approach margin of the sphere before the ball
+    /// stops past the contact, e.g. the undeflected stylus reaching the sphere during a long
+    /// stop; [`crate::cycle::approach_refusal`], on the obstacles where the program believes
+    /// them): named by the `[cycle]` key that sets the stop (as [`Scenario::check_stop`]), with
+    /// the first point's reason. A plan with some points refused runs (a full-sphere plan is
+    /// meant to lose its unreachable points).
+    fn check_approaches(&self, physics: &PhysicsMachine) -> Option<ScenarioError> {
+        let cycle = &self.cycle;
+        for (k, plan) in self.plans().iter().enumerate() {
+            let mut first = None;
+            let all = plan.iter().all(|p| {
+                let a = &self.artifacts[p.sphere];
+                let commanded = PlannedPoint {
+                    tip: p.tip - a.center + a.nominal_center,
+                    ..*p
+                };
+                let d = commanded.approach();
+                let prehit = commanded.tip - d * cycle.prehit;
+                let why = approach_refusal(
+                    &physics.parts,
+                    &physics.planned_obstacles,
+                    cycle,
+                    &physics.probe.spec,
+                    &commanded,
+                    &prehit,
+                    &d,
+                );
+                if first.is_none() {
+                    first.clone_from(&why);
+                }
+                why.is_some()
+            });
+            if all && !plan.is_empty() {
+                let why = first.map(|w| w.to_string()).unwrap_or_default();
+                return Some(self.twin.invalid(
+                    &self.stop_key(),
+                    format!(
+                        "the cycle would refuse every one of the {} planned points of plan {} before it moves (the first: {why}); the stop after a trigger runs up to {} mm past the contact: lower probing_speed_mm_s or raise probing_accel_mm_s2, or move the plan's points",
+                        plan.len(),
+                        k + 1,
+                        mm(cycle.stop_past_contact(&physics.probe.spec))
+                    ),
+                ));
+            }
+        }
+        None
+    }
+
+    /// The `[cycle]` key a refusal of the stop names: the speed when the file sets it (or
+    /// sets neither), else the acceleration.
+    fn stop_key(&self) -> Vec<Seg<'static>> {
+        let key = |k: &'static str| [Seg::Key("cycle"), Seg::Key(k)];
+        let twin = &self.twin;
+        let set = |k: &'static str| twin.line(&key(k)) != twin.line(&key(k)[..1]);
+        if set("probing_speed_mm_s") || !set("probing_accel_mm_s2") {
+            key("probing_speed_mm_s").to_vec()
+        } else {
+            key("probing_accel_mm_s2").to_vec()
+        }
+    }
+
     /// How far the ball goes past the contact before it stops
     /// ([`crate::cycle::CycleSettings::stop_past_contact`]: the largest pre-travel, the latency at the
     /// probing speed and v²/(2a)) must stay within the stylus's overtravel: else every touch is
@@ -299,15 +367,8 @@ impl Scenario {
         if stop <= probe.overtravel {
             return Ok(());
         }
-        let key = |k: &'static str| [Seg::Key("cycle"), Seg::Key(k)];
-        let twin = &self.twin;
-        let set = |k: &'static str| twin.line(&key(k)) != twin.line(&key(k)[..1]);
-        let path = if set("probing_speed_mm_s") || !set("probing_accel_mm_s2") {
-            key("probing_speed_mm_s")
-        } else {
-            key("probing_accel_mm_s2")
-        };
-        Err(twin.invalid(
+        let path = self.stop_key();
+        Err(self.twin.invalid(
             &path,
             format!(
                 "probing at {} mm/s with {} mm/s² stops up to {} mm past the contact (pre-travel up to {} mm, latency {} ms at the probing speed, then v²/(2a) = {} mm), beyond the probe's overtravel of {} mm: every touch would be an overtravel miss; lower probing_speed_mm_s or raise probing_accel_mm_s2",

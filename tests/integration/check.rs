@@ -201,10 +201,36 @@ fn check_refuses_a_stop_past_the_overtravel() {
                 "{err}"
             );
         } else {
-            // 10 µm less of a stop is accepted.
-            assert_eq!(code, Some(0), "{out}{err}");
+            // 10 µm less of a stop is inside the overtravel; it is still refused, by the
+            // stylus: at 2 mm past the contact it would reach the sphere on every point.
+            assert_eq!(code, Some(2), "{out}{err}");
+            assert!(
+                !err.contains("overtravel") && err.contains("every one of the 36 planned points"),
+                "{err}"
+            );
         }
     }
+    // Inside the overtravel but not inside the stylus: at 30 mm/s and 300 mm/s² the ball stops
+    // 1.5 mm past the contact, and the undeflected stylus would reach the sphere first; the
+    // cycle refuses every point of the plan before it moves (the run did, while check said ok).
+    let p = edited(
+        tmp.path(),
+        "paper_table1_physics.toml",
+        "stylus.toml",
+        &[(
+            "prehit_mm = 3.0",
+            "prehit_mm = 3.0\nprobing_speed_mm_s = 30.0\nprobing_accel_mm_s2 = 300.0",
+        )],
+    );
+    let line = line_of(&p, "probing_speed_mm_s");
+    let (code, out, err) = check(&[p.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{out}{err}");
+    assert!(
+        err.contains(&format!("stylus.toml:{line}: key `cycle.probing_speed_mm_s`"))
+            && err.contains("every one of the 36 planned points of plan 1")
+            && err.contains("the stylus would come within 0.1 mm of sphere 1"),
+        "{err}"
+    );
 }
 
 /// `[sweep]` is read by serde with the rest of the file: an unknown key of `[sweep.quick]` and a
