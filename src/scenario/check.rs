@@ -11,7 +11,6 @@ use crate::kinematics::{forward, inverse};
 use crate::loader::spans::Seg;
 use crate::loader::text::shown;
 use crate::mechanism::{Mechanism, Override, ProbeSpec};
-use crate::plan::PlannedPoint;
 use crate::probe::{
     ArtifactStand, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts, machine_in_stand, moving_parts,
     obstacles, probe_parts, stand_in_machine,
@@ -246,8 +245,7 @@ impl Scenario {
                 // physics source runs it), and where the machine then is: the controller's
                 // readings for that tip through the nominal model, the true carriages those
                 // readings are (+ the true Δq), the true tip they carry.
-                let a = &self.artifacts[p.sphere];
-                let commanded = p.tip - a.center + a.nominal_center;
+                let commanded = self.commanded(p).tip;
                 let prehit = commanded - p.direction * self.cycle.prehit;
                 for (what, tip) in [("contact", commanded), ("pre-hit point", prehit)] {
                     // A point out of reach is reported by the run as such.
@@ -306,11 +304,7 @@ impl Scenario {
         for (k, plan) in self.plans().iter().enumerate() {
             let mut first = None;
             let all = plan.iter().all(|p| {
-                let a = &self.artifacts[p.sphere];
-                let commanded = PlannedPoint {
-                    tip: p.tip - a.center + a.nominal_center,
-                    ..*p
-                };
+                let commanded = self.commanded(p);
                 let d = commanded.approach();
                 let prehit = commanded.tip - d * cycle.prehit;
                 let why = approach_refusal(

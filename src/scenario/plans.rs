@@ -64,6 +64,17 @@ pub fn probing_test_plan(s: &Scenario) -> Option<Vec<PlannedPoint>> {
 }
 
 impl Scenario {
+    /// The planned point `p` as the program commands it: on its sphere's nominal centre, where
+    /// the user believes the sphere is (a physics run probes so).
+    #[must_use]
+    pub fn commanded(&self, p: &PlannedPoint) -> PlannedPoint {
+        let a = &self.artifacts[p.sphere];
+        PlannedPoint {
+            tip: p.tip - a.center + a.nominal_center,
+            ..*p
+        }
+    }
+
     /// Every distinct plan a run probes, in the order it probes them: the cases' (a plan two
     /// cases share once), then the qualification's and the probing test's.
     #[must_use]

@@ -153,16 +153,7 @@ impl PhysicsSource {
 
     /// The plan as the user's program has it: the points on the spheres' nominal centres.
     fn nominal_plan(scenario: &Scenario, planned: &[PlannedPoint]) -> Vec<PlannedPoint> {
-        planned
-            .iter()
-            .map(|p| {
-                let a = &scenario.artifacts[p.sphere];
-                PlannedPoint {
-                    tip: p.tip - a.center + a.nominal_center,
-                    ..*p
-                }
-            })
-            .collect()
+        planned.iter().map(|p| scenario.commanded(p)).collect()
     }
 
     /// Run `planned` on a fresh twin (homed) with `observer`.

@@ -137,6 +137,17 @@ pub(super) fn mm(v: &Vector3<f64>) -> String {
 }
 
 /// Least-squares sphere through `p`: centre and radius (Gauss–Newton from the centroid).
+/// A sphere fit's change (centre x, y, z, radius; mm) and its bounds, in µm, for the log.
+fn fit_change(change: &[f64; 4], bound: &[f64]) -> String {
+    let um = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{:.4}", x * 1e3))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!("(centre, radius) ({}) µm; bounds ({}) µm", um(change), um(bound))
+}
+
 fn fit_sphere(p: &[Vector3<f64>]) -> (Vector3<f64>, f64) {
     let mut c = p.iter().sum::<Vector3<f64>>() / p.len() as f64;
     let mut r = p.iter().map(|x| (x - c).norm()).sum::<f64>() / p.len() as f64;
@@ -612,17 +623,10 @@ fn a_physics_session_measures_the_sphere_within_the_probe_and_the_count() {
         radius - law_r,
     ];
     eprintln!(
-        "  per-point bounds {:.3} … {:.3} µm; fit vs the law's fit ({:.4}, {:.4}, {:.4}) µm, radius {:.4} µm; bounds ({:.3}, {:.3}, {:.3}, {:.3}) µm",
+        "  per-point bounds {:.3} … {:.3} µm; fit vs the law's fit {}",
         bound.iter().fold(f64::INFINITY, |m, b| m.min(*b)) * 1e3,
         bound.iter().fold(0.0f64, |m, b| m.max(*b)) * 1e3,
-        change[0] * 1e3,
-        change[1] * 1e3,
-        change[2] * 1e3,
-        change[3] * 1e3,
-        fit_bound[0] * 1e3,
-        fit_bound[1] * 1e3,
-        fit_bound[2] * 1e3,
-        fit_bound[3] * 1e3
+        fit_change(&change, &fit_bound)
     );
     for (k, ((e, p), b)) in radial.iter().zip(&pre).zip(&bound).enumerate() {
         assert!(
@@ -774,15 +778,8 @@ fn a_physics_session_on_the_imperfect_machine_measures_within_backlash_and_clear
         .collect();
     let change = [c.x - ci.x, c.y - ci.y, c.z - ci.z, rad - ri];
     eprintln!(
-        "  fit change vs ideal ({:.4}, {:.4}, {:.4}) µm, radius {:.4} µm; linear bounds ({:.3}, {:.3}, {:.3}, {:.3}) µm",
-        change[0] * 1e3,
-        change[1] * 1e3,
-        change[2] * 1e3,
-        change[3] * 1e3,
-        fit_bound[0] * 1e3,
-        fit_bound[1] * 1e3,
-        fit_bound[2] * 1e3,
-        fit_bound[3] * 1e3
+        "  fit change vs ideal {} (linear)",
+        fit_change(&change, &fit_bound)
     );
     // Derived: every point within its backlash bound of the ideal session's, and inside it
     // (the encoders read the screws, which lead the lagging carriages along the approach).

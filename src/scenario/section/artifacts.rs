@@ -6,7 +6,7 @@ use crate::numerics::unit_direction;
 use crate::scenario::ScenarioError;
 use nalgebra::Vector3;
 
-use crate::probe::{ArtifactStand, Part, obstacles, obstacles_meet};
+use crate::probe::{ArtifactStand, Obstacle, obstacles, obstacles_meet};
 use crate::scenario::Artifact;
 use crate::scenario::file::ArtifactFile;
 use crate::scenario::limits::MAX_ARTIFACTS;
@@ -82,11 +82,12 @@ impl Validator<'_> {
             let theirs = obstacles(&others);
             let meeting = obstacles_meet(&mine, &theirs);
             if let Some((m, o)) = meeting {
-                let mine = match m.part {
-                    Part::Sphere => format!("sphere {}", i + 1),
-                    Part::Stem => format!("the stem of sphere {}", i + 1),
-                    Part::Base => format!("the base of sphere {}", i + 1),
-                };
+                // `mine` was made alone: its part is artifact i.
+                let mine = Obstacle {
+                    artifact: i,
+                    ..m.clone()
+                }
+                .name();
                 return Err(v.err(
                     &at("center_mm"),
                     format!(
