@@ -60,6 +60,53 @@ fn backlash_lines(out: &mut String, label: &str, b: &BacklashCheck) {
     }
 }
 
+/// Check (f)'s lines: with and without play, the worst balance residuals (every case) and
+/// deflection error (the judged cases) against their bands, the largest deflection; every
+/// failed case in full.
+fn probe_force_lines(out: &mut String, c: &crate::twin::ProbeForceCheck) {
+    use crate::twin::{BALANCE_FORCE_BAND, BALANCE_MOMENT_BAND, PROBE_FORCE_MIN_LOAD, ProbeForceCase};
+    let _ = writeln!(
+        out,
+        "\n(f) probe force on the machine: rod-end loads against the tip force and weight, deflection against the play's statics: {}",
+        verdict(c.passed)
+    );
+    let worst = |cases: &[&ProbeForceCase], f: &dyn Fn(&ProbeForceCase) -> f64| {
+        cases.iter().map(|k| f(k)).fold(0.0, f64::max)
+    };
+    let off = |k: &ProbeForceCase| {
+        (nalgebra::Vector3::from(k.measured) - nalgebra::Vector3::from(k.predicted)).norm()
+    };
+    for (play, what) in [(true, "with play (frictionless)"), (false, "without play")] {
+        let all: Vec<_> = c.cases.iter().filter(|k| k.play == play).collect();
+        if all.is_empty() {
+            continue;
+        }
+        let judged: Vec<_> = all.iter().copied().filter(|k| k.judged).collect();
+        let _ = writeln!(
+            out,
+            "    {what}, {} cases: force balance ≤ {:.1e} N (band {:.0e}), moment ≤ {:.1e} N·m (band {:.0e}); \
+             {} deflections judged{}: largest {:.3} µm, worst |measured − predicted| {:.1} nm (worst relative to its band {:.2})",
+            all.len(),
+            worst(&all, &|k| k.force_residual),
+            BALANCE_FORCE_BAND,
+            worst(&all, &|k| k.moment_residual),
+            BALANCE_MOMENT_BAND,
+            judged.len(),
+            if judged.len() < all.len() {
+                format!(" (the others have a ball under {PROBE_FORCE_MIN_LOAD} N)")
+            } else {
+                String::new()
+            },
+            worst(&judged, &|k| nalgebra::Vector3::from(k.measured).norm()) * 1e6,
+            worst(&judged, &off) * 1e9,
+            worst(&judged, &|k| off(k) / k.band),
+        );
+        for k in all.iter().filter(|k| !k.passed) {
+            let _ = writeln!(out, "      FAILED: {k:?}");
+        }
+    }
+}
+
 /// Check (e)'s lines: per case, how many rod ends and the worst deviation against its band;
 /// every failed judgement in full.
 fn friction_lines(out: &mut String, f: &crate::twin::FrictionCheck) {
@@ -268,6 +315,7 @@ pub fn twin_check_text(r: &FidelityReport) -> String {
         );
     }
     friction_lines(&mut out, &r.friction);
+    probe_force_lines(&mut out, &r.probe_force);
     let _ = writeln!(
         out,
         "\n{}",

@@ -31,13 +31,15 @@ pub use config::{Phase, TwinConfig};
 pub use drive::Trapezoid;
 pub use error::TwinError;
 pub use fidelity::{
-    BACKLASH_RATIO_TOLERANCE, BACKLASH_TIP_TOLERANCE, BacklashCheck, BacklashPose, CLEARANCE_ABSOLUTE_BAND,
-    CLEARANCE_MIN_AXIAL_FORCE, CLEARANCE_RELATIVE_BAND, ClearanceCheck, ClearancePose, FRICTION_ANGLE_BAND,
+    BACKLASH_RATIO_TOLERANCE, BACKLASH_TIP_TOLERANCE, BALANCE_FORCE_BAND, BALANCE_MOMENT_BAND, BacklashCheck,
+    BacklashPose, CLEARANCE_ABSOLUTE_BAND, CLEARANCE_MIN_AXIAL_FORCE, CLEARANCE_RELATIVE_BAND,
+    ClearanceCheck, ClearancePose, DEFLECTION_ABSOLUTE, DEFLECTION_RELATIVE, FRICTION_ANGLE_BAND,
     FRICTION_CONE_MARGIN, FRICTION_LANDING_BAND, FRICTION_LOAD_ABSOLUTE, FRICTION_LOAD_RELATIVE,
     FRICTION_MIN_LOAD, FRICTION_STICK_BAND, FidelityOptions, FidelityReport, FrictionCase, FrictionCheck,
-    FrictionJudgement, PRELOAD_MARGIN, PRELOAD_TOLERANCE, PreloadAxis, PreloadCheck, ZERO_BOUND, ZeroCheck,
+    FrictionJudgement, PRELOAD_MARGIN, PRELOAD_TOLERANCE, PROBE_FORCE_MIN_LOAD, PROBE_FORCES, PreloadAxis,
+    PreloadCheck, ProbeForceCase, ProbeForceCheck, RIGID_DEFLECTION_BAND, ZERO_BOUND, ZeroCheck,
     backlash_check, clearance_check, clearance_prediction, fidelity_poses, fidelity_report, friction_check,
-    preload_check, with_backlash, with_clearance, zero_check,
+    preload_check, probe_force_check, with_backlash, with_clearance, zero_check,
 };
 pub use profile::CommandedPath;
 pub use readings::Reading;

@@ -116,7 +116,7 @@ pub struct FrictionCheck {
 
 /// The ellipsoid's matrix `M` (its wall `xᵀ M x = 1`), semi-axes floored as the twin floors a
 /// flat region (1e-3 of the other).
-fn quadric(region: &PlayRegion) -> Option<nalgebra::Matrix3<f64>> {
+pub(super) fn quadric(region: &PlayRegion) -> Option<nalgebra::Matrix3<f64>> {
     let PlayRegion::Ellipsoid { axis, a, r } = *region else {
         return None;
     };
@@ -251,16 +251,7 @@ pub(super) fn friction_check_judged_with(
 ) -> Result<FrictionCheck, TwinError> {
     let mut m = mech.without_imperfections();
     let mut sites = Vec::new();
-    for (name, c) in mech
-        .joints
-        .iter()
-        .filter_map(|j| j.clearance.map(|c| (j.name.clone(), c)))
-        .chain(
-            mech.closures
-                .iter()
-                .filter_map(|c| c.clearance.map(|k| (c.name.clone(), k))),
-        )
-    {
+    for (name, c) in clearances(mech) {
         apply(&mut m, &name, Override::Clearance(c.into()))?;
         sites.push((name, c.radial, c.axial, c.friction));
     }

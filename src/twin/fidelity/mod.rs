@@ -7,7 +7,9 @@
 //!     by the statics' joint forces;
 //! (d) preload: the axial force the twin's nuts carry equals the statics of the rods;
 //! (e) socket friction: under changing tip loads each rod end's ball sticks inside its friction
-//!     cone and slides, or crosses its play, to where Coulomb's law lets it rest.
+//!     cone and slides, or crosses its play, to where Coulomb's law lets it rest;
+//! (f) probe force: a known force on the tip is balanced by the rod-end loads the physics
+//!     carries, and deflects the tip by what the play's statics say (not at all without play).
 //!
 //! Every check states its bound and whether it passed ([`FidelityReport::passed`]).
 
@@ -20,6 +22,7 @@ mod backlash;
 mod clearance;
 mod friction;
 mod preload;
+mod probe_force;
 mod zero;
 
 use crate::kinematics::{AXES, Params, forward};
@@ -30,6 +33,7 @@ pub use backlash::*;
 pub use clearance::*;
 pub use friction::*;
 pub use preload::*;
+pub use probe_force::*;
 pub use zero::*;
 
 /// Bound of check (a) (m): tip against FK of the encoders, every imperfection zero.
@@ -98,6 +102,19 @@ fn apply(m: &mut Mechanism, name: &str, what: Override) -> Result<(), TwinError>
     })
 }
 
+/// Every site with a clearance element, tree joints then closures: (name, clearance).
+fn clearances(mech: &Mechanism) -> Vec<(String, Clearance)> {
+    mech.joints
+        .iter()
+        .filter_map(|j| j.clearance.map(|c| (j.name.clone(), c)))
+        .chain(
+            mech.closures
+                .iter()
+                .filter_map(|c| c.clearance.map(|k| (c.name.clone(), k))),
+        )
+        .collect()
+}
+
 /// Tip error of a reading against FK of its encoder readings with `params` (m).
 fn fk_error(params: &Params, r: &Reading) -> Result<Vector3<f64>, TwinError> {
     Ok(Vector3::from(r.tip) - forward(params, &r.q)?)
@@ -157,6 +174,8 @@ pub struct FidelityReport {
     pub preload: Vec<PreloadCheck>,
     /// Check (e).
     pub friction: FrictionCheck,
+    /// Check (f).
+    pub probe_force: ProbeForceCheck,
 }
 
 impl FidelityReport {
@@ -169,6 +188,7 @@ impl FidelityReport {
             && self.clearance.passed
             && self.preload.iter().all(|p| p.passed)
             && self.friction.passed
+            && self.probe_force.passed
     }
 }
 
@@ -297,6 +317,11 @@ pub fn fidelity_report(
         poses.len()
     ));
     let friction = friction_check(&with_c, cfg, &poses)?;
+    notes.push(format!(
+        "(f) the clearances of (c), frictionless, and none, at {} poses under 1 N on the tip along ±x, ±y, +z",
+        poses.len()
+    ));
+    let probe_force = probe_force_check(&with_c, cfg, &poses)?;
     Ok(FidelityReport {
         urdf: urdf.to_string(),
         nominal: vl.params,
@@ -310,5 +335,6 @@ pub fn fidelity_report(
         clearance,
         preload,
         friction,
+        probe_force,
     })
 }
