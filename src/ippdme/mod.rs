@@ -33,7 +33,9 @@ pub mod syntax;
 mod nist_tests;
 
 pub use analytic::{AnalyticConfig, AnalyticMachine, DriveLimits};
-pub use calibration::{CalibrationError, calibrated_model, qualified_probe, qualified_radius};
+pub use calibration::{
+    CalibrationError, LabProbe, calibrated_model, lab_probe, qualified_probe, qualified_radius,
+};
 pub use machine::{Machine, MachineError, Motion, MoveSample, Probed, Probing, Range, ToolInfo, ToolLimits};
 pub use observer::{Observed, PathKind, SessionObserver, SharedObserver};
 pub use physics::PhysicsMachine;
