@@ -233,6 +233,15 @@ struct IdentifyArgs {
     /// Output folder (default: out/<scenario name>-identify).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// A lab day's results.json (`pcmm run` of a scenario with [qualification]): use the
+    /// stylus it qualified (its effective radius; its map only through a calibrated model)
+    /// instead of the nominal ball.
+    #[arg(long, value_name = "RESULTS_JSON")]
+    qualification: Option<PathBuf>,
+    /// The model the stylus was qualified through: `nominal` (the uncalibrated machine, as a
+    /// run's first calibration uses it) or a case's name (requalified through its calibration).
+    #[arg(long, value_name = "MODEL", requires = "qualification")]
+    qualified_through: Option<String>,
 }
 
 #[derive(Debug, Subcommand)]
@@ -522,6 +531,8 @@ fn identify(a: &IdentifyArgs) -> Result<ExitCode> {
         scenario: a.scenario.clone(),
         case: a.case.clone(),
         out: a.out.clone(),
+        qualification: a.qualification.clone(),
+        qualified_through: a.qualified_through.clone(),
     };
     let report = command::identify_measured(&req, &mut Console::stdio())?;
     Ok(exit_status(report.identification.converged()))

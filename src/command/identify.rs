@@ -6,11 +6,12 @@ use std::path::PathBuf;
 
 use super::CommandError;
 use crate::identify::{Identification, Problem, SolverSettings, Touch, predicted_covariance, solve};
+use crate::lab::LAB_NOMINAL_MODEL;
 use crate::report::{
     CaseInput, Console, FileUse, OutDir, ResultsJson, Writes, case_json, case_names, check_readings,
     identify_table, load_touch_file, to_json,
 };
-use crate::scenario::load_scenario;
+use crate::scenario::{Scenario, load_scenario};
 
 /// What to identify.
 #[derive(Debug, Clone, Default)]
@@ -23,6 +24,13 @@ pub struct IdentifyRequest {
     pub case: Option<String>,
     /// The output folder (default `out/<scenario name>-identify`).
     pub out: Option<PathBuf>,
+    /// A lab day's `results.json` (`pcmm run`) whose qualified stylus to use; without, the
+    /// nominal ball.
+    pub qualification: Option<PathBuf>,
+    /// The model of that lab day the stylus was qualified through (`lab.models[].model`):
+    /// [`crate::lab::LAB_NOMINAL_MODEL`] (the default) or a case's name. Used only with
+    /// `qualification`.
+    pub qualified_through: Option<String>,
 }
 
 /// What an identification from measurements gives.
@@ -37,7 +45,9 @@ pub struct IdentifyReport {
 }
 
 /// Identify the case of `req` from its measured touches; the table and the file through
-/// `console` and the output folder.
+/// `console` and the output folder. With a qualification, the stylus as the lab day
+/// qualified it through the model named ([`super::qualified`]): its effective radius, and its
+/// map per touch when that model is a calibrated one.
 pub fn identify_measured(
     req: &IdentifyRequest,
     console: &mut Console,
@@ -58,10 +68,16 @@ pub fn identify_measured(
     // What this command writes, checked before any work.
     let writes = Writes {
         files: vec!["results.json".into()],
-        inputs: vec![
-            FileUse::new("the touches", &req.touches),
-            FileUse::new("the scenario", &req.scenario),
-        ],
+        inputs: [
+            Some(FileUse::new("the touches", &req.touches)),
+            Some(FileUse::new("the scenario", &req.scenario)),
+            req.qualification
+                .as_ref()
+                .map(|q| FileUse::new("the qualification", q)),
+        ]
+        .into_iter()
+        .flatten()
+        .collect(),
         others: Vec::new(),
     };
     let dir = OutDir::open(req.out.as_deref(), &format!("{}-identify", s.name), &writes)?;
@@ -90,7 +106,7 @@ pub fn identify_measured(
             });
         }
     }
-    let rows = read.touches;
+    let rows = read.touches.clone();
     if let Ok(text) = std::fs::read_to_string(&req.touches) {
         for name in case_names(&text) {
             if !s.cases.iter().any(|c| c.name == name) {
@@ -114,14 +130,40 @@ pub fn identify_measured(
     check_readings(&rows, &file, &s.nominal, &s.stroke)?;
     let touches: Vec<Touch> = rows.into_iter().map(|(_, t)| t).collect();
     let n = touches.len();
+    let applied = req
+        .qualification
+        .as_ref()
+        .map(|q| {
+            let model = req.qualified_through.as_deref().unwrap_or(LAB_NOMINAL_MODEL);
+            super::qualified::apply(q, model, &s, case, &touches, &read.plan_indices)
+        })
+        .transpose()?;
+    let fit = Scenario {
+        fit_probe: applied.as_ref().map(|a| a.probe.clone()),
+        ..s.clone()
+    };
+    let stylus = match &applied {
+        Some(a) => {
+            for note in &a.notes {
+                console.note(note);
+            }
+            a.line()
+        }
+        None => format!(
+            "stylus: the nominal ball, r = {:.6} mm (no --qualification: not a qualified stylus)",
+            s.ball_radius * 1e3
+        ),
+    };
+    let mut base = fit.nominal_model();
+    base.probe_offsets = applied.as_ref().map(|a| a.offsets.clone()).unwrap_or_default();
     let problem = Problem {
         touches,
         unknowns: case.unknowns.clone(),
-        base: s.nominal_model(),
+        base,
     };
     let settings = SolverSettings::default();
     let id = solve(&problem, &settings, &mut ());
-    console.print(&identify_table(&s, &case.name, &id, &file));
+    console.print(&identify_table(&fit, &case.name, &id, &file, &stylus));
     let predicted = (s.sigma_q > 0.0)
         .then(|| predicted_covariance(&problem, &id.model, s.sigma_q, settings.rank_tolerance))
         .flatten();
@@ -146,6 +188,7 @@ pub fn identify_measured(
         cases: vec![case_json],
         attribution: None,
         lab: None,
+        qualification: applied.map(|a| a.record),
     };
     let results_path = dir.write("results.json", to_json(&results, "results.json")?.as_bytes())?;
     console.line(&format!("\nwrote {}", results_path.display()));

@@ -12,6 +12,7 @@
 
 mod check;
 mod identify;
+mod qualified;
 mod run;
 mod serve;
 mod twin;
@@ -52,6 +53,9 @@ pub enum CommandError {
     /// An output folder or file.
     #[error(transparent)]
     Output(#[from] crate::report::OutputError),
+    /// A lab day's results file (`identify --qualification`).
+    #[error(transparent)]
+    Qualification(#[from] crate::ippdme::CalibrationError),
     /// The machine to serve.
     #[error(transparent)]
     Serve(#[from] crate::ippdme::ServeError),

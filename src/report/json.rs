@@ -45,6 +45,29 @@ pub struct ResultsJson {
     /// The lab day: qualification and ISO 10360-5 per model (absent without one).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lab: Option<super::lab::LabJson>,
+    /// The qualified stylus an identification from measured touches used (`pcmm identify
+    /// --qualification`; absent without: the nominal ball).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub qualification: Option<QualificationUsedJson>,
+}
+
+/// The stylus a lab day qualified, as `pcmm identify --qualification` used it.
+#[derive(Debug, Clone, Serialize)]
+pub struct QualificationUsedJson {
+    /// The results file of the lab day.
+    pub file: String,
+    /// The model it was qualified through (`nominal` or a case's).
+    pub model: String,
+    /// Its index in that file's `lab.models`.
+    pub lab_models_index: usize,
+    /// Effective radius used in every sphere radius (mm).
+    pub effective_radius_mm: f64,
+    /// Its standard uncertainty (µm).
+    pub u_effective_radius_um: f64,
+    /// Whether its pre-travel map was applied per touch.
+    pub map_applied: bool,
+    /// The map: none in the file, not applied and why, or applied along which normals.
+    pub map: String,
 }
 
 /// Verification figures.
@@ -288,5 +311,6 @@ pub fn results_json(result: &crate::run::RunResult) -> ResultsJson {
             .collect(),
         attribution: None,
         lab: super::lab::lab_json(result),
+        qualification: None,
     }
 }

@@ -18,7 +18,9 @@ pub use csv_touches::{
     checksum_path, load_touch_file, load_touch_lines, load_touches, read_touch_file, read_touch_lines,
     read_touches, sha256_hex, verify_checksum, write_touches,
 };
-pub use json::{CaseInput, CaseJson, ResultsJson, VerificationJson, case_json, results_json};
+pub use json::{
+    CaseInput, CaseJson, QualificationUsedJson, ResultsJson, VerificationJson, case_json, results_json,
+};
 pub use lab::{LabJson, lab_json, lab_table};
 pub use output::{Console, FileUse, OutDir, OutputError, Writes, check_writes, to_json};
 pub use physics::{physics_touch_lines, touch_rows};

@@ -385,13 +385,20 @@ fn misses_note(out: &mut String, c: &CaseOutcome) {
     }
 }
 
-/// The table of an identification from measured touches (no truth, no verification).
+/// The table of an identification from measured touches (no truth, no verification); `stylus`
+/// says which stylus radius it used.
 #[must_use]
-pub fn identify_table(scenario: &Scenario, case_name: &str, id: &Identification, source: &str) -> String {
+pub fn identify_table(
+    scenario: &Scenario,
+    case_name: &str,
+    id: &Identification,
+    source: &str,
+    stylus: &str,
+) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "Scenario `{}` — identification from measured touches ({source})\n",
+        "Scenario `{}` — identification from measured touches ({source})\n{stylus}\n",
         scenario.name
     );
     body(

@@ -5,6 +5,7 @@ mod cli;
 mod golden;
 mod harness;
 mod identification;
+mod identify_qualification;
 mod ippdme;
 mod ippdme_rrd;
 mod kinematics;

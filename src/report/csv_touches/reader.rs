@@ -151,6 +151,7 @@ pub fn read_touch_file(
         .filter(|(_, h)| TRUTH_COLUMNS.contains(h))
         .collect();
     let mut out = Vec::new();
+    let mut plan_indices = Vec::new();
     let mut cases_seen: Vec<String> = Vec::new();
     let mut misses: Vec<MissRow> = Vec::new();
     let mut blank_case_rows = 0usize;
@@ -250,6 +251,7 @@ pub fn read_touch_file(
             }
             _ => None,
         };
+        plan_indices.push(index_col.and_then(|c| rec.get(c)).and_then(|s| s.parse().ok()));
         out.push((
             line,
             Touch {
@@ -289,6 +291,7 @@ pub fn read_touch_file(
     }
     Ok(TouchFile {
         touches: out,
+        plan_indices,
         misses,
         blank_case_rows,
     })

@@ -24,6 +24,8 @@ pub struct MissRow {
 pub struct TouchFile {
     /// The touches, with their lines.
     pub touches: Vec<(usize, Touch)>,
+    /// Per touch (as `touches`), its plan index (the `index` column), when the file gives it.
+    pub plan_indices: Vec<Option<usize>>,
     /// The case's planned points without a touch.
     pub misses: Vec<MissRow>,
     /// Rows with an empty `case` when a case was asked for: they belong to no case and are not
