@@ -17,13 +17,13 @@ const CASE: &str = "4 spheres";
 /// found 7e-13 mm (nominal) and 2e-12 mm (through the case) at condition number 430.
 const AGREE_MM: f64 = 1e-9;
 
-/// The shipped lab day in analytic mode, one repeat, `requalify` rounds, with the `map` given
+/// The shipped lab day in `mode`, one repeat, `requalify` rounds, with the `map` given
 /// (`None`: r_eff alone), no ISO 10360-2 (not needed here); written into `dir` as `name`.
-fn lab_day(dir: &Path, name: &str, requalify: usize, map: Option<&str>) -> PathBuf {
+fn lab_day(dir: &Path, name: &str, mode: &str, requalify: usize, map: Option<&str>) -> PathBuf {
     let mut t = std::fs::read_to_string(shipped("acceptance.toml")).unwrap();
     let map = map.map_or_else(String::new, |m| format!("\nmap = \"{m}\""));
     for (from, to) in [
-        ("mode = \"physics\"", "mode = \"analytic\"".to_string()),
+        ("mode = \"physics\"", format!("mode = \"{mode}\"")),
         ("repeats = 4", "repeats = 1".into()),
         ("requalify = 2", format!("requalify = {requalify}{map}")),
         ("mpe_e_um = [5.0, 150.0]\n", String::new()),
@@ -38,8 +38,8 @@ fn lab_day(dir: &Path, name: &str, requalify: usize, map: Option<&str>) -> PathB
 
 /// [`lab_day`] as `day<requalify>.toml`, run into `dir/day<requalify>` (which must succeed): the
 /// scenario and the run's folder.
-fn ran(dir: &Path, requalify: usize, map: Option<&str>) -> (PathBuf, PathBuf) {
-    let scen = lab_day(dir, &format!("day{requalify}.toml"), requalify, map);
+fn ran(dir: &Path, mode: &str, requalify: usize, map: Option<&str>) -> (PathBuf, PathBuf) {
+    let scen = lab_day(dir, &format!("day{requalify}.toml"), mode, requalify, map);
     let day = dir.join(format!("day{requalify}"));
     let o = pcmm(
         &["run", scen.to_str().unwrap(), "--out", day.to_str().unwrap()],
@@ -51,7 +51,11 @@ fn ran(dir: &Path, requalify: usize, map: Option<&str>) -> (PathBuf, PathBuf) {
 
 /// `pcmm identify` of the case's touches of run `run_dir` with `extra` arguments, into `out`.
 fn identify(scenario: &Path, run_dir: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let touches = run_dir.join("touches.csv");
+    identify_file(scenario, &run_dir.join("touches.csv"), out, extra)
+}
+
+/// `pcmm identify` of the case's touches in `touches`.
+fn identify_file(scenario: &Path, touches: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
         "identify",
         touches.to_str().unwrap(),
@@ -97,7 +101,7 @@ fn largest_difference(a: &Value, b: &Value) -> f64 {
 #[test]
 fn the_qualified_stylus_gives_the_runs_calibration() {
     let tmp = tempfile::tempdir().unwrap();
-    let (scen, day) = ran(tmp.path(), 0, None);
+    let (scen, day) = ran(tmp.path(), "analytic", 0, None);
     let results = day.join("results.json");
     let r = json(&results);
     let nominal = &r["lab"]["models"][0];
@@ -157,7 +161,9 @@ fn the_qualified_stylus_gives_the_runs_calibration() {
 #[test]
 fn qualified_through_the_case_gives_the_next_requalification_round() {
     let tmp = tempfile::tempdir().unwrap();
-    let days: Vec<(PathBuf, PathBuf)> = (0..3).map(|n| ran(tmp.path(), n, Some("seat"))).collect();
+    let days: Vec<(PathBuf, PathBuf)> = (0..3)
+        .map(|n| ran(tmp.path(), "analytic", n, Some("seat")))
+        .collect();
     let (scen, day) = &days[1];
     let results = day.join("results.json");
     let arg = results.to_str().unwrap();
@@ -222,7 +228,7 @@ fn qualified_through_the_case_gives_the_next_requalification_round() {
 #[test]
 fn a_bad_qualification_is_refused_naming_the_file_and_the_key() {
     let tmp = tempfile::tempdir().unwrap();
-    let (scen, day) = ran(tmp.path(), 0, None);
+    let (scen, day) = ran(tmp.path(), "analytic", 0, None);
     let good = json(&day.join("results.json"));
     let edited = |name: &str, edit: &dyn Fn(&mut Value)| {
         let mut v = good.clone();
@@ -305,4 +311,50 @@ fn a_bad_qualification_is_refused_naming_the_file_and_the_key() {
     let o = identify(&scen, &day, &tmp.path().join("x"), &["--qualified-through", CASE]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("--qualification"), "{}", text(&o.stderr));
+}
+
+/// On the physics twin the touches file gives each touch's plan index, and the map goes along
+/// the planned normal of that index: the touches of a `requalify = 1` run with `map = "seat"`,
+/// in reverse order (so not the plan in order; no checksum), give through the case the
+/// `requalify = 2` run's calibration (found 1.8e-12 mm; through the nominal model's normals
+/// instead, 4e-6 mm; the two rounds differ by 1.4 µm).
+#[test]
+fn on_the_twin_the_map_goes_along_each_touchs_planned_normal() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (scen, day) = ran(tmp.path(), "physics", 1, Some("seat"));
+    let (_, next) = ran(tmp.path(), "physics", 2, Some("seat"));
+    let file = std::fs::read_to_string(day.join("touches.csv")).unwrap();
+    let mut lines: Vec<&str> = file.lines().collect();
+    assert!(lines[0].contains(",index,"), "{}", lines[0]);
+    lines[1..].reverse();
+    let reversed = tmp.path().join("reversed.csv");
+    std::fs::write(&reversed, lines.join("\n") + "\n").unwrap();
+    let results = day.join("results.json");
+    let o = identify_file(
+        &scen,
+        &reversed,
+        &tmp.path().join("c"),
+        &[
+            "--qualification",
+            results.to_str().unwrap(),
+            "--qualified-through",
+            CASE,
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout)
+            .contains("applied per touch along the planned contact normals (the file's `index` column"),
+        "{}",
+        text(&o.stdout)
+    );
+    let c = json(&tmp.path().join("c/results.json"));
+    let next = json(&next.join("results.json"));
+    let d = largest_difference(&c, &next);
+    assert!(
+        d < AGREE_MM,
+        "identify through the case differs from the next round by {d:e} mm"
+    );
+    let moved = largest_difference(&next, &json(&results));
+    assert!(moved > 0.5e-3, "the next round moved the fit by {moved} mm only");
 }
