@@ -106,7 +106,7 @@ pub fn identify_measured(
             });
         }
     }
-    let rows = read.touches.clone();
+    let rows = read.touches;
     if let Ok(text) = std::fs::read_to_string(&req.touches) {
         for name in case_names(&text) {
             if !s.cases.iter().any(|c| c.name == name) {
