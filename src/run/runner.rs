@@ -4,15 +4,13 @@
 
 use rayon::prelude::*;
 
+use super::lab_day::{LabReadings, probe_offsets};
 use super::summary::{CaseSummary, summarize};
 use crate::identify::{
     Identification, IdentifyObserver, NoiseModelCovariance, Problem, SolverSettings, Touch,
     predicted_covariance, solve,
 };
-use crate::lab::{
-    LabOutcome, LabTouches, ModelSummary, model_figures, probing_test_plan, qualification_plan,
-};
-use crate::metrology::qualification::QualifiedProbe;
+use crate::lab::{LabOutcome, ModelSummary, model_figures};
 use crate::plan::{PlannedPoint, sample_volume};
 use crate::scenario::{Case, Mode, Scenario};
 use crate::simulate::{VERIFICATION_STREAM, Verification, rng_for, verify};
@@ -89,25 +87,6 @@ pub fn identify_case(
     solve(&problem, &SolverSettings::default(), observer)
 }
 
-/// A lab measurement of `planned` in `repeat`.
-fn lab_measure(
-    scenario: &Scenario,
-    source: &dyn TouchSource,
-    planned: Vec<PlannedPoint>,
-    repeat: usize,
-) -> Result<LabTouches, SourceError> {
-    let m = source.measure(scenario, &planned, repeat as u64)?;
-    Ok(LabTouches {
-        planned,
-        touches: m.touches,
-        misses: m
-            .misses
-            .into_iter()
-            .map(|x| (x.index, x.reason.to_string()))
-            .collect(),
-    })
-}
-
 /// Every case of one repeat, between the lab day's qualification (whose effective radius the
 /// identifications then use) and its probing test. Cases that touch the same spheres share one
 /// measurement (the plan depends only on the spheres), so a physics source runs once for all
@@ -120,24 +99,8 @@ fn run_repeat(
     keep_details: bool,
     observer: &mut dyn RunObserver,
 ) -> Result<(Vec<CaseOutcome>, Option<LabOutcome>), SourceError> {
-    let qualification = qualification_plan(scenario)
-        .map(|p| lab_measure(scenario, source, p, repeat))
-        .transpose()?;
-    let lab_on = qualification.is_some() || scenario.acceptance.is_some();
-    let before = qualification.as_ref().map(|q| {
-        model_figures(
-            scenario,
-            crate::lab::LAB_NOMINAL_MODEL.into(),
-            &scenario.nominal,
-            Some(&q.touches),
-            None,
-        )
-    });
-    let qualified = before
-        .as_ref()
-        .and_then(|f| f.probe.as_ref()?.as_ref().ok())
-        .cloned();
-    let rounds = scenario.qualification.as_ref().map_or(0, |q| q.requalify);
+    let mut lab = LabReadings::qualify(scenario, source, repeat)?;
+    let lab_on = lab.qualification.is_some() || scenario.acceptance.is_some();
     let mut measured: Vec<(&[usize], Measured)> = Vec::new();
     let mut out = Vec::with_capacity(scenario.cases.len());
     let mut requalified = Vec::new();
@@ -151,35 +114,14 @@ fn run_repeat(
                 m
             }
         };
-        // Requalify through the calibrated model and calibrate again, `rounds` times; the
+        // Requalify through the calibrated model and calibrate again, `requalify` times; the
         // last calibration is the case's (and the observed one).
-        // A map qualified through the uncalibrated model holds that model's distortion of the
-        // reference sphere, not the probe's lobing: the first calibration takes r_eff alone.
-        let mut fit = Scenario {
-            fit_probe: qualified.clone().map(|p| QualifiedProbe { map: None, ..p }),
-            ..scenario.clone()
-        };
-        let mut radii = Vec::new();
-        if let (Some(spec), Some(q)) = (scenario.qualification.as_ref(), qualification.as_ref()) {
-            for _ in 0..rounds {
-                let o = run_case(&fit, case, planned.clone(), m.clone(), &[], false, &mut (), index);
-                if !o.identification.converged() {
-                    break;
-                }
-                match crate::lab::qualify_through(
-                    spec,
-                    scenario.ball_radius,
-                    &o.identification.model.params,
-                    &q.touches,
-                ) {
-                    Ok(p) => {
-                        radii.push(p.effective_radius_m);
-                        fit.fit_probe = Some(p);
-                    }
-                    Err(_) => break,
-                }
-            }
-        }
+        let (fit, radii) = lab.requalified(scenario, |fit| {
+            let o = run_case(fit, case, planned.clone(), m.clone(), &[], false, &mut (), index);
+            o.identification
+                .converged()
+                .then_some(o.identification.model.params)
+        });
         requalified.push(radii);
         observer.case_started(index, case, &fit);
         out.push(run_case(
@@ -196,11 +138,9 @@ fn run_repeat(
     if !lab_on {
         return Ok((out, None));
     }
-    let probing = probing_test_plan(scenario)
-        .map(|p| lab_measure(scenario, source, p, repeat))
-        .transpose()?;
-    let q_touches = qualification.as_ref().map(|q| q.touches.as_slice());
-    let p_touches = probing.as_ref().map(|p| p.touches.as_slice());
+    lab.measure_probing(scenario, source, repeat)?;
+    let q_touches = lab.qualification_touches();
+    let p_touches = lab.probing_touches();
     // ISO 10360-2 reads gauge faces: the analytic machine can, the twin's cycle cannot yet.
     let lengths = (scenario.acceptance.as_ref().is_some_and(|a| a.mpe_e.is_some())
         && scenario.mode == Mode::Analytic)
@@ -227,8 +167,8 @@ fn run_repeat(
             .zip(requalified)
             .map(|(c, r)| (c.name.clone(), r))
             .collect(),
-        qualification: qualification.filter(|_| keep_details),
-        probing: probing.filter(|_| keep_details),
+        qualification: lab.qualification.clone().filter(|_| keep_details),
+        probing: lab.probing.clone().filter(|_| keep_details),
         models,
     };
     Ok((out, Some(lab)))
@@ -252,13 +192,7 @@ fn run_case(
     } = measured;
     observer.touches(index, &planned, &touches, &misses);
     let mut base = scenario.nominal_model();
-    if let Some(p) = scenario.fit_probe.as_ref().filter(|p| p.map.is_some()) {
-        // The qualified map along each touch's planned contact normal.
-        base.probe_offsets = planned_normals(&planned, &truth, touches.len())
-            .iter()
-            .map(|n| p.radius_along(n) - p.effective_radius_m)
-            .collect();
-    }
+    base.probe_offsets = probe_offsets(scenario, &planned, &truth, touches.len());
     let problem = Problem {
         touches: touches.clone(),
         unknowns: case.unknowns.clone(),
@@ -309,20 +243,6 @@ fn run_case(
         outcome.identification.history = Vec::new();
     }
     outcome
-}
-
-/// The planned contact normal of each touch: by the truth's plan index when the source
-/// gives one per touch, else the touches are the plan's points in order.
-fn planned_normals(
-    planned: &[PlannedPoint],
-    truth: &[TouchTruth],
-    touches: usize,
-) -> Vec<nalgebra::Vector3<f64>> {
-    if truth.len() == touches {
-        truth.iter().map(|t| planned[t.index].normal).collect()
-    } else {
-        planned.iter().take(touches).map(|p| p.normal).collect()
-    }
 }
 
 /// Run every case of `scenario` on the paper's analytic simulation ([`run_with`] and

@@ -7,10 +7,13 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::identify::{
-    Backlash, Problem, ReadingNoise, SolverSettings, Unknown, observability, predicted_covariance_for, solve,
+    Backlash, Identification, Problem, ReadingNoise, SolverSettings, Unknown, observability,
+    predicted_covariance_for, solve,
 };
+use crate::lab::{LAB_NOMINAL_MODEL, model_figures, probing_test_plan, qualification_plan};
 use crate::mechanics::{FlankPhysics, predict, true_bearing};
 use crate::plan::{Layout, PlannedPoint, reverse_approaches};
+use crate::run::{LabReadings, probe_offsets};
 use crate::scenario::{Case, Scenario};
 use crate::simulate::verify;
 use crate::source::{Measured, Miss, SourceError, TouchSource, TouchTruth};
@@ -60,6 +63,29 @@ pub struct FitRecord {
     pub verification_max_um: Option<f64>,
     /// RMS verification error (µm), when converged.
     pub verification_rms_um: Option<f64>,
+    /// With `[qualification]`: the effective stylus radius the fit used (mm), after the
+    /// requalification rounds through this fit's models; `None` when the stylus was not
+    /// qualified (the nominal ball).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_eff_mm: Option<f64>,
+    /// With `[acceptance]`: ISO 10360-5 P_Form through this fit's model (µm), the probe
+    /// qualified through it, when converged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p_form_um: Option<f64>,
+    /// With `[acceptance]`: ISO 10360-5 P_Size through this fit's model (µm), when converged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p_size_um: Option<f64>,
+}
+
+/// The lab figures through the nominal model (before calibration), once per task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NominalLabRecord {
+    /// The effective stylus radius qualified through the nominal model (mm).
+    pub r_eff_mm: Option<f64>,
+    /// ISO 10360-5 P_Form through the nominal model (µm).
+    pub p_form_um: Option<f64>,
+    /// ISO 10360-5 P_Size through the nominal model (µm).
+    pub p_size_um: Option<f64>,
 }
 
 /// Everything one task produced.
@@ -73,6 +99,9 @@ pub struct TaskRecord {
     pub repeat: usize,
     /// One per case × method, in the order of the spec.
     pub fits: Vec<FitRecord>,
+    /// With `[qualification]` or `[acceptance]`: the lab figures through the nominal model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nominal_lab: Option<NominalLabRecord>,
     /// Wall time of the task (s): not deterministic, kept out of the compared outputs.
     pub wall_s: f64,
 }
@@ -154,17 +183,29 @@ fn reading_noise(p: &PreparedPoint) -> ReadingNoise {
     }
 }
 
-/// One fit of `case` with `method` on the measured touches `m` of plan `planned`.
-fn fit(
+/// An identification of one case with one method, and the touches it left out.
+struct Solved {
+    problem: Problem,
+    id: Identification,
+    dropped: usize,
+    flank_right_share: Option<f64>,
+}
+
+/// Identify `case` with `method` on the measured touches `m` of plan `planned`, fitting with
+/// the scenario `fs` (the point's, with the qualified probe as its [`Scenario::fit_probe`]).
+#[allow(clippy::too_many_arguments)]
+fn solve_fit(
     p: &PreparedPoint,
     spec: &SweepSpec,
+    fs: &Scenario,
     case: &Case,
     method: Method,
     planned: &[PlannedPoint],
     m: &Measured,
-) -> Result<FitRecord, SweepError> {
+) -> Result<Solved, SweepError> {
     let mut unknowns = case.unknowns.clone();
-    let mut base = p.scenario.nominal_model();
+    let mut base = fs.nominal_model();
+    base.probe_offsets = probe_offsets(fs, planned, &m.truth, m.touches.len());
     let mut touches = m.touches.clone();
     let mut dropped = 0;
     let mut flank_right_share = None;
@@ -172,8 +213,9 @@ fn fit(
         unknowns.extend((0..3).map(Unknown::Backlash));
         let (mut right, mut judged) = (0usize, 0usize);
         let mut kept = Vec::with_capacity(touches.len());
+        let mut offsets = Vec::with_capacity(base.probe_offsets.len());
         let mut bearing = Vec::with_capacity(touches.len());
-        for (t, truth) in m.touches.iter().zip(&m.truth) {
+        for (k, (t, truth)) in m.touches.iter().zip(&m.truth).enumerate() {
             let pp = &planned[truth.index];
             let real = true_bearing(&truth.flank, truth.screw_force.as_ref());
             let pred = predict(
@@ -198,6 +240,7 @@ fn fit(
             }
             if pred.certain {
                 kept.push(*t);
+                offsets.extend(base.probe_offsets.get(k));
                 bearing.push(pred.bearing);
             } else {
                 dropped += 1;
@@ -207,6 +250,7 @@ fn fit(
             flank_right_share = Some(right as f64 / judged as f64);
         }
         touches = kept;
+        base.probe_offsets = offsets;
         base.backlash = Backlash {
             width: [0.0; 3],
             bearing,
@@ -217,8 +261,69 @@ fn fit(
         unknowns,
         base,
     };
+    let id = solve(&problem, &SolverSettings::default(), &mut ());
+    Ok(Solved {
+        problem,
+        id,
+        dropped,
+        flank_right_share,
+    })
+}
+
+/// µm of a length in m, when finite.
+fn finite_um(x: f64) -> Option<f64> {
+    Some(x * 1e6).filter(|v| v.is_finite())
+}
+
+/// The lab figures through the nominal model, when the scenario has a lab day.
+fn nominal_lab(p: &PreparedPoint, lab: &LabReadings) -> Option<NominalLabRecord> {
+    if lab.qualification.is_none() && lab.probing.is_none() {
+        return None;
+    }
+    let f = model_figures(
+        &p.scenario,
+        LAB_NOMINAL_MODEL.into(),
+        &p.scenario.nominal,
+        lab.qualification_touches(),
+        lab.probing_touches(),
+    );
+    let test = f.probing.as_ref().and_then(|t| t.as_ref().ok());
+    Some(NominalLabRecord {
+        r_eff_mm: f
+            .probe
+            .as_ref()
+            .and_then(|q| q.as_ref().ok())
+            .map(|q| q.effective_radius_m * 1e3)
+            .filter(|v| v.is_finite()),
+        p_form_um: test.and_then(|t| finite_um(t.form_m)),
+        p_size_um: test.and_then(|t| finite_um(t.size_m)),
+    })
+}
+
+/// One fit of `case` with `method` on the measured touches `m` of plan `planned`: with the
+/// stylus qualified through the nominal model and requalified through this fit's models
+/// (`lab`; the nominal ball without `[qualification]`), then its ISO 10360-5 figures.
+#[allow(clippy::too_many_arguments)]
+fn fit(
+    p: &PreparedPoint,
+    spec: &SweepSpec,
+    lab: &LabReadings,
+    case: &Case,
+    method: Method,
+    planned: &[PlannedPoint],
+    m: &Measured,
+) -> Result<FitRecord, SweepError> {
+    let (fs, _) = lab.requalified(&p.scenario, |s| {
+        let solved = solve_fit(p, spec, s, case, method, planned, m).ok()?;
+        solved.id.converged().then_some(solved.id.model.params)
+    });
+    let Solved {
+        problem,
+        id,
+        dropped,
+        flank_right_share,
+    } = solve_fit(p, spec, &fs, case, method, planned, m)?;
     let settings = SolverSettings::default();
-    let id = solve(&problem, &settings, &mut ());
     let converged = id.converged();
     let error_um = id
         .unknowns
@@ -233,6 +338,21 @@ fn fit(
         .map(|c| c.std_cramer_rao.iter().map(|s| s * 1e6).collect());
     let obs = id.jacobian.as_ref().and_then(observability);
     let verification = converged.then(|| verify(&p.scenario.truth, &id.model.params, &p.verification));
+    // The probing test through this fit's model, the probe qualified through it (as the
+    // runner's lab day: converged models only).
+    let test = (converged && lab.probing.is_some())
+        .then(|| {
+            model_figures(
+                &p.scenario,
+                case.name.clone(),
+                &id.model.params,
+                lab.qualification_touches(),
+                lab.probing_touches(),
+            )
+            .probing?
+            .ok()
+        })
+        .flatten();
     let termination = serde_json::to_value(&id.termination)
         .ok()
         .and_then(|v| v.get("reason").and_then(|r| r.as_str()).map(str::to_string))
@@ -258,14 +378,21 @@ fn fit(
         o4_mm: obs.as_ref().map(|o| o.o4 * 1e3),
         verification_max_um: verification.as_ref().and_then(|v| v.max_error).map(|m| m * 1e6),
         verification_rms_um: verification.as_ref().and_then(|v| v.rms_error).map(|m| m * 1e6),
+        r_eff_mm: fs
+            .fit_probe
+            .as_ref()
+            .map(|q| q.effective_radius_m * 1e3)
+            .filter(|v| v.is_finite()),
+        p_form_um: test.as_ref().and_then(|t| finite_um(t.form_m)),
+        p_size_um: test.as_ref().and_then(|t| finite_um(t.size_m)),
     })
 }
 
 /// The slot of the longest plan of `plans` that holds every point of `plans[slot]` (bit for
 /// bit; `slot` itself when none is longer).
 /// The touches the twin makes at a physics point for all its repeats (the repeats reuse each
-/// plan's run, [`run_task`]): the points of each distinct plan its cases measure; 0 at an
-/// analytic point.
+/// plan's run, [`run_task`]): the points of each distinct plan its cases measure and of the
+/// lab day's plans; 0 at an analytic point.
 #[must_use]
 pub fn twin_touches(p: &PreparedPoint) -> usize {
     if p.point.mode != Mode::Physics {
@@ -278,7 +405,8 @@ pub fn twin_touches(p: &PreparedPoint) -> usize {
             runs.push(whole);
         }
     }
-    runs.iter().map(|r| r.len()).sum()
+    let lab = [qualification_plan(&p.scenario), probing_test_plan(&p.scenario)];
+    runs.iter().map(|r| r.len()).sum::<usize>() + lab.iter().flatten().map(Vec::len).sum::<usize>()
 }
 
 fn superset(plans: &[Vec<PlannedPoint>], slot: usize) -> usize {
@@ -316,6 +444,8 @@ fn restrict(m: &Measured, whole: &[PlannedPoint], part: &[PlannedPoint]) -> Meas
 /// Run repeat `repeat` of the prepared point.
 pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<TaskRecord, SweepError> {
     let t0 = std::time::Instant::now();
+    // The lab day's readings, once for every fit of the task (the point's own source).
+    let lab = LabReadings::measure(&p.scenario, p.source.as_ref(), repeat).map_err(SweepError::Source)?;
     let mut measured: Vec<(usize, Measured)> = Vec::new();
     let mut fits = Vec::new();
     for (slot, &ci) in spec.cases.iter().enumerate() {
@@ -347,7 +477,7 @@ pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<Ta
             restrict(&m, &p.plans[whole], planned)
         };
         for &method in &spec.methods {
-            fits.push(fit(p, spec, case, method, planned, &m)?);
+            fits.push(fit(p, spec, &lab, case, method, planned, &m)?);
         }
     }
     Ok(TaskRecord {
@@ -355,6 +485,7 @@ pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<Ta
         key: p.point.key(),
         repeat,
         fits,
+        nominal_lab: nominal_lab(p, &lab),
         wall_s: t0.elapsed().as_secs_f64(),
     })
 }

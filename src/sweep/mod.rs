@@ -8,7 +8,8 @@
 //! - [`exec`]: one task (grid point × repeat): measure once per plan, fit every case with every
 //!   flank model on the same touches (pure);
 //! - [`summary`]: statistics over the repeats (pure);
-//! - [`store`], [`output`], [`plot`]: the records file, the final files and plots (I/O edge);
+//! - [`store`], [`output`], [`lab_output`], [`plot`]: the records file, the final files (the
+//!   lab day's columns apart) and plots (I/O edge);
 //! - [`run`]: running a grid (or one shard of it) on a thread pool, and merging shards.
 //!
 //! Determinism: repeat `r` of every grid point draws from the stream `r` of the scenario's
@@ -19,6 +20,7 @@
 //! `timing.json` only.
 
 pub mod exec;
+pub mod lab_output;
 pub mod output;
 pub mod plot;
 pub mod run;

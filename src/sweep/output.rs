@@ -10,6 +10,7 @@ use serde_json::{Value, json};
 
 use super::SweepError;
 use super::exec::TaskRecord;
+use super::lab_output;
 use super::plot::write_plots;
 use super::store::Manifest;
 use super::summary::{PointSummary, Stat, rod_max_abs_error_um, summarize};
@@ -40,7 +41,7 @@ pub fn point_json(p: &GridPoint) -> Value {
     })
 }
 
-fn stat_json(s: Option<Stat>) -> Value {
+pub(super) fn stat_json(s: Option<Stat>) -> Value {
     s.map_or(
         Value::Null,
         |s| json!({"mean": s.mean, "std": s.std, "max": s.max}),
@@ -102,6 +103,8 @@ fn sweep_csv(
     .iter()
     .map(|s| (*s).to_string())
     .collect();
+    let lab = manifest.lab_day.as_ref();
+    head.extend(lab_output::csv_head(lab));
     head.extend(names.iter().map(|n| format!("error_{n}_um")));
     head.extend(names.iter().map(|n| format!("cramer_rao_{n}_um")));
     let mut out = format!("# {}\n", manifest.provenance.line()).into_bytes();
@@ -139,6 +142,7 @@ fn sweep_csv(
                     opt(f.verification_rms_um),
                     opt(rod_max_abs_error_um(f)),
                 ];
+                row.extend(lab_output::csv_cells(lab, r, f));
                 let at = |n: &String| f.unknowns.iter().position(|u| u == n);
                 row.extend(names.iter().map(|n| opt(at(n).map(|i| f.error_um[i]))));
                 row.extend(
@@ -255,13 +259,19 @@ fn summary_json(
                 "o4_mm": s.o4_mm,
                 "singular_values_mm": s.singular_values_mm,
             });
+            if let (Some(l), Some(m)) = (
+                lab_output::summary_json(manifest.lab_day.as_ref(), s),
+                v.as_object_mut(),
+            ) {
+                m.insert("lab".into(), l);
+            }
             if let (Some(w), Some(m)) = (why, v.as_object_mut()) {
                 m.insert("no_fit".into(), json!(format!("no repeat converged: {w}")));
             }
             v
         })
         .collect();
-    json!({
+    let mut out = json!({
         "provenance": manifest.provenance,
         "scenario": manifest.scenario,
         "quick": manifest.quick,
@@ -272,7 +282,11 @@ fn summary_json(
         "cramer_rao_noise": cramer_rao_noise(manifest),
         "load_model": manifest.load_model,
         "points": points,
-    })
+    });
+    if let (Some(l), Some(m)) = (&manifest.lab_day, out.as_object_mut()) {
+        m.insert("lab_day".into(), json!(l));
+    }
+    out
 }
 
 /// Which grid values vary (a column each in the table).
@@ -442,6 +456,8 @@ fn summary_md(
         "dropped",
         "converged",
     ]);
+    let lab = manifest.lab_day.as_ref();
+    head.extend(lab_output::md_head(lab));
     let _ = writeln!(t, "| {} |", head.join(" | "));
     let _ = writeln!(t, "|{}", "---|".repeat(head.len()));
     for s in summaries {
@@ -472,8 +488,15 @@ fn summary_md(
             format!("{:.1}", s.dropped_touches),
             format!("{:.0} %", 100.0 * s.converged_share),
         ]);
+        row.extend(lab_output::md_cells(lab, s));
         let _ = writeln!(t, "| {} |", row.join(" | "));
     }
+    lab_output::nominal_table(
+        &mut t,
+        lab,
+        summaries,
+        (&grid_head(&v), &|s: &PointSummary| grid_cells(&s.point, &v)),
+    );
     signed_table(&mut t, summaries, records, &v);
     let _ = writeln!(
         t,

@@ -1,4 +1,5 @@
-//! Plots of a sweep (I/O edge): identified rod-length error and verification error against
+//! Plots of a sweep (I/O edge): identified rod-length error, verification error and (with
+//! `[acceptance]`) the ISO 10360-5 P_Form through each fit's model against
 //! every swept quantity with two or more values (backlash, clearance, guide friction): one
 //! figure per value of the other swept quantities, one panel per case × plan, one curve per fit
 //! method, error bars ± one standard deviation over the repeats. Each as SVG (text left to the viewer's fonts) and PNG (text drawn from the
@@ -58,7 +59,7 @@ struct Quantity {
 /// One series of a summary: the rod (for a signed quantity) and its statistics.
 type Series = (Option<usize>, Stat);
 
-const QUANTITIES: [Quantity; 3] = [
+const QUANTITIES: [Quantity; 4] = [
     Quantity {
         name: "rod_error",
         title: "identified rod-length error",
@@ -72,6 +73,14 @@ const QUANTITIES: [Quantity; 3] = [
         label: "verification: largest tip error (µm)",
         signed: false,
         series: |s| s.verification_max_um.map(|st| (None, st)).into_iter().collect(),
+    },
+    // With `[acceptance]` only (no summary has the series otherwise, so no figure is drawn).
+    Quantity {
+        name: "p_form",
+        title: "ISO 10360-5 P_Form through the calibrated model",
+        label: "P_Form (µm)",
+        signed: false,
+        series: |s| s.p_form_um.map(|st| (None, st)).into_iter().collect(),
     },
     Quantity {
         name: "rod_signed_error",

@@ -215,6 +215,7 @@ fn manifest_of(l: &Loaded, quick: bool, shard: Shard) -> Manifest {
         methods: l.spec.methods.clone(),
         points: axes.points(),
         load_model: Some(load_model_record(&l.spec, &l.machine)),
+        lab_day: super::lab_output::LabDayRecord::of(&l.scenario),
     }
 }
 

@@ -155,6 +155,9 @@ pub struct Manifest {
     /// What the `load` flank model is told (absent in a manifest of an older pcmm).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub load_model: Option<LoadModelRecord>,
+    /// The lab day around every fit (absent without `[qualification]` and `[acceptance]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lab_day: Option<super::lab_output::LabDayRecord>,
 }
 
 /// What the `load` flank model is told of the machine: the URDF's declared masses, this guide

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::exec::{FitRecord, TaskRecord};
+use super::exec::{FitRecord, NominalLabRecord, TaskRecord};
 use super::store::Manifest;
 use crate::scenario::sweep::GridPoint;
 
@@ -98,6 +98,44 @@ pub struct PointSummary {
     pub o4_mm: Option<f64>,
     /// Mean singular values (mm), largest first.
     pub singular_values_mm: Vec<f64>,
+    /// The effective stylus radius the converged fits used (mm), with `[qualification]`.
+    pub r_eff_mm: Option<Stat>,
+    /// ISO 10360-5 P_Form through the converged fits' models (µm), with `[acceptance]`.
+    pub p_form_um: Option<Stat>,
+    /// ISO 10360-5 P_Size through the converged fits' models (µm), with `[acceptance]`.
+    pub p_size_um: Option<Stat>,
+    /// The lab figures through the nominal model over the repeats (the grid point's, the
+    /// same for every case and method), with a lab day.
+    pub nominal_lab: Option<NominalLabSummary>,
+}
+
+/// The lab figures through the nominal model (before calibration) over the repeats.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NominalLabSummary {
+    /// Effective stylus radius (mm).
+    pub r_eff_mm: Option<Stat>,
+    /// P_Form (µm).
+    pub p_form_um: Option<Stat>,
+    /// P_Size (µm).
+    pub p_size_um: Option<Stat>,
+}
+
+impl NominalLabSummary {
+    /// Over the tasks' nominal lab records; `None` when no task has one.
+    fn of(tasks: &[&TaskRecord]) -> Option<Self> {
+        let labs: Vec<&NominalLabRecord> = tasks.iter().filter_map(|t| t.nominal_lab.as_ref()).collect();
+        if labs.is_empty() {
+            return None;
+        }
+        let stat = |g: fn(&NominalLabRecord) -> Option<f64>| {
+            Stat::of(&labs.iter().filter_map(|l| g(l)).collect::<Vec<_>>())
+        };
+        Some(Self {
+            r_eff_mm: stat(|l| l.r_eff_mm),
+            p_form_um: stat(|l| l.p_form_um),
+            p_size_um: stat(|l| l.p_size_um),
+        })
+    }
 }
 
 /// The slots of l0 l1 l2 among the unknowns of `f`.
@@ -166,6 +204,8 @@ fn summarize_fits(point: GridPoint, fits: &[&FitRecord]) -> PointSummary {
         })
         .collect();
     let pick = |g: fn(&FitRecord) -> Option<f64>| mean(&ok.iter().filter_map(|f| g(f)).collect::<Vec<_>>());
+    let stat =
+        |g: fn(&FitRecord) -> Option<f64>| Stat::of(&ok.iter().filter_map(|f| g(f)).collect::<Vec<_>>());
     let n = fits.len() as f64;
     PointSummary {
         point,
@@ -191,6 +231,10 @@ fn summarize_fits(point: GridPoint, fits: &[&FitRecord]) -> PointSummary {
         o3_mm: pick(|f| f.o3_mm),
         o4_mm: pick(|f| f.o4_mm),
         singular_values_mm: sv,
+        r_eff_mm: stat(|f| f.r_eff_mm),
+        p_form_um: stat(|f| f.p_form_um),
+        p_size_um: stat(|f| f.p_size_um),
+        nominal_lab: None,
     }
 }
 
@@ -208,7 +252,10 @@ pub fn summarize(manifest: &Manifest, records: &BTreeMap<(usize, usize), TaskRec
         }
         for slot in 0..tasks[0].fits.len() {
             let fits: Vec<&FitRecord> = tasks.iter().map(|t| &t.fits[slot]).collect();
-            out.push(summarize_fits(*p, &fits));
+            out.push(PointSummary {
+                nominal_lab: NominalLabSummary::of(&tasks),
+                ..summarize_fits(*p, &fits)
+            });
         }
     }
     out
@@ -248,6 +295,9 @@ mod tests {
             o4_mm: None,
             verification_max_um: Some(1.0),
             verification_rms_um: Some(0.5),
+            r_eff_mm: None,
+            p_form_um: None,
+            p_size_um: None,
         }
     }
 

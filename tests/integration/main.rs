@@ -18,6 +18,7 @@ mod report;
 mod scenarios;
 mod sweep;
 mod sweep_folders;
+mod sweep_lab;
 mod twin;
 mod urdf;
 mod viz;
