@@ -84,7 +84,13 @@ fn backlash_aware_identification_recovers_the_widths_and_the_rods() {
     // z = 120 mm, where the 2 N of guide friction beat the gravity preload on every axis (with
     // the shipped study's sphere 4, low on a short stand under shallow rods, the direction
     // model is right on 84 % of the touches only).
-    let text = study_with(sweep, 0.05)
+    // Nor the lab day: its two spheres' stands would meet sphere 4's default stand there.
+    let study = study_with(sweep, 0.05);
+    let (lab, cap) = (
+        study.find("# The lab day's spheres").unwrap(),
+        study.find("# The upper 60° cap").unwrap(),
+    );
+    let text = format!("{}{}", &study[..lab], &study[cap..])
         .replace("max_polar_deg = 60.0", "max_polar_deg = 80.0")
         .replace(
             "center_mm = [0.0, 0.0, 80.0]\ndiameter_mm = 25.4\nstem_length_mm = 50.0\nbase_size_mm = [40.0, 40.0, 20.0]",
