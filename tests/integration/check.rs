@@ -267,12 +267,13 @@ fn the_sweep_tables_are_read_with_the_file() {
 
 /// `check` says what a physics grid costs: the backlash study's 36 physics grid points (4 with
 /// `--quick`) each plan 36 points on each of the 4 spheres of its largest case (its 1-sphere
-/// case's plan is a part of that one, so the twin runs it once), for every repeat together.
+/// case's plan is a part of that one, so the twin runs it once) and the lab day's 25
+/// qualification and 25 probing-test points, for every repeat together.
 #[test]
 fn check_estimates_the_cost_of_a_physics_grid() {
     let (code, out, err) = check(&[shipped("backlash_study.toml").to_str().unwrap()]);
     assert_eq!(code, Some(0), "{err}");
-    let (points, per_sphere, spheres) = (36, 36, 4);
+    let (points, per_sphere, spheres, lab) = (36, 36, 4, 25 + 25);
     let line = out
         .lines()
         .find(|l| l.contains("[sweep] physics:"))
@@ -280,14 +281,14 @@ fn check_estimates_the_cost_of_a_physics_grid() {
     assert!(
         line.contains(&format!(
             "physics: {points} grid points, {} planned twin touches",
-            points * per_sphere * spheres
+            points * (per_sphere * spheres + lab)
         )),
         "{line}"
     );
     assert!(
         line.contains(&format!(
             "--quick: 4 points, {} touches",
-            4 * per_sphere * spheres
+            4 * (per_sphere * spheres + lab)
         )),
         "{line}"
     );
