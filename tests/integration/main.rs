@@ -19,6 +19,7 @@ mod report;
 mod scenarios;
 mod sweep;
 mod sweep_folders;
+mod sweep_lab;
 mod twin;
 mod urdf;
 mod viz;
