@@ -78,7 +78,8 @@ pub(super) fn apply(
             )
         }
         (Some(_), false) => {
-            let (normals, whose) = contact_normals(s, case, touches, indices);
+            let (normals, whose, warning) = contact_normals(s, case, touches, indices);
+            notes.extend(warning);
             offsets = normals
                 .iter()
                 .map(|n| probe.radius_along(n) - probe.effective_radius_m)
@@ -110,41 +111,90 @@ pub(super) fn apply(
     })
 }
 
-/// The contact normal (surface to ball centre) of each touch, and whose they are: the planned
-/// ones of the scenario's plan for the case, by the file's plan index when every touch has
-/// one, or when the touches are the plan's points in order (as `pcmm run` writes an analytic
-/// run's); else the normals through the nominal model (tip less the nominal sphere centre).
+/// The contact normal (surface to ball centre) of each touch, whose they are, and a warning
+/// when the file's plan indices point into a plan that is not the one it was measured with.
+/// In order of preference: the planned normals of the scenario's plan for the case, by the
+/// file's plan index when every touch has one and each touch's approach direction (when the
+/// file gives it) is that planned point's; or when the touches are the plan's points in order
+/// (as `pcmm run` writes an analytic run's); or each touch matched to the one planned point of
+/// its sphere with its approach direction; else the normals through the nominal model (tip
+/// less the nominal sphere centre).
 fn contact_normals(
     s: &Scenario,
     case: &Case,
     touches: &[Touch],
     indices: &[Option<usize>],
-) -> (Vec<Vector3<f64>>, &'static str) {
+) -> (Vec<Vector3<f64>>, &'static str, Option<String>) {
     let plan = s.plan_for(case);
-    let by_index: Option<Vec<Vector3<f64>>> = touches
-        .iter()
-        .zip(indices)
-        .map(|(t, i)| {
-            let p = plan.get((*i)?)?;
-            (p.sphere == t.sphere).then_some(p.normal)
-        })
-        .collect();
-    if let Some(n) = by_index.filter(|n| n.len() == touches.len()) {
-        return (
-            n,
-            "the planned contact normals (the file's `index` column into the scenario's plan)",
-        );
+    let same_direction = |t: &Touch, p: &crate::plan::PlannedPoint| {
+        t.approach
+            .is_none_or(|d| (Vector3::from(d) - p.direction).norm() < 1e-9)
+    };
+    let mut warning = None;
+    if touches.len() == indices.len() && indices.iter().all(Option::is_some) {
+        let by_index: Option<Vec<Vector3<f64>>> = touches
+            .iter()
+            .zip(indices)
+            .enumerate()
+            .map(|(k, (t, i))| {
+                let p = plan.get((*i)?);
+                match p {
+                    Some(p) if p.sphere == t.sphere && same_direction(t, p) => Some(p.normal),
+                    _ => {
+                        warning.get_or_insert_with(|| {
+                            format!(
+                                "warning: touch {} (plan index {}) is not point {} of the scenario's plan for case {:?} (another sphere or approach direction): the plan was changed since the touches were measured, so the planned normals are not used",
+                                k + 1,
+                                i.unwrap_or(0),
+                                i.unwrap_or(0),
+                                case.name
+                            )
+                        });
+                        None
+                    }
+                }
+            })
+            .collect();
+        if let Some(n) = by_index {
+            return (
+                n,
+                "the planned contact normals (the file's `index` column into the scenario's plan)",
+                None,
+            );
+        }
     }
     let in_order = touches.len() == plan.len()
-        && touches.iter().zip(&plan).all(|(t, p)| {
-            t.sphere == p.sphere
-                && t.approach
-                    .is_none_or(|d| (Vector3::from(d) - p.direction).norm() < 1e-12)
-        });
-    if in_order {
+        && touches
+            .iter()
+            .zip(&plan)
+            .all(|(t, p)| t.sphere == p.sphere && same_direction(t, p));
+    if in_order && warning.is_none() {
         return (
             plan.iter().map(|p| p.normal).collect(),
             "the planned contact normals (the touches are the scenario's plan, in order)",
+            None,
+        );
+    }
+    // Each touch matched to the planned point of its sphere with its approach direction (a
+    // file in another order, or with rows left out).
+    let by_direction: Option<Vec<Vector3<f64>>> = touches
+        .iter()
+        .map(|t| {
+            t.approach?;
+            let mut matching = plan
+                .iter()
+                .filter(|p| p.sphere == t.sphere && same_direction(t, p));
+            let first = matching.next()?;
+            matching
+                .all(|p| (p.normal - first.normal).norm() < 1e-12)
+                .then_some(first.normal)
+        })
+        .collect();
+    if let Some(n) = by_direction.filter(|_| warning.is_none()) {
+        return (
+            n,
+            "the planned contact normals (each touch matched to the plan's point of its sphere and approach direction)",
+            None,
         );
     }
     let normals = touches
@@ -157,6 +207,7 @@ fn contact_normals(
         .collect();
     (
         normals,
-        "the contact normals through the nominal model (the file gives no plan index and its touches are not the scenario's plan)",
+        "the contact normals through the nominal model (the touches are not the scenario's plan: by index, order or approach direction)",
+        warning,
     )
 }

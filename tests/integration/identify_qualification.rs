@@ -358,3 +358,75 @@ fn on_the_twin_the_map_goes_along_each_touchs_planned_normal() {
     let moved = largest_difference(&next, &json(&results));
     assert!(moved > 0.5e-3, "the next round moved the fit by {moved} mm only");
 }
+
+/// An analytic touches file in another order (no `index` column) still gets the planned
+/// normals: each touch is matched by its sphere and approach direction, and the fit is the
+/// in-order file's (before, the nominal model's normals moved it by 1.5 µm).
+#[test]
+fn touches_in_another_order_get_their_planned_normals() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (scen, day) = ran(tmp.path(), "analytic", 1, Some("seat"));
+    let file = std::fs::read_to_string(day.join("touches.csv")).unwrap();
+    let mut lines: Vec<&str> = file.lines().collect();
+    assert!(!lines[0].contains(",index,"), "{}", lines[0]);
+    lines[1..].reverse();
+    let reversed = tmp.path().join("reversed.csv");
+    std::fs::write(&reversed, lines.join("\n") + "\n").unwrap();
+    let results = day.join("results.json");
+    let through = [
+        "--qualification",
+        results.to_str().unwrap(),
+        "--qualified-through",
+        CASE,
+    ];
+    let o = identify_file(&scen, &reversed, &tmp.path().join("r"), &through);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("matched to the plan's point of its sphere and approach direction"),
+        "{}",
+        text(&o.stdout)
+    );
+    let o = identify(&scen, &day, &tmp.path().join("i"), &through);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let d = largest_difference(
+        &json(&tmp.path().join("r/results.json")),
+        &json(&tmp.path().join("i/results.json")),
+    );
+    assert!(d < AGREE_MM, "reversed and in-order touches differ by {d:e} mm");
+}
+
+/// Touches whose plan indices point into a plan the scenario no longer has (its cap was
+/// edited from 60° to 45°) do not get that plan's normals silently (42 µm on sphere 4's height
+/// on the twin): a warning names the first touch that does not match and the normals come
+/// from the nominal model.
+#[test]
+fn plan_indices_into_an_edited_plan_are_not_trusted() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (scen, day) = ran(tmp.path(), "physics", 1, Some("seat"));
+    let edited = tmp.path().join("edited.toml");
+    let t = std::fs::read_to_string(&scen).unwrap();
+    assert!(t.contains("max_polar_deg = 60.0"));
+    std::fs::write(&edited, t.replace("max_polar_deg = 60.0", "max_polar_deg = 45.0")).unwrap();
+    let results = day.join("results.json");
+    let o = identify(
+        &edited,
+        &day,
+        &tmp.path().join("e"),
+        &[
+            "--qualification",
+            results.to_str().unwrap(),
+            "--qualified-through",
+            CASE,
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout) + &text(&o.stderr);
+    assert!(
+        out.contains("is not point") && out.contains("the plan was changed since the touches were measured"),
+        "{out}"
+    );
+    assert!(
+        out.contains("the contact normals through the nominal model"),
+        "{out}"
+    );
+}
