@@ -164,6 +164,11 @@ pub fn identify_measured(
     let settings = SolverSettings::default();
     let id = solve(&problem, &settings, &mut ());
     console.print(&identify_table(&fit, &case.name, &id, &file, &stylus));
+    let mut applied = applied;
+    if let Some(a) = applied.as_mut() {
+        let line = stylus_sensitivity(&fit, &problem, &id, &settings, a);
+        console.line(&line);
+    }
     let predicted = (s.sigma_q > 0.0)
         .then(|| predicted_covariance(&problem, &id.model, s.sigma_q, settings.rank_tolerance))
         .flatten();
@@ -197,4 +202,60 @@ pub fn identify_measured(
         results,
         results_path,
     })
+}
+
+/// The stylus's share of each identified unknown's uncertainty: the fit again with the
+/// effective radius one standard uncertainty larger (the map's offsets, relative to it, kept),
+/// its change recorded in `a` and described in the returned console line.
+fn stylus_sensitivity(
+    fit: &Scenario,
+    problem: &Problem,
+    id: &Identification,
+    settings: &SolverSettings,
+    a: &mut super::qualified::Applied,
+) -> String {
+    let u = a.probe.u_effective_radius_m;
+    if u <= 0.0 || !id.converged() {
+        return format!(
+            "stylus uncertainty: not propagated ({})",
+            if u <= 0.0 {
+                "the file gives none"
+            } else {
+                "the fit did not converge"
+            }
+        );
+    }
+    let mut probe = a.probe.clone();
+    probe.effective_radius_m += u;
+    let shifted = Scenario {
+        fit_probe: Some(probe),
+        ..fit.clone()
+    };
+    let mut base = shifted.nominal_model();
+    base.probe_offsets.clone_from(&problem.base.probe_offsets);
+    let again = solve(
+        &Problem {
+            touches: problem.touches.clone(),
+            unknowns: problem.unknowns.clone(),
+            base,
+        },
+        settings,
+        &mut (),
+    );
+    if !again.converged() {
+        return "stylus uncertainty: not propagated (the fit with r_eff + u did not converge)".into();
+    }
+    let mut parts = Vec::new();
+    for (k, unknown) in id.unknowns.iter().enumerate() {
+        let d = (again.estimate[k] - id.estimate[k]) * 1e6;
+        a.record
+            .stylus_sensitivity_um
+            .insert(unknown.to_string(), serde_json::json!(d));
+        parts.push(format!("{unknown} {d:+.3}"));
+    }
+    format!(
+        "stylus uncertainty: r_eff + u ({:.3} µm) moves the identified values by (µm) {}; add these in quadrature to the uncertainties above, which know only the readings",
+        u * 1e6,
+        parts.join(", ")
+    )
 }

@@ -102,6 +102,7 @@ pub(super) fn apply(
         u_effective_radius_um: probe.u_effective_radius_m * 1e6,
         map_applied: !offsets.is_empty(),
         map,
+        stylus_sensitivity_um: serde_json::Map::new(),
     };
     Ok(Applied {
         probe,

@@ -68,6 +68,12 @@ pub struct QualificationUsedJson {
     pub map_applied: bool,
     /// The map: none in the file, not applied and why, or applied along which normals.
     pub map: String,
+    /// Per identified unknown, how far it moves when the effective radius is one standard
+    /// uncertainty larger (µm; the fit again from the same touches): the stylus's share of
+    /// each unknown's uncertainty, to add in quadrature to the fit's own (`std_uncertainty`,
+    /// which knows only the readings). Empty when the uncertainty is 0 or the fit did not
+    /// converge.
+    pub stylus_sensitivity_um: Map<String, Value>,
 }
 
 /// Verification figures.

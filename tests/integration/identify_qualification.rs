@@ -430,3 +430,89 @@ fn plan_indices_into_an_edited_plan_are_not_trusted() {
         "{out}"
     );
 }
+
+/// The stylus's uncertainty is carried into the identification: `stylus_sensitivity_um` is what
+/// the fit does with the radius one uncertainty larger, checked here by editing the file's
+/// radius by that much and identifying again (on the shipped lab day, analytic: u = 3.2 µm moves
+/// sphere 4's height by 54 µm, where the readings' uncertainty is 0.9 µm). An uncertainty as
+/// large as the radius is refused.
+#[test]
+fn the_stylus_uncertainty_moves_the_fit_as_recorded() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (scen, day) = ran(tmp.path(), "analytic", 0, None);
+    let results = day.join("results.json");
+    let o = identify(
+        &scen,
+        &day,
+        &tmp.path().join("a"),
+        &["--qualification", results.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("stylus uncertainty: r_eff + u"),
+        "{}",
+        text(&o.stdout)
+    );
+    let a = json(&tmp.path().join("a/results.json"));
+    let sens = a["qualification"]["stylus_sensitivity_um"]
+        .as_object()
+        .unwrap()
+        .clone();
+    let mut r = json(&results);
+    let probe = &mut r["lab"]["models"][0]["probe"];
+    let u_um = probe["u_effective_radius_um"].as_f64().unwrap();
+    assert!(u_um > 0.1, "{u_um}");
+    let radius = probe["effective_radius_mm"].as_f64().unwrap();
+    probe["effective_radius_mm"] = serde_json::json!(radius + u_um * 1e-3);
+    let edited = tmp.path().join("plus_u.json");
+    std::fs::write(&edited, serde_json::to_string(&r).unwrap()).unwrap();
+    let o = identify(
+        &scen,
+        &day,
+        &tmp.path().join("b"),
+        &["--qualification", edited.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (ia, ib) = (
+        identified(&a),
+        identified(&json(&tmp.path().join("b/results.json"))),
+    );
+    assert_eq!(sens.len(), ia.len());
+    let mut largest = 0.0f64;
+    for (k, v) in &ia {
+        let moved = (ib[k].as_f64().unwrap() - v.as_f64().unwrap()) * 1e3;
+        let recorded = sens[k].as_f64().unwrap();
+        assert!(
+            (moved - recorded).abs() < 1e-6,
+            "{k}: moved {moved} µm, recorded {recorded} µm"
+        );
+        largest = largest.max(recorded.abs());
+    }
+    assert!(
+        largest > 10.0 * u_um,
+        "the radius's uncertainty moved no unknown much: {largest} µm"
+    );
+    probe_set(
+        &mut r,
+        "u_effective_radius_um",
+        serde_json::json!(radius * 1e3 * 1.5),
+    );
+    std::fs::write(&edited, serde_json::to_string(&r).unwrap()).unwrap();
+    let o = identify(
+        &scen,
+        &day,
+        &tmp.path().join("c"),
+        &["--qualification", edited.to_str().unwrap()],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("u_effective_radius_um")
+            && text(&o.stderr).contains("smaller than the radius"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+fn probe_set(r: &mut Value, key: &str, v: Value) {
+    r["lab"]["models"][0]["probe"][key] = v;
+}

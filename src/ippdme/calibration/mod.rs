@@ -326,10 +326,11 @@ fn check_probe(index: usize, probe: &LabProbeFile, ball_radius: f64) -> Result<Q
     };
     let u = match probe.u_effective_radius_um {
         None => 0.0,
-        Some(u) if u.is_finite() && u >= 0.0 => u * 1e-6,
+        // An uncertainty as large as the radius is no qualification.
+        Some(u) if u.is_finite() && u >= 0.0 && u * 1e-3 < v => u * 1e-6,
         Some(u) => {
             return Err(format!(
-                "{} = {}: expected a standard uncertainty, finite and ≥ 0",
+                "{} = {}: expected a standard uncertainty, finite, ≥ 0 and smaller than the radius",
                 key("u_effective_radius_um"),
                 crate::loader::text::shown(u)
             ));
