@@ -516,3 +516,48 @@ fn the_stylus_uncertainty_moves_the_fit_as_recorded() {
 fn probe_set(r: &mut Value, key: &str, v: Value) {
     r["lab"]["models"][0]["probe"][key] = v;
 }
+
+/// A stylus requalified through a case that is not identifiable (one sphere with the probe
+/// length free: the lab day still requalified through it) is refused, naming the case.
+#[test]
+fn a_stylus_requalified_through_an_unidentifiable_case_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = lab_day(tmp.path(), "two.toml", "analytic", 1, None);
+    let mut t = std::fs::read_to_string(&scen).unwrap();
+    t.push_str(
+        "\n[[case]]\nname = \"1 sphere\"\nspheres = [4]\nunknowns = [\"l0\", \"l1\", \"l2\", \"dq0\", \"dq1\", \"dq2\", \"lp\", \"sphere4.x\", \"sphere4.y\", \"sphere4.z\"]\n",
+    );
+    std::fs::write(&scen, t).unwrap();
+    let day = tmp.path().join("two");
+    let o = pcmm(
+        &["run", scen.to_str().unwrap(), "--out", day.to_str().unwrap()],
+        &root(),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let r = json(&day.join("results.json"));
+    let one = r["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "1 sphere")
+        .unwrap();
+    assert_eq!(one["identifiable"], false);
+    let results = day.join("results.json");
+    let o = identify(
+        &scen,
+        &day,
+        &tmp.path().join("c"),
+        &[
+            "--qualification",
+            results.to_str().unwrap(),
+            "--qualified-through",
+            "1 sphere",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stdout));
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("\"1 sphere\"") && e.contains("is not identifiable"),
+        "{e}"
+    );
+}

@@ -260,6 +260,20 @@ pub fn lab_probe(
                 .collect::<Vec<_>>()
                 .join(", "),
         })?;
+    // A stylus requalified through a calibration that is not one is no qualification.
+    if let Some((k, c)) = r.cases.iter().enumerate().find(|(_, c)| c.name == model)
+        && (!c.converged || c.identifiable == Some(false))
+    {
+        return Err(unusable(format!(
+            "cases[{k}] (case {:?}) {}: the stylus requalified through it is not a qualification",
+            c.name,
+            if c.converged {
+                "is not identifiable (`identifiable` false)"
+            } else {
+                "did not converge"
+            }
+        )));
+    }
     let probe = m.probe.as_ref().ok_or_else(|| CalibrationError::NoProbe {
         file: file.into(),
         model: model.into(),
@@ -379,6 +393,9 @@ fn check_probe(index: usize, probe: &LabProbeFile, ball_radius: f64) -> Result<Q
 struct CaseFile {
     name: String,
     converged: bool,
+    /// Whether every unknown was identifiable (older files do not say).
+    #[serde(default)]
+    identifiable: Option<bool>,
     identified: serde_json::Map<String, serde_json::Value>,
 }
 
