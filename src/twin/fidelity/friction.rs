@@ -38,8 +38,11 @@ pub const FRICTION_LOAD_ABSOLUTE: f64 = 8e-4;
 /// hundreds of nm).
 pub const FRICTION_STICK_BAND: f64 = 1e-10;
 /// Check (e): a ball that crossed the play and stuck where it landed rests this close (m) to
-/// where the ray along its load meets the wall.
-pub const FRICTION_LANDING_BAND: f64 = 5e-9;
+/// where the ray along its load meets the wall (measured: within 5 nm on the shipped machine's
+/// 10 µm spheres, 5.17 nm after a 3.8 µm crossing on the 8/4 µm ellipsoids of
+/// `scenarios/paper_table1_physics.toml`, where 5 nm failed `pcmm twin check --scenario` of a
+/// shipped scenario; the load's resolution alone, 2 mN on 0.19 N, turns the ray by 0.01 rad).
+pub const FRICTION_LANDING_BAND: f64 = 10e-9;
 /// Check (e): the lateral tip forces applied in turn at each pose (N): on, reversed, turned a
 /// quarter, off; large enough to reverse some rods' loads.
 const TIP_LOADS: [[f64; 3]; 5] = [
@@ -396,6 +399,35 @@ mod tests {
         let failed: Vec<_> = c.judgements.iter().filter(|j| !j.passed).collect();
         assert!(failed.is_empty(), "{failed:#?}");
         assert!(c.passed, "no stick or no move: {:#?}", c.judgements);
+    }
+
+    /// The ellipsoidal play of `scenarios/paper_table1_physics.toml` (8 µm radial, 4 µm axial)
+    /// at the pose where a ball crosses 3.8 µm and lands 5.2 nm from the ray: within the band.
+    #[test]
+    fn the_table1_scenarios_ellipsoids_obey_coulombs_law() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
+        let mut m = crate::urdf::load_urdf(&path).unwrap();
+        for site in m.clearance_sites() {
+            let c = ClearanceOverride {
+                friction: Some(crate::mechanism::DEFAULT_SOCKET_FRICTION),
+                ..ClearanceOverride::play(8e-6, 4e-6)
+            };
+            apply(&mut m, &site, Override::Clearance(c)).unwrap();
+        }
+        let at: Vec<_> = fidelity_poses(&VerificationVolume::default(), 5)
+            .into_iter()
+            .filter(|p| p.x > 0.04 && p.y.abs() < 1e-3 && (p.z - 0.15).abs() < 1e-3)
+            .collect();
+        assert_eq!(at.len(), 1, "{at:?}");
+        let c = friction_check(&m, TwinConfig::default(), &at).unwrap();
+        let crossed: Vec<_> = c
+            .judgements
+            .iter()
+            .filter(|j| j.case == FrictionCase::CrossAndStick)
+            .collect();
+        assert!(!crossed.is_empty());
+        let failed: Vec<_> = c.judgements.iter().filter(|j| !j.passed).collect();
+        assert!(failed.is_empty(), "{failed:#?}");
     }
 
     /// Physics whose friction is not the declared one fails: frictionless balls slide where

@@ -19,8 +19,8 @@ use crate::numerics::glam::to_na;
 use crate::twin::clearance::PlayRegion;
 
 /// Check (f): the tip forces applied in turn at each pose (N): 1 N each way across the stylus
-/// and along it (about 18 times the TP20's lateral trigger force, so that the balls' shifts
-/// are tenths of a micrometre: well above the solver's resolution).
+/// and along it (about 18 times the TP20's lateral trigger force: the 0.02 N·m on the probe's
+/// lever turns the loads of a rod pair by enough to carry balls across much of their play).
 pub const PROBE_FORCES: [[f64; 3]; 5] = [
     [1.0, 0.0, 0.0],
     [-1.0, 0.0, 0.0],
@@ -29,10 +29,11 @@ pub const PROBE_FORCES: [[f64; 3]; 5] = [
     [0.0, 0.0, 1.0],
 ];
 /// Check (f): the effector's force balance may miss by this (N) (measured on the shipped
-/// machine, 10 µm of play or none, 1 N on the tip: at most 4.4e-7 N; a tip force 1 % off
+/// machine, 10 µm of play or none, 1 N on the tip: at most 6.3e-7 N; a tip force 1 % off
 /// misses by 1e-2 N) …
 pub const BALANCE_FORCE_BAND: f64 = 2e-6;
-/// … and its moment balance about the tip by this (N·m) (measured at most 6.7e-9 N·m).
+/// … and its moment balance about the tip by this (N·m) (measured at most 1.1e-8 N·m with
+/// the loads taken at the socket centres, before they were taken at the balls).
 pub const BALANCE_MOMENT_BAND: f64 = 2e-8;
 /// Check (f): measured and predicted deflection may differ by this fraction of the
 /// prediction … (the referee knows each load's direction only to the loads' resolution, ≤ 3.3
@@ -114,15 +115,30 @@ struct Loaded {
 fn read(twin: &Twin) -> Option<Loaded> {
     let vl = twin.virtual_link();
     let loads: Option<Vec<_>> = twin.rod_end_loads().into_iter().collect();
-    let (dirs, points) = vl
+    // Each rod's load acts at its ball (the rod's end, where the joint holds it: the socket
+    // centre plus the ball's place in the play), which also fixes the rod's direction.
+    let mech = twin.mechanism();
+    let ends: Option<Vec<(Vector3<f64>, Vector3<f64>)>> = vl
         .rods
         .iter()
         .map(|(rod, anchor)| {
+            let socket = twin.point_of(vl.effector, anchor);
+            // The closure whose effector-side point is this rod's socket centre.
+            let c = mech.closures.iter().find(|c| {
+                (c.child == vl.effector && (twin.point_of(c.child, &c.child_anchor) - socket).norm() < 1e-6)
+                    || (c.parent == vl.effector
+                        && (twin.point_of(c.parent, &c.parent_anchor) - socket).norm() < 1e-6)
+            })?;
+            let at = if c.child == vl.effector {
+                twin.point_of(c.parent, &c.parent_anchor)
+            } else {
+                twin.point_of(c.child, &c.child_anchor)
+            };
             let pivot = twin.point_of(*rod, &Vector3::zeros());
-            let at = twin.point_of(vl.effector, anchor);
-            ((at - pivot).normalize(), at)
+            Some(((at - pivot).normalize(), at))
         })
-        .unzip();
+        .collect();
+    let (dirs, points) = ends?.into_iter().unzip();
     let body = &twin.world.bodies[twin.built.body_of_link[vl.effector]];
     Some(Loaded {
         loads: loads?,
@@ -177,16 +193,18 @@ pub fn probe_force_check(
     cfg: TwinConfig,
     poses: &[Vector3<f64>],
 ) -> Result<ProbeForceCheck, TwinError> {
-    probe_force_check_judged_with(mech, cfg, poses, 1.0)
+    probe_force_check_judged_with(mech, cfg, poses, 1.0, 1.0)
 }
 
-/// [`probe_force_check`], the referee believing the tip force `scale` times what it is (to
-/// show that the check fails when the force on the machine is not the one the probe exerts).
+/// [`probe_force_check`], the referee believing the tip force `scale` times what it is and the
+/// play `play_scale` times what it is (to show that the check fails when the force on the
+/// machine is not the one the probe exerts, or the play not the declared one).
 pub(super) fn probe_force_check_judged_with(
     mech: &Mechanism,
     cfg: TwinConfig,
     poses: &[Vector3<f64>],
     scale: f64,
+    play_scale: f64,
 ) -> Result<ProbeForceCheck, TwinError> {
     let mut with = mech.without_imperfections();
     for (name, c) in clearances(mech) {
@@ -218,7 +236,7 @@ pub(super) fn probe_force_check_judged_with(
                 let s = read(&twin).ok_or_else(unreadable)?;
                 let (force_residual, moment_residual) = balance(&s, &(f * scale), cfg.gravity);
                 let measured = s.tip - free.tip;
-                let predicted = predicted_shift(&free, &s).ok_or_else(unreadable)?;
+                let predicted = predicted_shift(&free, &s).ok_or_else(unreadable)? * play_scale;
                 let band = if play {
                     DEFLECTION_RELATIVE * predicted.norm() + DEFLECTION_ABSOLUTE
                 } else {
@@ -299,10 +317,43 @@ mod tests {
     #[test]
     fn a_tip_force_other_than_the_probes_fails() {
         for scale in [1.01, 0.0] {
-            let c = probe_force_check_judged_with(&shipped(), TwinConfig::default(), &poses()[..1], scale)
-                .unwrap();
+            let c =
+                probe_force_check_judged_with(&shipped(), TwinConfig::default(), &poses()[..1], scale, 1.0)
+                    .unwrap();
             assert!(!c.passed, "a referee with {scale} × the tip force passed");
         }
+    }
+
+    /// A play other than the one the referee knows fails the deflection: 5 % more or less.
+    #[test]
+    fn a_play_other_than_the_declared_one_fails() {
+        for play in [1.05, 0.95] {
+            let c =
+                probe_force_check_judged_with(&shipped(), TwinConfig::default(), &poses()[..1], 1.0, play)
+                    .unwrap();
+            assert!(!c.passed, "a referee with {play} × the play passed");
+            assert!(c.cases.iter().all(|k| k.force_residual <= BALANCE_FORCE_BAND));
+        }
+    }
+
+    /// An ellipsoidal play (8 µm radial, 4 µm axial, as `scenarios/paper_table1_physics.toml`
+    /// has): a ball pressed off the axis does not sit along its load, and the moment balance
+    /// must take each load at the ball, not at the socket's centre.
+    #[test]
+    fn an_ellipsoidal_play_balances_at_the_balls() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
+        let mut m = crate::urdf::load_urdf(&path).unwrap();
+        for site in m.clearance_sites() {
+            apply(
+                &mut m,
+                &site,
+                Override::Clearance(ClearanceOverride::play(8e-6, 4e-6)),
+            )
+            .unwrap();
+        }
+        let c = probe_force_check(&m, TwinConfig::default(), &poses()[..1]).unwrap();
+        let failed: Vec<_> = c.cases.iter().filter(|k| !k.passed).collect();
+        assert!(failed.is_empty(), "{failed:#?}");
     }
 
     /// The referee's wall point: on a sphere it is along the load; on a prolate ellipsoid
