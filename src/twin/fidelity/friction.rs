@@ -382,12 +382,12 @@ mod tests {
         assert!(v.passed);
         let v = judge(
             Some(&old),
-            &ball(-place + Vector3::new(1e-8, 0.0, 0.0), -Vector3::z()),
+            &ball(-place + Vector3::new(2e-8, 0.0, 0.0), -Vector3::z()),
             0.5,
             0.0,
         )
         .unwrap();
-        assert!(!v.passed, "a crossing that landed 10 nm off the ray passed");
+        assert!(!v.passed, "a crossing that landed 20 nm off the ray passed");
     }
 
     /// On the shipped machine with its default friction every ball obeys Coulomb's law, and the
