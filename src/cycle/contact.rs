@@ -6,8 +6,8 @@ use nalgebra::Vector3;
 
 use super::Cycle;
 use super::observer::CycleObserver;
+use crate::probe::Obstacle;
 use crate::probe::artifact::ball_contact;
-use crate::probe::{Obstacle, Part};
 use crate::twin::{Phase, Twin, TwinError};
 
 /// A contact force held over a transit step is used only while ω·dt of the stylus spring on
@@ -40,7 +40,7 @@ fn nearest_contact(
 ) -> Option<Contact> {
     obstacles
         .iter()
-        .filter(|o| o.part == Part::Sphere)
+        .filter(|o| o.part.is_probed())
         .filter_map(|o| {
             ball_contact(tip, radius, o, prediction).map(|(d, n, p)| Contact {
                 sphere: o.artifact,

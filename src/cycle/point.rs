@@ -13,7 +13,7 @@ use super::trace::TouchTrace;
 use crate::mechanism::ProbeSpec;
 use crate::plan::PlannedPoint;
 use crate::probe::artifact::{first_collision, time_of_impact};
-use crate::probe::{Obstacle, Part, ProbePart, Sample};
+use crate::probe::{Obstacle, ProbePart, Sample};
 use crate::twin::TwinError;
 
 /// What the cycle made of one planned point.
@@ -278,7 +278,7 @@ impl Cycle<'_> {
                 let target = self
                     .obstacles
                     .iter()
-                    .find(|o| o.part == Part::Sphere && o.artifact == c.sphere);
+                    .find(|o| o.part.is_probed() && o.artifact == c.sphere);
                 let frac = target
                     .and_then(|o| time_of_impact(&prev_tip, &tip, self.probe.spec.ball_radius, o))
                     .unwrap_or(1.0);
@@ -361,7 +361,7 @@ pub fn approach_refusal(
     let (target, others): (Vec<Obstacle>, Vec<Obstacle>) = planned
         .iter()
         .cloned()
-        .partition(|o| o.part == Part::Sphere && o.artifact == p.sphere);
+        .partition(|o| o.part.is_probed() && o.artifact == p.sphere);
     let say = |part: &ProbePart, o: &Obstacle, m: f64, stop| CycleMissReason::ApproachBlocked {
         part: part.link.clone(),
         obstacle: o.name(),

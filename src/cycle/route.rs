@@ -26,12 +26,14 @@ fn path_length(from: &Vector3<f64>, legs: &[Vector3<f64>]) -> f64 {
 }
 
 impl Cycle<'_> {
-    pub(super) fn safe_height(&self) -> f64 {
+    /// The height of re-routed moves (m): the settings', else 10 mm over the highest sphere
+    /// or gauge top (and the ball's radius).
+    pub fn safe_height(&self) -> f64 {
         self.settings.safe_height.unwrap_or_else(|| {
             self.planned_obstacles
                 .iter()
-                .filter(|o| o.part == Part::Sphere)
-                .map(|o| o.pose.translation.z + o.shape.as_ball().map_or(0.0, |b| b.radius))
+                .filter(|o| o.part.is_probed())
+                .map(|o| o.shape.compute_aabb(&o.pose).maxs.z)
                 .fold(f64::NEG_INFINITY, f64::max)
                 + self.probe.spec.ball_radius
                 + 0.010

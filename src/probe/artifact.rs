@@ -52,6 +52,16 @@ pub enum Part {
     Stem,
     /// Its base.
     Base,
+    /// A gauge of the ISO 10360-2 length test (a block or a step gauge's faces: probed).
+    Gauge,
+}
+
+impl Part {
+    /// Whether the probe ball is meant to touch it: a sphere or a gauge.
+    #[must_use]
+    pub fn is_probed(self) -> bool {
+        matches!(self, Self::Sphere | Self::Gauge)
+    }
 }
 
 /// One fixed obstacle of the work volume.
@@ -82,6 +92,7 @@ impl Obstacle {
             Part::Sphere => format!("sphere {k}"),
             Part::Stem => format!("the stem of sphere {k}"),
             Part::Base => format!("the base of sphere {k}"),
+            Part::Gauge => format!("gauge {k}"),
         }
     }
 }
@@ -168,7 +179,7 @@ pub fn first_collision<'a>(
     for part in parts {
         let p = to_pose(&(Translation3::from(*from) * part.offset));
         for o in obstacles {
-            if part.is_ball && o.part == Part::Sphere && Some(o.artifact) == allowed_sphere {
+            if part.is_ball && o.part.is_probed() && Some(o.artifact) == allowed_sphere {
                 continue;
             }
             let opts = ShapeCastOptions {

@@ -7,10 +7,12 @@
 //!   scenario's overrides, and its contact force (pure);
 //! - [`artifact`]: sphere artifacts on stems and bases, and the probe's own shapes, as parry
 //!   shapes; exact contact and move checks;
+//! - [`gauge`]: the ISO 10360-2 length test's gauge blocks and ball bars on their posts;
 //! - [`trigger`]: the trigger draw: where in a recorded contact phase the seat opens for a
 //!   draw of the scatter (the probing cycle itself is [`crate::cycle`]).
 
 pub mod artifact;
+pub mod gauge;
 pub mod model;
 pub mod trigger;
 
