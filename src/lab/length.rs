@@ -1,8 +1,9 @@
 //! ISO 10360-2 (adapted to the cylindrical verification volume, `metrology::iso10360_2`) on
 //! the analytic machine: every planned gauge face and ball-bar point is read by the true
 //! machine's inverse kinematics with the scenario's encoder noise, then measured through a
-//! model with the probe qualified through it. The twin's cycle probes spheres only, so the
-//! physics source has no gauge faces yet: physics runs report the test as not run.
+//! model with the probe qualified through it. On the twin the same plan is set up one gauge
+//! (and one ball bar) at a time and probed by the cycle (`PhysicsSource::length_test`);
+//! what the cycle refuses or misses is kept as a [`LengthMiss`].
 
 use rand::Rng;
 use rand_distr::StandardNormal;
@@ -21,6 +22,9 @@ use crate::scenario::Scenario;
 
 /// Diameter of the ball bar's balls planned beside each gauge (m).
 pub const BALL_BAR_DIAMETER_M: f64 = 0.0254;
+/// ... on the twin (m): its probe body (Ø 13.2 mm on a 6 mm stylus) meets a Ø 25.4 mm ball
+/// past ~60° from the pole, and clears a Ø 10 mm ball at its equator (the lab spheres' size).
+pub const TWIN_BALL_BAR_DIAMETER_M: f64 = 0.010;
 /// The ball-bar points stay this far (rad) from the direction of the other ball, where the
 /// bar meets the ball.
 pub const BALL_BAR_STEM_CLEARANCE_RAD: f64 = 35.0 * std::f64::consts::PI / 180.0;
@@ -28,10 +32,30 @@ pub const BALL_BAR_STEM_CLEARANCE_RAD: f64 = 35.0 * std::f64::consts::PI / 180.0
 /// The readings of one repetition of one planned length.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LengthReading {
-    /// Face A and face B of the gauge.
-    pub gauge: [Touch; 2],
-    /// The ball bar's ball A and ball B points.
+    /// Which repetition (0-based).
+    pub repetition: usize,
+    /// Face A and face B of the gauge (`None` when the gauge was not measured in this
+    /// repetition).
+    pub gauge: Option<[Touch; 2]>,
+    /// The ball bar's ball A and ball B points (both empty when the bar was not measured in
+    /// this repetition).
     pub bar: [Vec<Touch>; 2],
+}
+
+/// A planned measurement of the length test without a reading, with why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LengthMiss {
+    /// Index of the planned length.
+    pub length: usize,
+    /// Its line.
+    pub line: crate::metrology::iso10360_2::LineKind,
+    /// The repetition (0-based).
+    pub repetition: usize,
+    /// What was not measured: "gauge", "ball bar", or "ball-bar point" (one point of a ball
+    /// bar measured from its other points).
+    pub what: &'static str,
+    /// Why, in words.
+    pub reason: String,
 }
 
 /// The length test's plan and readings (per planned length, per repetition).
@@ -39,16 +63,24 @@ pub struct LengthReading {
 pub struct LengthReadings {
     /// The plan.
     pub plan: LengthPlan,
-    /// `readings[length][repetition]`.
+    /// `readings[length]`: the repetitions measured, each with a gauge reading (a repetition
+    /// whose gauge was not measured is left out).
     pub readings: Vec<Vec<LengthReading>>,
+    /// What was planned and not measured.
+    pub misses: Vec<LengthMiss>,
 }
 
 /// The length test's plan for `s`: 5 lengths on each of the 7 lines of its verification volume,
-/// 3 repetitions, a ball bar beside each gauge.
+/// 3 repetitions, a ball bar beside each gauge ([`BALL_BAR_DIAMETER_M`], on the twin
+/// [`TWIN_BALL_BAR_DIAMETER_M`]).
 pub fn length_plan(s: &Scenario) -> Result<LengthPlan, LabError> {
+    let bar = match s.mode {
+        crate::scenario::Mode::Physics => TWIN_BALL_BAR_DIAMETER_M,
+        _ => BALL_BAR_DIAMETER_M,
+    };
     let settings = LengthPlanSettings {
         ball_radius_m: s.ball_radius,
-        ball_bar_diameter_m: Some(BALL_BAR_DIAMETER_M),
+        ball_bar_diameter_m: Some(bar),
         ..LengthPlanSettings::default()
     };
     plan_length_test(&s.volume, &settings).map_err(|e| LabError::LengthPlan(e.to_string()))
@@ -75,12 +107,12 @@ pub fn read_lengths_analytic(
     let mut readings = Vec::with_capacity(plan.lengths.len());
     for planned in &plan.lengths {
         let mut reps = Vec::with_capacity(plan.repetitions);
-        for _ in 0..plan.repetitions {
+        for repetition in 0..plan.repetitions {
             let [a, b] = planned.gauge.planned_touches(r);
-            let gauge = [
+            let gauge = Some([
                 read(&s.truth, s.sigma_q, &a, rng)?,
                 read(&s.truth, s.sigma_q, &b, rng)?,
-            ];
+            ]);
             let bar = match &planned.ball_bar {
                 Some(bar) => {
                     let [ta, tb] = bar.planned_touches(r, BALL_BAR_STEM_CLEARANCE_RAD);
@@ -91,11 +123,19 @@ pub fn read_lengths_analytic(
                 }
                 None => [Vec::new(), Vec::new()],
             };
-            reps.push(LengthReading { gauge, bar });
+            reps.push(LengthReading {
+                repetition,
+                gauge,
+                bar,
+            });
         }
         readings.push(reps);
     }
-    Ok(LengthReadings { plan, readings })
+    Ok(LengthReadings {
+        plan,
+        readings,
+        misses: Vec::new(),
+    })
 }
 
 /// ISO 10360-2 figures through one model.
@@ -107,6 +147,10 @@ pub struct LengthFigures {
     pub ball_bar_e_max_m: Option<f64>,
     /// Ball-bar measurements made.
     pub ball_bars: usize,
+    /// Gauge measurements planned (lengths × repetitions).
+    pub planned: usize,
+    /// The planned measurements without a reading, with why.
+    pub misses: Vec<LengthMiss>,
 }
 
 /// Measure every length of `readings` through `params` with `probe`, judged against `mpe`.
@@ -119,18 +163,24 @@ pub fn length_test_through(
     let mut records = Vec::new();
     let mut bar_e: Vec<f64> = Vec::new();
     for (planned, reps) in readings.plan.lengths.iter().zip(&readings.readings) {
-        for (repetition, rd) in reps.iter().enumerate() {
-            let t = probe_touches(params, &rd.gauge)?;
-            let measured = measure_gauge(&planned.gauge, &t[0], &t[1], probe)
-                .map_err(|e| LabError::Length(e.to_string()))?;
-            records.push(LengthRecord {
-                line: planned.line,
-                length_index: planned.length_index,
-                repetition,
-                calibrated_length_m: planned.gauge.calibrated_length_m,
-                measured_length_m: measured,
-            });
-            if let Some(bar) = &planned.ball_bar {
+        for rd in reps {
+            if let Some(gauge) = &rd.gauge {
+                let t = probe_touches(params, gauge)?;
+                let measured = measure_gauge(&planned.gauge, &t[0], &t[1], probe)
+                    .map_err(|e| LabError::Length(e.to_string()))?;
+                records.push(LengthRecord {
+                    line: planned.line,
+                    length_index: planned.length_index,
+                    repetition: rd.repetition,
+                    calibrated_length_m: planned.gauge.calibrated_length_m,
+                    measured_length_m: measured,
+                });
+            }
+            if let Some(bar) = planned
+                .ball_bar
+                .as_ref()
+                .filter(|_| rd.bar.iter().all(|b| !b.is_empty()))
+            {
                 let a = probe_touches(params, &rd.bar[0])?;
                 let b = probe_touches(params, &rd.bar[1])?;
                 let l = measure_ball_bar(&a, &b, &SphereFitSettings::default())
@@ -139,10 +189,48 @@ pub fn length_test_through(
             }
         }
     }
+    if records.is_empty() && !readings.misses.is_empty() {
+        let why: Vec<String> = misses_by_line(&readings.misses)
+            .into_iter()
+            .map(|(line, what, count, reason)| format!("{line}: {count} {what}(s): {reason}"))
+            .collect();
+        return Err(LabError::Length(format!(
+            "no gauge was measured; {}",
+            why.join("; ")
+        )));
+    }
     let report = judge_lengths(&records, mpe).map_err(|e| LabError::Length(e.to_string()))?;
     Ok(LengthFigures {
         report,
         ball_bar_e_max_m: bar_e.iter().map(|e| e.abs()).reduce(f64::max),
         ball_bars: bar_e.len(),
+        planned: readings.plan.lengths.len() * readings.plan.repetitions,
+        misses: readings.misses.clone(),
     })
+}
+
+/// The misses of a length test grouped by line and standard, in plan order: (line, "gauge"
+/// or "ball bar", how many measurements, the first one's reason).
+#[must_use]
+pub fn misses_by_line(
+    misses: &[LengthMiss],
+) -> Vec<(
+    crate::metrology::iso10360_2::LineKind,
+    &'static str,
+    usize,
+    String,
+)> {
+    let mut out: Vec<(
+        crate::metrology::iso10360_2::LineKind,
+        &'static str,
+        usize,
+        String,
+    )> = Vec::new();
+    for m in misses {
+        match out.iter_mut().find(|(l, w, _, _)| *l == m.line && *w == m.what) {
+            Some(g) => g.2 += 1,
+            None => out.push((m.line, m.what, 1, m.reason.clone())),
+        }
+    }
+    out
 }

@@ -30,7 +30,10 @@ use crate::scenario::lab_sections::QualificationSpec;
 pub mod length;
 
 pub use crate::scenario::plans::{PROBING_TEST_TURN_DEG, probing_test_plan, qualification_plan};
-pub use length::{LengthFigures, LengthReadings, length_plan, length_test_through, read_lengths_analytic};
+pub use length::{
+    LengthFigures, LengthMiss, LengthReading, LengthReadings, length_plan, length_test_through,
+    misses_by_line, read_lengths_analytic,
+};
 
 pub use crate::scenario::LAB_NOMINAL_MODEL;
 
@@ -127,7 +130,7 @@ pub struct ModelFigures {
     /// The ISO 10360-5 test through this model (`None` without `[acceptance]`).
     pub probing: Option<Result<ProbingTest, LabError>>,
     /// The ISO 10360-2 length test through this model (`None` without `mpe_e_um`, or where
-    /// the source has no gauge faces: physics mode).
+    /// the source measures no gauges).
     pub lengths: Option<Result<LengthFigures, LabError>>,
 }
 

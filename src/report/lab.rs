@@ -136,6 +136,23 @@ pub struct LengthJson {
     pub ball_bars: usize,
     /// The largest |E| of the ball bars (µm), which hides the probe's size.
     pub ball_bar_e_max_um: Option<f64>,
+    /// Gauge measurements planned (lengths × repetitions; as many ball bars when planned).
+    pub planned: usize,
+    /// What was planned and not measured, per line and standard.
+    pub not_measured: Vec<NotMeasuredJson>,
+}
+
+/// Planned length measurements of one line and standard without a reading.
+#[derive(Debug, Clone, Serialize)]
+pub struct NotMeasuredJson {
+    /// The line.
+    pub line: String,
+    /// "gauge" or "ball bar".
+    pub standard: &'static str,
+    /// How many measurements.
+    pub count: usize,
+    /// The first one's reason.
+    pub reason: String,
 }
 
 /// A qualified stylus.
@@ -292,6 +309,16 @@ fn model_json(m: &ModelFigures, s: &Scenario) -> ModelJson {
                 worst: l.report.worst_case_text(),
                 ball_bars: l.ball_bars,
                 ball_bar_e_max_um: l.ball_bar_e_max_m.map(|v| v * 1e6),
+                planned: l.planned,
+                not_measured: crate::lab::misses_by_line(&l.misses)
+                    .into_iter()
+                    .map(|(line, standard, count, reason)| NotMeasuredJson {
+                        line: line.to_string(),
+                        standard,
+                        count,
+                        reason,
+                    })
+                    .collect(),
             }),
             None,
         ),
@@ -500,11 +527,19 @@ pub fn lab_table(result: &RunResult) -> String {
             "\n  ISO 10360-2 (adapted: 7 lines of the verification cylinder × 5 lengths × 3, gauges probed from opposite sides where the hanging stylus can; ball bars beside), MPE_E = {} + L/{} µm:",
             mpe.a_um, mpe.k
         );
-        if s.mode == crate::scenario::Mode::Physics {
+        if let Some(l) = lab.models.iter().find_map(|m| m.lengths.as_ref()?.as_ref().ok())
+            && s.mode == crate::scenario::Mode::Physics
+        {
             let _ = writeln!(
                 out,
-                "  not run: the twin's probing cycle touches spheres only, not gauge faces (analytic mode runs it)"
+                "  on the twin, one gauge (then its ball bar) at a time, the moves planned through the first calibrated model: {} of {} gauge and {} ball-bar measurements made",
+                l.report.results.len(),
+                l.planned,
+                l.ball_bars
             );
+            for (line, what, count, reason) in crate::lab::misses_by_line(&l.misses) {
+                let _ = writeln!(out, "    not measured, {line}: {count} {what}(s): {reason}");
+            }
         }
         for m in &lab.models {
             match &m.lengths {

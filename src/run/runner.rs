@@ -90,7 +90,10 @@ pub fn identify_case(
 /// Every case of one repeat, between the lab day's qualification (whose effective radius the
 /// identifications then use) and its probing test. Cases that touch the same spheres share one
 /// measurement (the plan depends only on the spheres), so a physics source runs once for all
-/// their unknown sets.
+/// their unknown sets. A source that probes the length test's gauges plans their moves through
+/// `length_controller`, else through this repeat's first calibrated model (repeat 0's is given
+/// to the others: the twin's run is then made once and re-latched per repeat).
+#[allow(clippy::too_many_arguments)]
 fn run_repeat(
     scenario: &Scenario,
     source: &dyn TouchSource,
@@ -98,6 +101,7 @@ fn run_repeat(
     verification_points: &[nalgebra::Vector3<f64>],
     keep_details: bool,
     observer: &mut dyn RunObserver,
+    length_controller: Option<&crate::kinematics::Params>,
 ) -> Result<(Vec<CaseOutcome>, Option<LabOutcome>), SourceError> {
     let mut lab = LabReadings::qualify(scenario, source, repeat)?;
     let lab_on = lab.qualification.is_some() || scenario.acceptance.is_some();
@@ -141,14 +145,31 @@ fn run_repeat(
     lab.measure_probing(scenario, source, repeat)?;
     let q_touches = lab.qualification_touches();
     let p_touches = lab.probing_touches();
-    // ISO 10360-2 reads gauge faces: the analytic machine can, the twin's cycle cannot yet.
-    let lengths = (scenario.acceptance.as_ref().is_some_and(|a| a.mpe_e.is_some())
-        && scenario.mode == Mode::Analytic)
-        .then(|| {
+    // ISO 10360-2: the analytic machine's readings are drawn here; a source that probes gauges
+    // (the twin) measures them with the moves planned through the first calibrated model (the
+    // machine as a lab accepts it), else the nominal one.
+    let lengths = match scenario.acceptance.as_ref().is_some_and(|a| a.mpe_e.is_some()) {
+        false => None,
+        true if scenario.mode == Mode::Analytic => {
             let mut rng = rng_for(scenario.seed, LENGTH_STREAM - repeat as u64);
-            crate::lab::length_plan(scenario)
-                .and_then(|p| crate::lab::read_lengths_analytic(scenario, p, &mut rng))
-        });
+            Some(
+                crate::lab::length_plan(scenario)
+                    .and_then(|p| crate::lab::read_lengths_analytic(scenario, p, &mut rng)),
+            )
+        }
+        true => {
+            let controller = length_controller
+                .copied()
+                .unwrap_or_else(|| length_controller_of(scenario, &out));
+            match crate::lab::length_plan(scenario) {
+                Err(e) => Some(Err(e)),
+                Ok(p) => source
+                    .measure_lengths(scenario, &p, &controller, repeat as u64)
+                    .transpose()?
+                    .map(Ok),
+            }
+        }
+    };
     let figures = |name: String, params: &crate::kinematics::Params| {
         let mut f = model_figures(scenario, name, params, q_touches, p_touches);
         if let Some(r) = &lengths {
@@ -172,6 +193,15 @@ fn run_repeat(
         models,
     };
     Ok((out, Some(lab)))
+}
+
+/// The model the length test's moves are planned through after `cases`: the first calibrated
+/// one (the machine a lab accepts), else the nominal one.
+fn length_controller_of(scenario: &Scenario, cases: &[CaseOutcome]) -> crate::kinematics::Params {
+    cases
+        .iter()
+        .find(|c| c.identification.converged())
+        .map_or(scenario.nominal, |c| c.identification.model.params)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -263,12 +293,13 @@ pub fn run_with(
     source.prepare(scenario, &plans)?;
     let mut vrng = rng_for(scenario.seed, VERIFICATION_STREAM);
     let points = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);
-    let (cases, lab) = run_repeat(scenario, source, 0, &points, true, observer)?;
+    let (cases, lab) = run_repeat(scenario, source, 0, &points, true, observer, None)?;
+    let controller = length_controller_of(scenario, &cases);
     let mut lab_summary = None;
     let summaries = if scenario.repeats > 1 {
         let others: Vec<(Vec<CaseOutcome>, Option<LabOutcome>)> = (1..scenario.repeats)
             .into_par_iter()
-            .map(|r| run_repeat(scenario, source, r, &points, false, &mut ()))
+            .map(|r| run_repeat(scenario, source, r, &points, false, &mut (), Some(&controller)))
             .collect::<Result<_, _>>()?;
         if let Some(l) = &lab {
             let all: Vec<&LabOutcome> = std::iter::once(l)

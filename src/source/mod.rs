@@ -12,6 +12,7 @@
 mod analytic;
 mod backlash;
 mod error;
+mod lengths;
 mod measured;
 mod miss;
 mod physics;
@@ -21,6 +22,7 @@ pub use crate::scenario::true_machine;
 pub use analytic::AnalyticSource;
 pub use backlash::{AnalyticBacklashSource, declared_physics, machine_physics};
 pub use error::SourceError;
+pub use lengths::{LENGTH_TWIN_STREAM, MIN_BALL_POINTS, TWIN_BALL_BAR_STEM_CLEARANCE_RAD};
 pub use measured::{Measured, TouchTruth};
 pub use miss::{Miss, MissReason};
 pub(crate) use physics::URDF_KEY;
@@ -49,4 +51,17 @@ pub trait TouchSource: Sync {
         planned: &[PlannedPoint],
         repeat: u64,
     ) -> Result<Measured, SourceError>;
+
+    /// The ISO 10360-2 length test of `plan` in Monte-Carlo repeat `repeat`, the moves planned
+    /// through the model `controller`, when this source probes gauges itself (the twin);
+    /// `None` when it does not (the analytic machine's readings are drawn by the runner).
+    fn measure_lengths(
+        &self,
+        _scenario: &Scenario,
+        _plan: &crate::metrology::iso10360_2::LengthPlan,
+        _controller: &crate::kinematics::Params,
+        _repeat: u64,
+    ) -> Option<Result<crate::lab::LengthReadings, SourceError>> {
+        None
+    }
 }

@@ -38,6 +38,7 @@ pub struct PhysicsSource {
     obstacles: Vec<Obstacle>,
     planned_obstacles: Vec<Obstacle>,
     runs: Mutex<Vec<Cached>>,
+    length_runs: Mutex<Vec<super::lengths::LengthRuns>>,
     observer: Mutex<Option<Box<dyn CycleObserver + Send>>>,
     progress: Option<(Arc<dyn TouchProgress>, String)>,
     /// Plans run so far (their labels' numbers).
@@ -115,6 +116,7 @@ impl PhysicsSource {
             cfg,
             mech: m.machine,
             runs: Mutex::new(Vec::new()),
+            length_runs: Mutex::new(Vec::new()),
             observer: Mutex::new(None),
             progress: None,
             plans_started: std::sync::atomic::AtomicUsize::new(0),
@@ -149,6 +151,35 @@ impl PhysicsSource {
     #[must_use]
     pub fn machine(&self) -> &Mechanism {
         &self.mech
+    }
+
+    /// The twin settings.
+    pub(super) fn config(&self) -> TwinConfig {
+        self.cfg
+    }
+
+    /// The probe's shapes.
+    pub(super) fn parts(&self) -> &[ProbePart] {
+        &self.parts
+    }
+
+    /// The progress told of the runs, and the run's label.
+    pub(super) fn progress_of(&self) -> Option<(&Arc<dyn TouchProgress>, &str)> {
+        self.progress.as_ref().map(|(p, l)| (p, l.as_str()))
+    }
+
+    /// The slot of the length test's runs under `key` (made empty when new).
+    pub(super) fn length_slot(
+        &self,
+        key: Vec<u64>,
+    ) -> Arc<OnceLock<Result<Vec<super::lengths::SetupRun>, SourceError>>> {
+        let mut cache = self.length_runs.lock().expect("cache lock");
+        if let Some((_, r)) = cache.iter().find(|(k, _)| *k == key) {
+            return r.clone();
+        }
+        let slot = Arc::new(OnceLock::new());
+        cache.push((key, slot.clone()));
+        slot
     }
 
     /// The plan as the user's program has it: the points on the spheres' nominal centres.
@@ -236,6 +267,16 @@ impl PhysicsSource {
 }
 
 impl TouchSource for PhysicsSource {
+    fn measure_lengths(
+        &self,
+        scenario: &Scenario,
+        plan: &crate::metrology::iso10360_2::LengthPlan,
+        controller: &crate::kinematics::Params,
+        repeat: u64,
+    ) -> Option<Result<crate::lab::LengthReadings, SourceError>> {
+        Some(self.length_test(scenario, plan, controller, repeat))
+    }
+
     fn prepare(&self, scenario: &Scenario, plans: &[Vec<PlannedPoint>]) -> Result<(), SourceError> {
         // Without an observer the plans run in parallel (each on its own twin).
         if self.observer.lock().expect("observer lock").is_some() {

@@ -16,7 +16,7 @@ use crate::harness::{pcmm, root, text};
 
 /// The ideal machine (true = nominal) with a 10 mm reference sphere, a 10 mm test sphere and
 /// one small case; `probe` is the `[probe]` section's extra lines.
-fn lab_scenario(probe: &str) -> Scenario {
+pub fn lab_scenario(probe: &str) -> Scenario {
     let text = format!(
         r#"
 name = "lab_test"
@@ -64,7 +64,7 @@ probing_sphere = 3
 }
 
 /// The shipped machine with encoders fine enough not to matter (62.5 pm per count).
-fn machine() -> Mechanism {
+pub fn machine() -> Mechanism {
     let mut m = standard::pcmm(&StandardGeometry::default()).unwrap();
     for j in &mut m.joints {
         if let Some(d) = j.drive.as_mut() {
@@ -97,15 +97,18 @@ fn expected(s: &Scenario, plan: &[pcmm::plan::PlannedPoint], probe: &ProbeSpec) 
     (fit.radius - a.radius, fit.form_range())
 }
 
+/// The `[probe]` lines of a near-ideal probe: pre-travel 0.3-3.3 nm, the axial force 10× the
+/// lateral so that the equator points are sensed, no lobing, scatter or latency.
+pub const IDEAL_PROBE: &str = "trigger_force_lateral_n = 0.01\ntrigger_force_axial_n = 0.1\n\
+    stiffness_lateral_n_per_mm = 30000.0\nstiffness_axial_n_per_mm = 30000.0\nlobing_um = 0.0\n\
+    repeatability_sigma_um = 0.0\nlatency_us = 0.0";
+
 /// A near-ideal probe (pre-travel 0.3-3.3 nm; the axial force 10× the lateral so that the
 /// equator points are sensed) on the ideal twin: the qualified radius is the ball's and ISO 10360-5 reads
 /// no form or size error (P_Form, P_Size < 0.1 µm).
 #[test]
 fn the_ideal_twin_with_an_ideal_probe_passes_iso_10360_5_to_a_tenth_of_a_micrometre() {
-    let s = lab_scenario(
-        "trigger_force_lateral_n = 0.01\ntrigger_force_axial_n = 0.1\nstiffness_lateral_n_per_mm = 30000.0\n\
-         stiffness_axial_n_per_mm = 30000.0\nlobing_um = 0.0\nrepeatability_sigma_um = 0.0\nlatency_us = 0.0",
-    );
+    let s = lab_scenario(IDEAL_PROBE);
     let (r, _) = physics(&s);
     let lab = r.lab.as_ref().expect("a lab day");
     let q = lab.qualification.as_ref().unwrap();

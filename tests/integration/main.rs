@@ -10,6 +10,7 @@ mod ippdme;
 mod ippdme_rrd;
 mod kinematics;
 mod lab;
+mod lab_lengths;
 mod layering;
 mod mechanism;
 mod outputs;
