@@ -107,6 +107,9 @@ pub struct LengthFigures {
     pub ball_bar_e_max_m: Option<f64>,
     /// Ball-bar measurements made.
     pub ball_bars: usize,
+    /// Each ball-bar measurement (centre to centre), in the gauges' order: E = measured −
+    /// calibrated per line, length and repetition (the rerun plot of E against length).
+    pub ball_bar_records: Vec<LengthRecord>,
 }
 
 /// Measure every length of `readings` through `params` with `probe`, judged against `mpe`.
@@ -117,7 +120,7 @@ pub fn length_test_through(
     mpe: &Mpe,
 ) -> Result<LengthFigures, LabError> {
     let mut records = Vec::new();
-    let mut bar_e: Vec<f64> = Vec::new();
+    let mut bars: Vec<LengthRecord> = Vec::new();
     for (planned, reps) in readings.plan.lengths.iter().zip(&readings.readings) {
         for (repetition, rd) in reps.iter().enumerate() {
             let t = probe_touches(params, &rd.gauge)?;
@@ -135,14 +138,24 @@ pub fn length_test_through(
                 let b = probe_touches(params, &rd.bar[1])?;
                 let l = measure_ball_bar(&a, &b, &SphereFitSettings::default())
                     .map_err(|e| LabError::Length(e.to_string()))?;
-                bar_e.push(l.length_m - bar.calibrated_length_m);
+                bars.push(LengthRecord {
+                    line: planned.line,
+                    length_index: planned.length_index,
+                    repetition,
+                    calibrated_length_m: bar.calibrated_length_m,
+                    measured_length_m: l.length_m,
+                });
             }
         }
     }
     let report = judge_lengths(&records, mpe).map_err(|e| LabError::Length(e.to_string()))?;
     Ok(LengthFigures {
         report,
-        ball_bar_e_max_m: bar_e.iter().map(|e| e.abs()).reduce(f64::max),
-        ball_bars: bar_e.len(),
+        ball_bar_e_max_m: bars
+            .iter()
+            .map(|b| (b.measured_length_m - b.calibrated_length_m).abs())
+            .reduce(f64::max),
+        ball_bars: bars.len(),
+        ball_bar_records: bars,
     })
 }

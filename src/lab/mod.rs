@@ -34,6 +34,21 @@ pub use length::{LengthFigures, LengthReadings, length_plan, length_test_through
 
 pub use crate::scenario::LAB_NOMINAL_MODEL;
 
+/// Whether a run of `scenario` measures the ISO 10360-2 length test: with `mpe_e_um`, on
+/// the analytic machine (the twin's cycle reads no gauge faces yet). The runner and the
+/// viewer's default layout both ask this.
+#[must_use]
+pub fn length_test_runs(scenario: &Scenario) -> bool {
+    scenario.acceptance.as_ref().is_some_and(|a| a.mpe_e.is_some())
+        && scenario.mode == crate::scenario::Mode::Analytic
+}
+
+/// Whether a run of `scenario` has a lab day (`[qualification]` or `[acceptance]`).
+#[must_use]
+pub fn has_lab_day(scenario: &Scenario) -> bool {
+    scenario.qualification.is_some() || scenario.acceptance.is_some()
+}
+
 /// Why a lab step has no figure.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]

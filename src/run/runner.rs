@@ -31,6 +31,9 @@ pub trait RunObserver {
     }
     /// A case ended.
     fn case_finished(&mut self, _index: usize, _outcome: &CaseOutcome, _scenario: &Scenario) {}
+    /// The lab day's figures (qualification, ISO 10360-5, ISO 10360-2) per model, after every
+    /// case: `cases` hold the identified models the lab figures of a case are through.
+    fn lab_day(&mut self, _lab: &LabOutcome, _cases: &[CaseOutcome], _scenario: &Scenario) {}
 }
 
 impl RunObserver for () {}
@@ -142,13 +145,11 @@ fn run_repeat(
     let q_touches = lab.qualification_touches();
     let p_touches = lab.probing_touches();
     // ISO 10360-2 reads gauge faces: the analytic machine can, the twin's cycle cannot yet.
-    let lengths = (scenario.acceptance.as_ref().is_some_and(|a| a.mpe_e.is_some())
-        && scenario.mode == Mode::Analytic)
-        .then(|| {
-            let mut rng = rng_for(scenario.seed, LENGTH_STREAM - repeat as u64);
-            crate::lab::length_plan(scenario)
-                .and_then(|p| crate::lab::read_lengths_analytic(scenario, p, &mut rng))
-        });
+    let lengths = crate::lab::length_test_runs(scenario).then(|| {
+        let mut rng = rng_for(scenario.seed, LENGTH_STREAM - repeat as u64);
+        crate::lab::length_plan(scenario)
+            .and_then(|p| crate::lab::read_lengths_analytic(scenario, p, &mut rng))
+    });
     let figures = |name: String, params: &crate::kinematics::Params| {
         let mut f = model_figures(scenario, name, params, q_touches, p_touches);
         if let Some(r) = &lengths {
@@ -264,6 +265,9 @@ pub fn run_with(
     let mut vrng = rng_for(scenario.seed, VERIFICATION_STREAM);
     let points = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);
     let (cases, lab) = run_repeat(scenario, source, 0, &points, true, observer)?;
+    if let Some(l) = &lab {
+        observer.lab_day(l, &cases, scenario);
+    }
     let mut lab_summary = None;
     let summaries = if scenario.repeats > 1 {
         let others: Vec<(Vec<CaseOutcome>, Option<LabOutcome>)> = (1..scenario.repeats)
