@@ -5,6 +5,9 @@ use rerun::RecordingStream;
 
 use super::draw::{slug, v3};
 use super::error::{VizError, rr};
+use super::lab::{lab_root, line_slug, series_points};
+use crate::lab::LAB_NOMINAL_MODEL;
+use crate::metrology::iso10360_2::LineKind;
 use crate::scenario::Scenario;
 
 /// What the default layout of a run shows: each case's identification scalars, the twin's
@@ -18,6 +21,17 @@ pub struct ViewerLayout {
     pub physics: bool,
     /// What the 3-D view is aimed at (m): the first sphere; `None` for the whole machine.
     pub focus: Option<Vector3<f64>>,
+    /// The lab day's tabs: `None` without `[qualification]` and `[acceptance]`.
+    pub lab: Option<LabLayout>,
+}
+
+/// What the lab day of a run measures, for its tabs in the default layout.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct LabLayout {
+    /// The models the lab figures are through: `nominal`, then each case's.
+    pub models: Vec<String>,
+    /// Whether the ISO 10360-2 length test runs (its E plots).
+    pub lengths: bool,
 }
 
 impl ViewerLayout {
@@ -28,6 +42,12 @@ impl ViewerLayout {
             cases: scenario.cases.iter().map(|c| c.name.clone()).collect(),
             physics,
             focus: scenario.artifacts.first().map(|a| a.center),
+            lab: crate::lab::has_lab_day(scenario).then(|| LabLayout {
+                models: std::iter::once(LAB_NOMINAL_MODEL.to_string())
+                    .chain(scenario.cases.iter().map(|c| c.name.clone()))
+                    .collect(),
+                lengths: crate::lab::length_test_runs(scenario),
+            }),
         }
     }
 }
@@ -96,9 +116,71 @@ pub fn plot_views(layout: &ViewerLayout) -> Vec<PlotView> {
     v
 }
 
+/// A lab-day tab of the default layout: one model's figures.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LabTab {
+    /// Its title.
+    pub name: String,
+    /// The model.
+    pub model: String,
+    /// The 3-D view's title and its entity queries (the model's lab entities, the artifacts).
+    pub spatial: (String, Vec<String>),
+    /// The E-against-length plots (µm on `length_mm`): the gauges', the ball bars'.
+    pub plots: Vec<PlotView>,
+    /// The figures' text view (its entity).
+    pub figures: String,
+}
+
+/// The lab day's tabs of the default layout, one per model (none without a lab day): the 3-D
+/// view of the qualification, the ISO 10360-5 points and the ISO 10360-2 gauges and ball bars
+/// through the model; the E plots of the gauges and of the ball bars with ±MPE_E (when the
+/// length test runs); the figures.
+#[must_use]
+pub fn lab_tabs(layout: &ViewerLayout) -> Vec<LabTab> {
+    let Some(lab) = &layout.lab else {
+        return Vec::new();
+    };
+    lab.models
+        .iter()
+        .map(|model| {
+            let root = format!("/{}", lab_root(model));
+            let when = if model == LAB_NOMINAL_MODEL {
+                "before calibration"
+            } else {
+                "after calibration"
+            };
+            let plot = |what: &str, leaf: &str| PlotView {
+                name: format!("ISO 10360-2 {what}, {model}: E (µm) against L (mm, timeline length_mm)"),
+                unit: "µm",
+                origin: format!("{root}/iso10360_2"),
+                contents: vec![
+                    format!("+ {root}/iso10360_2/{leaf}/**"),
+                    format!("+ {root}/iso10360_2/mpe_um/**"),
+                ],
+            };
+            let plots = if lab.lengths {
+                vec![plot("gauges", "E_um"), plot("ball bars", "ball_bar_E_um")]
+            } else {
+                Vec::new()
+            };
+            LabTab {
+                name: format!("Lab day: {model} ({when})"),
+                model: model.clone(),
+                spatial: (
+                    format!("{model}: qualification, ISO 10360-5, ISO 10360-2 (3-D, m)"),
+                    vec![format!("+ {root}/**"), "+ /artifacts/**".into()],
+                ),
+                plots,
+                figures: format!("{root}/figures"),
+            }
+        })
+        .collect()
+}
+
 /// The default layout: the 3-D view beside the plots, one view per unit (µm, mm, mm²: no
 /// view mixes them), and the event log; the 3-D view's eye (its blueprint path and position).
 pub(super) fn blueprint(layout: &ViewerLayout) -> (rerun::blueprint::Blueprint, String) {
+    use rerun::blueprint::TextDocumentView;
     use rerun::blueprint::components::{PanelState, PlayState};
     use rerun::blueprint::{
         Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView, Tabs,
@@ -106,6 +188,7 @@ pub(super) fn blueprint(layout: &ViewerLayout) -> (rerun::blueprint::Blueprint, 
     };
     let spatial: ContainerLike = Spatial3DView::new("Machine, sphere and touches")
         .with_origin("/")
+        .with_contents(["+ /**", "- /lab/**"])
         .into();
     let eye_path = match &spatial {
         ContainerLike::View(v) => v.blueprint_path().to_string(),
@@ -124,21 +207,72 @@ pub(super) fn blueprint(layout: &ViewerLayout) -> (rerun::blueprint::Blueprint, 
     if layout.physics {
         time = time.with_timeline("sim_time");
     }
-    let bp = Blueprint::new(
-        Horizontal::new([
-            spatial,
-            Vertical::new([
-                Tabs::new(plots).into(),
-                TextLogView::new("Events").with_origin("/events").into(),
-            ])
-            .with_row_shares([3.0, 2.0])
-            .into(),
+    let run = Horizontal::new([
+        spatial,
+        Vertical::new([
+            Tabs::new(plots).into(),
+            TextLogView::new("Events").with_origin("/events").into(),
         ])
-        .with_column_shares([3.0, 2.0]),
-    )
-    .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
-    .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
-    .with_time_panel(time);
+        .with_row_shares([3.0, 2.0])
+        .into(),
+    ])
+    .with_column_shares([3.0, 2.0]);
+    let tabs = lab_tabs(layout);
+    let root: ContainerLike = if tabs.is_empty() {
+        run.into()
+    } else {
+        let mut all: Vec<ContainerLike> = vec![run.with_name("Run").into()];
+        for t in tabs {
+            let root = format!("/{}", lab_root(&t.model));
+            let mut right: Vec<ContainerLike> = t
+                .plots
+                .into_iter()
+                .map(|v| {
+                    let mut view = TimeSeriesView::new(v.name)
+                        .with_origin(v.origin)
+                        .with_contents(v.contents);
+                    // Each repetition a point, each line its own series.
+                    for line in LineKind::ALL {
+                        for (leaf, marker) in [
+                            ("E_um", rerun::components::MarkerShape::Circle),
+                            ("ball_bar_E_um", rerun::components::MarkerShape::Diamond),
+                        ] {
+                            view = view.with_override(
+                                format!("{root}/iso10360_2/{leaf}/{}", line_slug(line)),
+                                &series_points(line, marker),
+                            );
+                        }
+                    }
+                    view.into()
+                })
+                .collect();
+            right.push(
+                TextDocumentView::new(format!("Figures through {}", t.model))
+                    .with_origin(t.figures)
+                    .into(),
+            );
+            let n = right.len();
+            let mut shares = vec![3.0f32; n];
+            shares[n - 1] = 2.0;
+            all.push(
+                Horizontal::new([
+                    Spatial3DView::new(t.spatial.0)
+                        .with_origin("/")
+                        .with_contents(t.spatial.1)
+                        .into(),
+                    Vertical::new(right).with_row_shares(shares).into(),
+                ])
+                .with_column_shares([2.0, 3.0])
+                .with_name(t.name)
+                .into(),
+            );
+        }
+        Tabs::new(all).into()
+    };
+    let bp = Blueprint::new(root)
+        .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+        .with_time_panel(time);
     (bp, eye_path)
 }
 

@@ -75,6 +75,12 @@ impl RunObserver for Recorder {
         );
     }
 
+    fn lab_day(&mut self, lab: &crate::lab::LabOutcome, cases: &[CaseOutcome], scenario: &Scenario) {
+        if let Err(e) = self.log_lab(scenario, lab, cases) {
+            self.event("WARN", format!("the lab day is not logged: {e}"));
+        }
+    }
+
     fn identify_observer(&mut self) -> Option<&mut dyn IdentifyObserver> {
         Some(self)
     }

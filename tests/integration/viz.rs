@@ -85,6 +85,24 @@ fn memory_recording_holds_touches_and_iterations() {
     assert_eq!(rows["/machine/effector"], touches + 1);
 }
 
+/// `pcmm run SCENARIO [extra] --out <dir>/out --rrd <dir>/<name>`, which must succeed: the
+/// recording and the output folder.
+fn run_to_rrd(
+    scenario: &std::path::Path,
+    extra: &[&str],
+    dir: &std::path::Path,
+    name: &str,
+) -> (std::path::PathBuf, std::path::PathBuf) {
+    let rrd = dir.join(name);
+    let out = dir.join("out");
+    let mut args = vec!["run", scenario.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    args.extend(["--out", out.to_str().unwrap(), "--rrd", rrd.to_str().unwrap()]);
+    let o = pcmm(&args, &root());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    (rrd, out)
+}
+
 fn rerun_cli() -> Option<String> {
     if let Ok(p) = std::env::var("RERUN_CLI") {
         return Some(p);
@@ -112,20 +130,7 @@ fn rrd_file_passes_the_rerun_cli() {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
-    let rrd = tmp.path().join("t2.rrd");
-    let out = tmp.path().join("out");
-    let o = pcmm(
-        &[
-            "run",
-            shipped("paper_table2.toml").to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--rrd",
-            rrd.to_str().unwrap(),
-        ],
-        &root(),
-    );
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (rrd, out) = run_to_rrd(&shipped("paper_table2.toml"), &[], tmp.path(), "t2.rrd");
     let v = Command::new(&cli)
         .args(["rrd", "verify", rrd.to_str().unwrap()])
         .env("RERUN_ANALYTICS", "0")
@@ -320,20 +325,7 @@ fn physics_rrd_passes_the_rerun_cli() {
     };
     let tmp = tempfile::tempdir().unwrap();
     let scen = small_physics_scenario(tmp.path());
-    let rrd = tmp.path().join("physics.rrd");
-    let out = tmp.path().join("out");
-    let o = pcmm(
-        &[
-            "run",
-            scen.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--rrd",
-            rrd.to_str().unwrap(),
-        ],
-        &root(),
-    );
-    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (rrd, _) = run_to_rrd(&scen, &[], tmp.path(), "physics.rrd");
     let v = Command::new(&cli)
         .args(["rrd", "verify", rrd.to_str().unwrap()])
         .env("RERUN_ANALYTICS", "0")
@@ -429,5 +421,116 @@ fn each_plot_holds_one_unit() {
                 );
             }
         }
+    }
+}
+
+/// The chunks of a `.rrd` file of `kind`, read back with rerun's own decoder.
+fn rrd_chunks(path: &std::path::Path, kind: rerun::StoreKind) -> Vec<Chunk> {
+    let reader = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    rerun::external::re_log_encoding::Decoder::<LogMsg>::decode_eager(reader)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter_map(|m| match m {
+            LogMsg::ArrowMsg(id, a) if id.kind() == kind => Some(Chunk::from_arrow_msg(&a).unwrap()),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The f64 scalars logged on `entity` and below it.
+fn scalars_under(chunks: &[Chunk], entity: &str) -> Vec<f64> {
+    let id = rerun::Scalars::descriptor_scalars().component;
+    chunks
+        .iter()
+        .filter(|c| {
+            let e = c.entity_path().to_string();
+            e == entity || e.starts_with(&format!("{entity}/"))
+        })
+        .flat_map(|c| {
+            c.iter_slices::<f64>(id)
+                .flat_map(<[f64]>::to_vec)
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// `pcmm run scenarios/acceptance.toml --mode analytic --rrd` writes the lab day, as rerun's
+/// decoder reads the file back: per model, the 105 gauge and 105 ball-bar E (µm) whose largest
+/// |E| is the E0 and ball-bar figure of results.json, r_eff and P_Form as in results.json, and
+/// a blueprint with the lab day's views.
+#[test]
+fn lab_day_rrd_holds_the_figures_of_results_json() {
+    let tmp = tempfile::tempdir().unwrap();
+    let analytic = ["--mode", "analytic"];
+    let (rrd, out) = run_to_rrd(
+        &shipped("acceptance.toml"),
+        &analytic,
+        tmp.path(),
+        "acceptance.rrd",
+    );
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let chunks = rrd_chunks(&rrd, rerun::StoreKind::Recording);
+    let models = results["lab"]["models"].as_array().unwrap();
+    assert_eq!(models.len(), 2);
+    let max_abs = |v: &[f64]| v.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    // serde_json reads a float to within an ulp or two (no `float_roundtrip`): 1e-15 relative.
+    let same = |got: f64, json: &serde_json::Value, what: &str| {
+        let want = json.as_f64().unwrap();
+        assert!(
+            (got - want).abs() <= 1e-15 * want.abs(),
+            "{what}: logged {got}, results.json {want}"
+        );
+    };
+    let one = |v: Vec<f64>, what: &str| -> f64 {
+        assert_eq!(v.len(), 1, "{what}: {v:?}");
+        v[0]
+    };
+    for m in models {
+        let root = format!("/{}", pcmm::viz::lab_root(m["model"].as_str().unwrap()));
+        let l = &m["iso10360_2"];
+        let e = scalars_under(&chunks, &format!("{root}/iso10360_2/E_um"));
+        assert_eq!(e.len(), l["measurements"].as_u64().unwrap() as usize);
+        same(max_abs(&e), &l["e0_um"], &format!("{root} E0"));
+        let bars = scalars_under(&chunks, &format!("{root}/iso10360_2/ball_bar_E_um"));
+        assert_eq!(bars.len(), l["ball_bars"].as_u64().unwrap() as usize);
+        same(
+            max_abs(&bars),
+            &l["ball_bar_e_max_um"],
+            &format!("{root} ball bars"),
+        );
+        let r_eff = one(
+            scalars_under(&chunks, &format!("{root}/qualification/r_eff_mm")),
+            "r_eff",
+        );
+        same(
+            r_eff,
+            &m["probe"]["effective_radius_mm"],
+            &format!("{root} r_eff"),
+        );
+        let form = one(
+            scalars_under(&chunks, &format!("{root}/iso10360_5/p_form_um")),
+            "P_Form",
+        );
+        same(form, &m["iso10360_5"]["p_form_um"], &format!("{root} P_Form"));
+    }
+    let id = rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint::descriptor_display_name()
+        .component;
+    let names: Vec<String> = rrd_chunks(&rrd, rerun::StoreKind::Blueprint)
+        .iter()
+        .flat_map(|c| {
+            c.iter_slices::<String>(id)
+                .flatten()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    for want in [
+        "ISO 10360-2 gauges, nominal: E (µm) against L (mm, timeline length_mm)",
+        "ISO 10360-2 ball bars, 4 spheres: E (µm) against L (mm, timeline length_mm)",
+        "Figures through 4 spheres",
+        "Machine, sphere and touches",
+    ] {
+        assert!(names.iter().any(|n| n == want), "no view `{want}`: {names:?}");
     }
 }
