@@ -221,22 +221,38 @@ fn bad_rrd_path_is_named() {
     assert!(text(&o.stderr).contains("/proc/nope/x.rrd"));
 }
 
+/// The shipped scenario `file` with each `(from, to)` of `edits` made (each must be there),
+/// written to `dir/name`.
+fn edited_scenario(
+    dir: &std::path::Path,
+    file: &str,
+    name: &str,
+    edits: &[(&str, &str)],
+) -> std::path::PathBuf {
+    let mut text = std::fs::read_to_string(shipped(file)).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{file} has no `{from}`");
+        text = text.replace(from, to);
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
 /// A small physics scenario: Table 1's machine and sphere, 8 touches, one repeat, no
 /// attribution (a few seconds of twin).
 fn small_physics_scenario(dir: &std::path::Path) -> std::path::PathBuf {
-    let mut text = std::fs::read_to_string(shipped("paper_table1_physics.toml")).unwrap();
-    for (from, to) in [
-        ("name = \"paper_table1_physics\"", "name = \"viz_physics\""),
-        ("repeats = 20", "repeats = 1"),
-        ("attribution = true", "attribution = false"),
-        ("points_total = 36", "points_total = 8"),
-    ] {
-        assert!(text.contains(from), "paper_table1_physics.toml has no `{from}`");
-        text = text.replace(from, to);
-    }
-    let p = dir.join("viz_physics.toml");
-    std::fs::write(&p, text).unwrap();
-    p
+    edited_scenario(
+        dir,
+        "paper_table1_physics.toml",
+        "viz_physics.toml",
+        &[
+            ("name = \"paper_table1_physics\"", "name = \"viz_physics\""),
+            ("repeats = 20", "repeats = 1"),
+            ("attribution = true", "attribution = false"),
+            ("points_total = 36", "points_total = 8"),
+        ],
+    )
 }
 
 /// Rows per entity on the `sim_time` timeline (and static or on any timeline).
@@ -454,25 +470,15 @@ fn scalars_under(chunks: &[Chunk], entity: &str) -> Vec<f64> {
         .collect()
 }
 
-/// `pcmm run scenarios/acceptance.toml --mode analytic --rrd` writes the lab day, as rerun's
-/// decoder reads the file back: per model, the 105 gauge and 105 ball-bar E (µm) whose largest
-/// |E| is the E0 and ball-bar figure of results.json, r_eff and P_Form as in results.json, and
-/// a blueprint with the lab day's views.
-#[test]
-fn lab_day_rrd_holds_the_figures_of_results_json() {
-    let tmp = tempfile::tempdir().unwrap();
-    let analytic = ["--mode", "analytic"];
-    let (rrd, out) = run_to_rrd(
-        &shipped("acceptance.toml"),
-        &analytic,
-        tmp.path(),
-        "acceptance.rrd",
-    );
+/// Check a `.rrd` of a run with a lab day against its results.json, as rerun's decoder reads
+/// the file back: per model, r_eff and P_Form as in results.json; where results.json has the
+/// ISO 10360-2 test, every gauge and ball-bar E (µm), the largest |E| its E0 and ball-bar
+/// figure, and the E plots in the blueprint; where it has not, neither. Returns the models.
+fn check_lab_rrd(rrd: &std::path::Path, out: &std::path::Path) -> Vec<String> {
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
-    let chunks = rrd_chunks(&rrd, rerun::StoreKind::Recording);
+    let chunks = rrd_chunks(rrd, rerun::StoreKind::Recording);
     let models = results["lab"]["models"].as_array().unwrap();
-    assert_eq!(models.len(), 2);
     let max_abs = |v: &[f64]| v.iter().map(|x| x.abs()).fold(0.0, f64::max);
     // serde_json reads a float to within an ulp or two (no `float_roundtrip`): 1e-15 relative.
     let same = |got: f64, json: &serde_json::Value, what: &str| {
@@ -486,19 +492,51 @@ fn lab_day_rrd_holds_the_figures_of_results_json() {
         assert_eq!(v.len(), 1, "{what}: {v:?}");
         v[0]
     };
+    let id = rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint::descriptor_display_name()
+        .component;
+    let names: Vec<String> = rrd_chunks(rrd, rerun::StoreKind::Blueprint)
+        .iter()
+        .flat_map(|c| {
+            c.iter_slices::<String>(id)
+                .flatten()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(
+        names.iter().any(|n| n == "Machine, sphere and touches"),
+        "{names:?}"
+    );
+    let mut seen = Vec::new();
     for m in models {
-        let root = format!("/{}", pcmm::viz::lab_root(m["model"].as_str().unwrap()));
-        let l = &m["iso10360_2"];
-        let e = scalars_under(&chunks, &format!("{root}/iso10360_2/E_um"));
-        assert_eq!(e.len(), l["measurements"].as_u64().unwrap() as usize);
-        same(max_abs(&e), &l["e0_um"], &format!("{root} E0"));
-        let bars = scalars_under(&chunks, &format!("{root}/iso10360_2/ball_bar_E_um"));
-        assert_eq!(bars.len(), l["ball_bars"].as_u64().unwrap() as usize);
-        same(
-            max_abs(&bars),
-            &l["ball_bar_e_max_um"],
-            &format!("{root} ball bars"),
+        let model = m["model"].as_str().unwrap();
+        seen.push(model.to_string());
+        let root = format!("/{}", pcmm::viz::lab_root(model));
+        assert!(
+            names.iter().any(|n| *n == format!("Figures through {model}")),
+            "{names:?}"
         );
+        let e = scalars_under(&chunks, &format!("{root}/iso10360_2/E_um"));
+        let bars = scalars_under(&chunks, &format!("{root}/iso10360_2/ball_bar_E_um"));
+        let plots = [
+            format!("ISO 10360-2 gauges, {model}: E (µm) against L (mm, timeline length_mm)"),
+            format!("ISO 10360-2 ball bars, {model}: E (µm) against L (mm, timeline length_mm)"),
+        ];
+        let l = &m["iso10360_2"];
+        if l.is_null() {
+            assert!(e.is_empty() && bars.is_empty(), "{root}: E without a length test");
+            assert!(plots.iter().all(|p| !names.contains(p)), "{names:?}");
+        } else {
+            assert_eq!(e.len(), l["measurements"].as_u64().unwrap() as usize);
+            same(max_abs(&e), &l["e0_um"], &format!("{root} E0"));
+            assert_eq!(bars.len(), l["ball_bars"].as_u64().unwrap() as usize);
+            same(
+                max_abs(&bars),
+                &l["ball_bar_e_max_um"],
+                &format!("{root} ball bars"),
+            );
+            assert!(plots.iter().all(|p| names.contains(p)), "{names:?}");
+        }
         let r_eff = one(
             scalars_under(&chunks, &format!("{root}/qualification/r_eff_mm")),
             "r_eff",
@@ -514,23 +552,36 @@ fn lab_day_rrd_holds_the_figures_of_results_json() {
         );
         same(form, &m["iso10360_5"]["p_form_um"], &format!("{root} P_Form"));
     }
-    let id = rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint::descriptor_display_name()
-        .component;
-    let names: Vec<String> = rrd_chunks(&rrd, rerun::StoreKind::Blueprint)
-        .iter()
-        .flat_map(|c| {
-            c.iter_slices::<String>(id)
-                .flatten()
-                .map(|s| s.to_string())
-                .collect::<Vec<_>>()
-        })
-        .collect();
-    for want in [
-        "ISO 10360-2 gauges, nominal: E (µm) against L (mm, timeline length_mm)",
-        "ISO 10360-2 ball bars, 4 spheres: E (µm) against L (mm, timeline length_mm)",
-        "Figures through 4 spheres",
-        "Machine, sphere and touches",
-    ] {
-        assert!(names.iter().any(|n| n == want), "no view `{want}`: {names:?}");
-    }
+    seen
+}
+
+/// `pcmm run scenarios/acceptance.toml --mode analytic --rrd` writes the lab day of both models
+/// with the ISO 10360-2 test (105 gauge and 105 ball-bar E each), as results.json has it.
+#[test]
+fn lab_day_rrd_holds_the_figures_of_results_json() {
+    let tmp = tempfile::tempdir().unwrap();
+    let analytic = ["--mode", "analytic"];
+    let (rrd, out) = run_to_rrd(
+        &shipped("acceptance.toml"),
+        &analytic,
+        tmp.path(),
+        "acceptance.rrd",
+    );
+    assert_eq!(check_lab_rrd(&rrd, &out), ["nominal", "4 spheres"]);
+    let results = std::fs::read_to_string(out.join("results.json")).unwrap();
+    assert!(
+        results.contains("\"e0_um\""),
+        "the analytic run has no length test"
+    );
+}
+
+/// The same on the physics twin (one repeat): the qualification and ISO 10360-5 of both
+/// models; the E plots exactly when results.json has a length test.
+#[test]
+fn lab_day_rrd_of_a_physics_run_holds_the_figures_of_results_json() {
+    let tmp = tempfile::tempdir().unwrap();
+    let one_repeat = [("repeats = 4", "repeats = 1")];
+    let scen = edited_scenario(tmp.path(), "acceptance.toml", "acceptance_1.toml", &one_repeat);
+    let (rrd, out) = run_to_rrd(&scen, &[], tmp.path(), "physics.rrd");
+    assert_eq!(check_lab_rrd(&rrd, &out), ["nominal", "4 spheres"]);
 }
