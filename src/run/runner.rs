@@ -31,6 +31,9 @@ pub trait RunObserver {
     }
     /// A case ended.
     fn case_finished(&mut self, _index: usize, _outcome: &CaseOutcome, _scenario: &Scenario) {}
+    /// The lab day's figures (qualification, ISO 10360-5, ISO 10360-2) per model, after every
+    /// case: `cases` hold the identified models the lab figures of a case are through.
+    fn lab_day(&mut self, _lab: &LabOutcome, _cases: &[CaseOutcome], _scenario: &Scenario) {}
 }
 
 impl RunObserver for () {}
@@ -148,7 +151,7 @@ fn run_repeat(
     // ISO 10360-2: the analytic machine's readings are drawn here; a source that probes gauges
     // (the twin) measures them with the moves planned through the first calibrated model (the
     // machine as a lab accepts it), else the nominal one.
-    let lengths = match scenario.acceptance.as_ref().is_some_and(|a| a.mpe_e.is_some()) {
+    let lengths = match crate::lab::length_test_runs(scenario) {
         false => None,
         true if scenario.mode == Mode::Analytic => {
             let mut rng = rng_for(scenario.seed, LENGTH_STREAM - repeat as u64);
@@ -295,6 +298,9 @@ pub fn run_with(
     let points = sample_volume(&scenario.volume, scenario.verification_points, &mut vrng);
     let (cases, lab) = run_repeat(scenario, source, 0, &points, true, observer, None)?;
     let controller = length_controller_of(scenario, &cases);
+    if let Some(l) = &lab {
+        observer.lab_day(l, &cases, scenario);
+    }
     let mut lab_summary = None;
     let summaries = if scenario.repeats > 1 {
         let others: Vec<(Vec<CaseOutcome>, Option<LabOutcome>)> = (1..scenario.repeats)
