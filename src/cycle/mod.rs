@@ -18,9 +18,11 @@
 //! measurement differ only by the probe's scatter, the machine's motion being deterministic.
 //!
 //! Per point: [`Cycle::touch`] (a planned point) and [`Cycle::move_to`] (a routed move), which
-//! [`Cycle::run_plan`] runs over a plan (and a machine server can drive one by one).
+//! [`Cycle::run_plan`] runs over a plan (and a machine server can drive one by one); and
+//! [`Cycle::locate`], five touches that find where a sphere really stands before its plan.
 
 mod contact;
+mod locate;
 mod miss;
 mod observer;
 mod plan;
@@ -29,6 +31,10 @@ mod route;
 mod settings;
 mod trace;
 
+pub use locate::{
+    LOCATE_MIN_TOUCHES, LOCATE_POINTS, LOCATE_RESIDUAL_LIMIT, LocateSettings, LocationTouch, SphereLocation,
+    location_points,
+};
 pub use miss::{CycleMiss, CycleMissReason, MoveRefusal, StopRun, Unsensed};
 pub use observer::{CycleObserver, CycleStage};
 pub use plan::CycleRun;

@@ -32,12 +32,31 @@ impl Cycle<'_> {
         order: &[usize],
         observer: &mut dyn CycleObserver,
     ) -> Result<CycleRun, TwinError> {
+        let s = self.settings;
+        self.run_plan_with(points, order, &|_| s, observer)
+    }
+
+    /// [`Cycle::run_plan`] with each point's own settings, `settings_of(index)` (the points of
+    /// a located sphere with the cycle's pre-hit, those of a sphere whose location failed with
+    /// the location's generous one); the moves between points and the final one with the
+    /// settings of the point they lead to and the cycle's own.
+    pub fn run_plan_with(
+        &mut self,
+        points: &[PlannedPoint],
+        order: &[usize],
+        settings_of: &dyn Fn(usize) -> super::CycleSettings,
+        observer: &mut dyn CycleObserver,
+    ) -> Result<CycleRun, TwinError> {
+        let base = self.settings;
         let t0 = self.twin.time();
         let s0 = self.twin.steps();
         let mut traces = Vec::new();
         let mut misses = Vec::new();
         for &index in order {
-            match self.touch(index, &points[index], observer)? {
+            self.settings = settings_of(index);
+            let probed = self.touch(index, &points[index], observer);
+            self.settings = base;
+            match probed? {
                 Probed::Touch(trace) => traces.push(*trace),
                 Probed::Miss(m) => misses.push(m),
             }

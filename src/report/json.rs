@@ -22,6 +22,87 @@ pub struct MissJson {
     pub reason: String,
 }
 
+/// The JSON of `misses` (spheres from 1).
+fn misses_json(misses: &[Miss]) -> Vec<MissJson> {
+    misses
+        .iter()
+        .map(|m| MissJson {
+            index: Some(m.index),
+            sphere: m.sphere + 1,
+            reason: m.reason.to_string(),
+        })
+        .collect()
+}
+
+/// One touch of a sphere's location, as the controller read it.
+#[derive(Debug, Clone, Serialize)]
+pub struct LocationTouchJson {
+    /// Index among the location's points (0 the pole).
+    pub index: usize,
+    /// Encoder-derived carriage positions (mm).
+    pub q_mm: [f64; 3],
+    /// The ball centre the controller's (nominal) model reads (mm).
+    pub tip_mm: [f64; 3],
+    /// Radial residual about the fitted sphere (µm; 0 without a fit).
+    pub residual_um: f64,
+}
+
+/// A sphere located before its plan (physics mode with `[cycle] locate`): where it was
+/// believed and found, in the controller's frame (mm).
+#[derive(Debug, Clone, Serialize)]
+pub struct LocationJson {
+    /// Sphere (from 1).
+    pub sphere: usize,
+    /// Whether it was located (else its plan ran from the believed centre with the
+    /// location's pre-hit and search, and `failure` says why).
+    pub located: bool,
+    /// Believed centre (mm).
+    pub nominal_centre_mm: [f64; 3],
+    /// Fitted centre (mm), when located.
+    pub located_centre_mm: Option<[f64; 3]>,
+    /// Located − believed (mm), by which the plan's points were shifted.
+    pub shift_mm: Option<[f64; 3]>,
+    /// Largest |radial residual| of the touches about the fitted sphere (µm), when fitted.
+    pub max_residual_um: Option<f64>,
+    /// The touches made.
+    pub touches: Vec<LocationTouchJson>,
+    /// The location's points without a touch.
+    pub misses: Vec<MissJson>,
+    /// Why the location failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
+}
+
+/// The JSON of `locations`.
+#[must_use]
+pub fn locations_json(locations: &[crate::cycle::SphereLocation]) -> Vec<LocationJson> {
+    let mm = |v: &nalgebra::Vector3<f64>| [v.x * 1e3, v.y * 1e3, v.z * 1e3];
+    let mm3 = |v: &[f64; 3]| [v[0] * 1e3, v[1] * 1e3, v[2] * 1e3];
+    locations
+        .iter()
+        .map(|l| LocationJson {
+            sphere: l.sphere + 1,
+            located: l.located.is_some(),
+            nominal_centre_mm: mm(&l.nominal),
+            located_centre_mm: l.located.as_ref().map(mm),
+            shift_mm: l.shift().as_ref().map(mm),
+            max_residual_um: l.located.map(|_| l.max_residual() * 1e6),
+            touches: l
+                .touches
+                .iter()
+                .map(|t| LocationTouchJson {
+                    index: t.index,
+                    q_mm: mm3(&t.q),
+                    tip_mm: mm3(&t.tip),
+                    residual_um: t.residual * 1e6,
+                })
+                .collect(),
+            misses: misses_json(&l.misses.iter().cloned().map(Miss::from).collect::<Vec<_>>()),
+            failure: l.failure.clone(),
+        })
+        .collect()
+}
+
 /// The whole file.
 #[derive(Debug, Clone, Serialize)]
 pub struct ResultsJson {
@@ -110,6 +191,10 @@ pub struct CaseJson {
     /// Planned touches that could not be made (spheres numbered from 1, as everywhere else in
     /// the outputs).
     pub misses: Vec<MissJson>,
+    /// The spheres located before the plan ran (physics mode with `[cycle] locate`; absent
+    /// otherwise). Their touches are not among `touches`: the identification is the plan's.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub locations: Vec<LocationJson>,
     /// True values (mm), when known.
     #[serde(rename = "true", skip_serializing_if = "Option::is_none")]
     pub truth: Option<Map<String, Value>>,
@@ -217,14 +302,8 @@ pub fn case_json(input: &CaseInput<'_>) -> CaseJson {
         unknowns: names.clone(),
         spheres: case.spheres.iter().map(|s| s + 1).collect(),
         touches,
-        misses: misses
-            .iter()
-            .map(|m| MissJson {
-                index: Some(m.index),
-                sphere: m.sphere + 1,
-                reason: m.reason.to_string(),
-            })
-            .collect(),
+        misses: misses_json(misses),
+        locations: Vec::new(),
         truth: true_vals
             .as_ref()
             .map(|t| mm_map(&names, t.iter().map(|v| Some(*v)), 1e3)),
@@ -302,8 +381,9 @@ pub fn results_json(result: &crate::run::RunResult) -> ResultsJson {
             .cases
             .iter()
             .enumerate()
-            .map(|(i, c)| {
-                case_json(&CaseInput {
+            .map(|(i, c)| CaseJson {
+                locations: locations_json(&c.locations),
+                ..case_json(&CaseInput {
                     case: &c.case,
                     touches: c.touches.len(),
                     misses: &c.misses,

@@ -51,20 +51,75 @@ pub fn physics_touch_lines(result: &RunResult, wall: f64) -> String {
     let mut out = String::new();
     let mut seen: Vec<&[usize]> = Vec::new();
     let mut touches = 0usize;
+    let mut locating = 0usize;
     for c in &result.cases {
         if seen.contains(&c.case.spheres.as_slice()) {
             continue;
         }
         seen.push(&c.case.spheres);
         lines_of(&mut out, c);
+        location_lines(&mut out, result, c);
         touches += c.touches.len();
+        locating += c.locations.iter().map(|l| l.touches.len()).sum::<usize>();
     }
+    let also = if locating > 0 {
+        format!(" (and {locating} to locate the spheres)")
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         out,
-        "\nphysics: {touches} touches made on the twin in {wall:.1} s of wall time ({:.1} touches/s with every case, repeat and verification included)",
+        "\nphysics: {touches} touches made on the twin{also} in {wall:.1} s of wall time ({:.1} touches/s with every case, repeat and verification included)",
         touches as f64 / wall.max(1e-9)
     );
     out
+}
+
+fn mm3(v: &nalgebra::Vector3<f64>) -> String {
+    format!("({:.3}, {:.3}, {:.3})", v.x * 1e3, v.y * 1e3, v.z * 1e3)
+}
+
+/// The locations of the case's spheres before its plan, one paragraph each.
+fn location_lines(out: &mut String, result: &RunResult, c: &CaseOutcome) {
+    let Some(loc) = result.scenario.locate else {
+        return;
+    };
+    for l in &c.locations {
+        let k = l.sphere + 1;
+        let n = l.touches.len();
+        let head = format!(
+            "  Location of sphere {k} before the plan: {n} of {} touches ({} mm pre-hit, {} mm search), believed at {} mm",
+            crate::cycle::LOCATE_POINTS,
+            loc.prehit * 1e3,
+            loc.search * 1e3,
+            mm3(&l.nominal)
+        );
+        match (l.located, l.shift()) {
+            (Some(c), Some(s)) => {
+                let _ = writeln!(
+                    out,
+                    "{head}, found at {} mm: shifted by ({:+.3}, {:+.3}, {:+.3}) mm ({:.3} mm), largest residual {:.1} µm; the plan ran from there with the {} mm pre-hit",
+                    mm3(&c),
+                    s.x * 1e3,
+                    s.y * 1e3,
+                    s.z * 1e3,
+                    s.norm() * 1e3,
+                    l.max_residual() * 1e6,
+                    result.scenario.cycle.prehit * 1e3
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    out,
+                    "{head}, NOT LOCATED: {}; its plan ran from the believed centre with the location's pre-hit and search",
+                    l.failure.as_deref().unwrap_or("no fit")
+                );
+            }
+        }
+        for m in &l.misses {
+            let _ = writeln!(out, "    location touch {}: {}", m.index + 1, m.reason);
+        }
+    }
 }
 
 fn lines_of(out: &mut String, c: &CaseOutcome) {

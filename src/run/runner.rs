@@ -48,6 +48,9 @@ pub struct CaseOutcome {
     pub misses: Vec<Miss>,
     /// The truth behind each touch (same order as `touches`).
     pub truth: Vec<TouchTruth>,
+    /// The locations of the case's spheres before its plan (physics mode with `[cycle]
+    /// locate`): reported, not identified from (the touches above are the plan's only).
+    pub locations: Vec<crate::cycle::SphereLocation>,
     /// The identification.
     pub identification: Identification,
     /// Uncertainty predicted from the scenario's encoder noise, when identifiable.
@@ -189,6 +192,7 @@ fn run_case(
         touches,
         misses,
         truth,
+        locations,
     } = measured;
     observer.touches(index, &planned, &touches, &misses);
     let mut base = scenario.nominal_model();
@@ -227,6 +231,7 @@ fn run_case(
         touches,
         misses,
         truth,
+        locations,
         identification,
         predicted,
         verification,
@@ -238,6 +243,7 @@ fn run_case(
         outcome.planned = Vec::new();
         outcome.touches = Vec::new();
         outcome.misses = Vec::new();
+        outcome.locations = Vec::new();
         outcome.identification.residuals = None;
         outcome.identification.jacobian = None;
         outcome.identification.history = Vec::new();

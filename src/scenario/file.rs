@@ -195,6 +195,19 @@ pub struct CycleFile {
     /// Distance from an artifact where the fine stepping begins (µm, default 100).
     #[serde(default)]
     pub fine_distance_um: Option<f64>,
+    /// Locate each sphere a plan touches before its points (5 touches), and run the points
+    /// from the located centre (default false).
+    #[serde(default)]
+    pub locate: Option<bool>,
+    /// Pre-hit distance of the location's touches (mm, default 3).
+    #[serde(default)]
+    pub locate_prehit_mm: Option<f64>,
+    /// Search past the nominal contact of the location's touches (mm, default 3).
+    #[serde(default)]
+    pub locate_search_mm: Option<f64>,
+    /// Polar angle of the location's four touches around the pole (degrees, default 45).
+    #[serde(default)]
+    pub locate_polar_deg: Option<f64>,
 }
 
 /// One sphere artifact.

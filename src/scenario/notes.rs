@@ -25,7 +25,7 @@ impl Scenario {
                 keys.join(", ")
             ));
         }
-        if self.cycle != CycleSettings::default() {
+        if self.cycle != CycleSettings::default() || self.locate.is_some() {
             out.push("the [cycle] settings act in physics mode only; the analytic run ignores them".into());
         }
         if self.attribution {

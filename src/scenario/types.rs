@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 
 use super::{Mode, ProbeOverrides, TwinSettings};
-use crate::cycle::CycleSettings;
+use crate::cycle::{CycleSettings, LocateSettings};
 use crate::identify::{Model, Unknown};
 use crate::kinematics::{Params, SingularityLimits, Stroke};
 use crate::plan::{Layout, PlannedPoint, VerificationVolume, plan, split_evenly};
@@ -80,6 +80,9 @@ pub struct Scenario {
     pub probe: ProbeOverrides,
     /// The probing cycle (physics mode).
     pub cycle: CycleSettings,
+    /// Locate each sphere before its plan's points (physics mode, `[cycle] locate`), with these
+    /// settings; `None` to run the plan on the nominal centres.
+    pub locate: Option<LocateSettings>,
     /// Run the attribution of the physics errors to each imperfection too.
     pub attribution: bool,
     /// The `[sweep]` grid, when the file has one.

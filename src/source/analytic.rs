@@ -60,5 +60,6 @@ pub(super) fn measure_analytic(
         touches,
         misses: misses.into_iter().map(Into::into).collect(),
         truth,
+        locations: Vec::new(),
     }
 }

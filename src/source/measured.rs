@@ -46,7 +46,8 @@ impl TouchTruth {
 }
 
 /// The touches a source made for one plan, in plan order, with the planned points it could
-/// not touch and the truth behind each touch (same order as `touches`).
+/// not touch and the truth behind each touch (same order as `touches`), and the spheres'
+/// locations when the plan was run from located centres.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Measured {
     /// The touches made.
@@ -55,4 +56,7 @@ pub struct Measured {
     pub misses: Vec<Miss>,
     /// Per touch, the truth behind it.
     pub truth: Vec<TouchTruth>,
+    /// The locations of the plan's spheres before its points (physics mode with `[cycle]
+    /// locate`; empty otherwise): reported beside the touches, not among them.
+    pub locations: Vec<crate::cycle::SphereLocation>,
 }

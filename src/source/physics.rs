@@ -10,12 +10,22 @@
 //! repeat draws the probe's trigger scatter from its own stream and latches the recorded
 //! approaches at the drawn deflections ([`crate::cycle::TouchTrace::latch`]); the cycle's
 //! observer is shown the first repeat's latches.
+//!
+//! With `[cycle] locate` each sphere the plan touches is first located on the same twin (five
+//! touches with the location's pre-hit and search, [`Cycle::locate`]; their scatter drawn from
+//! their own stream per sphere, [`LOCATE_STREAM`], so the plan's draws do not move), and the
+//! plan's points on it run shifted by the located − believed centre, the moves planned around
+//! its stand where it was located, with the cycle's own pre-hit; a sphere whose location failed
+//! is measured from its believed centre with the location's pre-hit and search. The location
+//! is made once per plan, like its motion: the repeats differ by the plan's scatter only.
 
 use std::sync::{Arc, Mutex, OnceLock};
 
 use super::progress::{Counted, TouchProgress};
 use super::{Measured, Miss, SourceError, TouchSource, TouchTruth};
-use crate::cycle::{Cycle, CycleObserver, CycleRun};
+use nalgebra::Vector3;
+
+use crate::cycle::{Cycle, CycleObserver, CycleRun, LOCATE_POINTS, SphereLocation};
 use crate::identify::Touch;
 use crate::mechanism::Mechanism;
 use crate::plan::PlannedPoint;
@@ -26,8 +36,20 @@ use crate::twin::{Twin, TwinConfig};
 
 pub(crate) use crate::scenario::URDF_KEY;
 
+/// Random stream of the location's scatter on sphere k (0-based): this + k. Far from the
+/// repeats' streams (0, 1, …) and the verification's and length readings' (near `u64::MAX`).
+pub const LOCATE_STREAM: u64 = 1 << 62;
+
+/// A plan's run: the spheres' locations (with `[cycle] locate`), then the plan.
+#[derive(Debug, Clone)]
+struct PlanRun {
+    locations: Vec<SphereLocation>,
+    run: CycleRun,
+}
+
 /// A plan's run, made once (concurrent callers wait for it) and kept for the repeats.
-type Cached = (Vec<u64>, Arc<OnceLock<Result<CycleRun, SourceError>>>);
+type Slot = Arc<OnceLock<Result<PlanRun, SourceError>>>;
+type Cached = (Vec<u64>, Slot);
 
 /// Touches from the physics twin's probing cycle.
 pub struct PhysicsSource {
@@ -85,6 +107,13 @@ pub fn visiting_order(points: &[PlannedPoint]) -> Vec<usize> {
         order.push(i);
     }
     order
+}
+
+/// Move the stand of sphere `k` (its sphere, stem and base) among `obstacles` by `shift` (m).
+fn shift_sphere(obstacles: &mut [Obstacle], k: usize, shift: &Vector3<f64>) {
+    for o in obstacles.iter_mut().filter(|o| o.artifact == k) {
+        o.pose.translation += crate::numerics::glam::to_vec(shift);
+    }
 }
 
 impl PhysicsSource {
@@ -156,30 +185,92 @@ impl PhysicsSource {
         planned.iter().map(|p| scenario.commanded(p)).collect()
     }
 
-    /// Run `planned` on a fresh twin (homed) with `observer`.
+    /// The cycle on `twin` with this source's probe and stands, the moves planned around
+    /// `planned_obstacles`.
+    fn cycle<'a>(
+        &'a self,
+        twin: &'a mut Twin,
+        planned_obstacles: &'a [Obstacle],
+        settings: crate::cycle::CycleSettings,
+        draws: &'a [f64],
+    ) -> Cycle<'a> {
+        Cycle {
+            twin,
+            probe: self.probe,
+            parts: &self.parts,
+            obstacles: &self.obstacles,
+            planned_obstacles,
+            settings,
+            draws,
+        }
+    }
+
+    /// Run `planned` on a fresh twin (homed) with `observer`: with `[cycle] locate`, each of
+    /// its spheres located first (in the order the plan visits them; the observer does not see
+    /// the location's touches), then the plan from the located centres.
     fn run_plan(
         &self,
         scenario: &Scenario,
         planned: &[PlannedPoint],
         observer: &mut dyn CycleObserver,
-    ) -> Result<CycleRun, SourceError> {
+    ) -> Result<PlanRun, SourceError> {
         let err = SourceError::Twin;
         let mut twin = Twin::with_controller(self.mech.clone(), self.cfg, scenario.nominal).map_err(err)?;
-        let points = Self::nominal_plan(scenario, planned);
+        let mut points = Self::nominal_plan(scenario, planned);
+        let mut planned_obstacles = self.planned_obstacles.clone();
+        let mut locations = Vec::new();
+        // The settings of the points on a sphere whose location failed: the location's.
+        let mut generous: Vec<usize> = Vec::new();
+        if let Some(loc) = scenario.locate {
+            let settings = loc.cycle(&scenario.cycle);
+            let mut spheres: Vec<usize> = Vec::new();
+            for &i in &visiting_order(&points) {
+                if !spheres.contains(&points[i].sphere) {
+                    spheres.push(points[i].sphere);
+                }
+            }
+            for k in spheres {
+                let draws = scatter_draws(
+                    &mut rng_for(scenario.seed, LOCATE_STREAM + k as u64),
+                    LOCATE_POINTS,
+                );
+                let a = &scenario.artifacts[k];
+                let mut cycle = self.cycle(&mut twin, &planned_obstacles, settings, &draws);
+                let l = cycle
+                    .locate(
+                        k,
+                        &a.nominal_center,
+                        a.radius + scenario.ball_radius,
+                        loc.polar,
+                        &scenario.nominal,
+                        &mut (),
+                    )
+                    .map_err(err)?;
+                match l.shift() {
+                    Some(shift) => {
+                        shift_sphere(&mut planned_obstacles, k, &shift);
+                        for p in points.iter_mut().filter(|p| p.sphere == k) {
+                            p.tip += shift;
+                        }
+                    }
+                    None => generous.push(k),
+                }
+                locations.push(l);
+            }
+        }
+        let generous_settings = scenario.locate.map(|loc| loc.cycle(&scenario.cycle));
+        let settings_of = |i: usize| match generous_settings {
+            Some(g) if generous.contains(&points[i].sphere) => g,
+            _ => scenario.cycle,
+        };
         let order = visiting_order(&points);
         // The observer is shown the first repeat's triggers (the ones the tables print).
         let draws = scatter_draws(&mut rng_for(scenario.seed, 0), planned.len());
-        let mut cycle = Cycle {
-            twin: &mut twin,
-            probe: self.probe,
-            parts: &self.parts,
-            obstacles: &self.obstacles,
-            planned_obstacles: &self.planned_obstacles,
-            settings: scenario.cycle,
-            draws: &draws,
-        };
-        match &self.progress {
-            None => cycle.run_plan(&points, &order, observer).map_err(err),
+        let mut cycle = self.cycle(&mut twin, &planned_obstacles, scenario.cycle, &draws);
+        let run = match &self.progress {
+            None => cycle
+                .run_plan_with(&points, &order, &settings_of, observer)
+                .map_err(err),
             Some((progress, label)) => {
                 // One label per plan: plans of one source may run at the same time.
                 let n = self
@@ -194,15 +285,18 @@ impl PhysicsSource {
                     label: &label,
                     open: false,
                 };
-                let run = cycle.run_plan(&points, &order, &mut counted).map_err(err);
+                let run = cycle
+                    .run_plan_with(&points, &order, &settings_of, &mut counted)
+                    .map_err(err);
                 progress.plan_finished(&label);
                 run
             }
-        }
+        }?;
+        Ok(PlanRun { locations, run })
     }
 
     /// The slot of `planned` in the cache (made empty when new).
-    fn slot(&self, planned: &[PlannedPoint]) -> Arc<OnceLock<Result<CycleRun, SourceError>>> {
+    fn slot(&self, planned: &[PlannedPoint]) -> Slot {
         let k = key(planned);
         let mut cache = self.runs.lock().expect("cache lock");
         if let Some((_, r)) = cache.iter().find(|(kk, _)| *kk == k) {
@@ -214,11 +308,7 @@ impl PhysicsSource {
     }
 
     /// The run of `planned`, from the cache or made now (once, whoever asks at the same time).
-    fn run(
-        &self,
-        scenario: &Scenario,
-        planned: &[PlannedPoint],
-    ) -> Arc<OnceLock<Result<CycleRun, SourceError>>> {
+    fn run(&self, scenario: &Scenario, planned: &[PlannedPoint]) -> Slot {
         let slot = self.slot(planned);
         slot.get_or_init(|| {
             let mut obs = self.take_observer();
@@ -255,8 +345,8 @@ impl TouchSource for PhysicsSource {
         repeat: u64,
     ) -> Result<Measured, SourceError> {
         let slot = self.run(scenario, planned);
-        let run = match slot.get().expect("made by run") {
-            Ok(r) => r,
+        let (run, locations) = match slot.get().expect("made by run") {
+            Ok(r) => (&r.run, &r.locations),
             Err(e) => return Err(e.clone()),
         };
         // One standard normal per planned point, in plan order, whether touched or not.
@@ -295,6 +385,7 @@ impl TouchSource for PhysicsSource {
             touches,
             misses,
             truth,
+            locations: locations.clone(),
         })
     }
 }

@@ -438,6 +438,12 @@ fn restrict(m: &Measured, whole: &[PlannedPoint], part: &[PlannedPoint]) -> Meas
             });
         }
     }
+    out.locations = m
+        .locations
+        .iter()
+        .filter(|l| part.iter().any(|p| p.sphere == l.sphere))
+        .cloned()
+        .collect();
     out
 }
 

@@ -11,6 +11,7 @@ mod ippdme_rrd;
 mod kinematics;
 mod lab;
 mod layering;
+mod locate;
 mod mechanism;
 mod outputs;
 mod probe;

@@ -19,7 +19,7 @@ use crate::harness::{pcmm, root, text};
 
 /// A Table-1-like scenario on the physics twin: one 1-inch sphere on its stem, `points`
 /// touches on the upper 60° cap; true rods tens of µm off the nominal ones.
-fn table1(points: usize, extra: &str) -> String {
+pub(crate) fn table1(points: usize, extra: &str) -> String {
     format!(
         r#"
 name = "probe_test"
@@ -71,17 +71,17 @@ fn ideal_probe(s: &str) -> String {
     )
 }
 
-fn scenario(text: &str) -> Scenario {
+pub(crate) fn scenario(text: &str) -> Scenario {
     parse_scenario(text, "probe_test.toml").unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The shipped machine (`urdf/pcmm.urdf`), built in code.
-fn urdf() -> Mechanism {
+pub(crate) fn urdf() -> Mechanism {
     standard::pcmm(&StandardGeometry::default()).unwrap()
 }
 
 /// The URDF's machine with encoders of `counts_per_rev` counts per screw turn.
-fn with_encoders(mut m: Mechanism, counts_per_rev: u32) -> Mechanism {
+pub(crate) fn with_encoders(mut m: Mechanism, counts_per_rev: u32) -> Mechanism {
     for j in &mut m.joints {
         if let Some(d) = j.drive.as_mut() {
             d.counts_per_rev = counts_per_rev;
@@ -90,7 +90,7 @@ fn with_encoders(mut m: Mechanism, counts_per_rev: u32) -> Mechanism {
     m
 }
 
-fn physics(s: &Scenario, m: &Mechanism, cfg: TwinConfig) -> RunResult {
+pub(crate) fn physics(s: &Scenario, m: &Mechanism, cfg: TwinConfig) -> RunResult {
     let source = PhysicsSource::with_machine(s, m, cfg).unwrap_or_else(|e| panic!("{e}"));
     run_with(s, &source, &mut ()).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -162,7 +162,7 @@ fn ideal_physics_touches_identify_as_the_analytic_ones() {
 
 /// Backlash and clearance of a realistic machine (10 µm on every screw, 8/4 µm in the
 /// effector's ball joints) and the URDF's TP20-class probe.
-const IMPERFECT: &str = r#"
+pub(crate) const IMPERFECT: &str = r#"
 [twin.backlash_um]
 axis_0_screw = 10.0
 axis_1_screw = 10.0
@@ -757,32 +757,37 @@ fn unreachable_points_are_refused_naming_the_obstacle() {
 fn physics_runs_are_bit_identical_over_runs_and_threads() {
     let s = scenario(&table1(10, IMPERFECT).replace("repeats = 1", "repeats = 4"));
     let m = urdf();
-    let digest = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let r = physics(&s, &m, TwinConfig::default());
-            let cases: Vec<_> = r
-                .cases
-                .iter()
-                .map(|c| {
-                    (
-                        &c.touches,
-                        &c.truth,
-                        &c.misses,
-                        c.identification.estimate.as_slice(),
-                    )
-                })
-                .collect();
-            format!("{cases:?} {:?}", r.summaries)
-        })
-    };
+    let digest = |threads: usize| digest(&s, &m, threads);
     let a = digest(2);
     assert_eq!(a, digest(2));
     assert_eq!(a, digest(1));
     assert!(a.contains("screw_force"));
+}
+
+/// A physics run of `s` on `m` on `threads` threads, as text: every case's locations, touches,
+/// truth, misses and estimate, and the repeats' statistics.
+pub(crate) fn digest(s: &Scenario, m: &Mechanism, threads: usize) -> String {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let r = physics(s, m, TwinConfig::default());
+        let cases: Vec<_> = r
+            .cases
+            .iter()
+            .map(|c| {
+                (
+                    &c.locations,
+                    &c.touches,
+                    &c.truth,
+                    &c.misses,
+                    c.identification.estimate.as_slice(),
+                )
+            })
+            .collect();
+        format!("{cases:?} {:?}", r.summaries)
+    })
 }
 
 /// `pcmm identify` on a physics run's touches.csv (truth columns, a miss row, two cases) finds

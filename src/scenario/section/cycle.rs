@@ -1,7 +1,7 @@
 //! `[cycle]`: the probing cycle of physics mode.
 
 use super::Validator;
-use crate::cycle::{CycleSettings, PROBING_SPEED_RANGE_MM_S};
+use crate::cycle::{CycleSettings, LocateSettings, PROBING_SPEED_RANGE_MM_S};
 use crate::loader::spans::Seg;
 use crate::scenario::ScenarioError;
 use crate::scenario::file::CycleFile;
@@ -72,5 +72,66 @@ impl Validator<'_> {
             ));
         }
         Ok(cycle)
+    }
+
+    /// The location of `[cycle]` (`locate = true` and its `locate_*` keys), on the cycle
+    /// `cycle`: `None` without `locate = true`; a `locate_*` key without it is refused, as is a
+    /// location pre-hit within the move margin or a polar angle outside (0°, 80°].
+    pub(crate) fn locate(
+        &self,
+        cf: &CycleFile,
+        cycle: &CycleSettings,
+    ) -> Result<Option<LocateSettings>, ScenarioError> {
+        let v = self;
+        let k = Seg::Key;
+        let cycle_key = |key: &'static str| [k("cycle"), k(key)];
+        if cf.locate != Some(true) {
+            let set = [
+                ("locate_prehit_mm", cf.locate_prehit_mm.is_some()),
+                ("locate_search_mm", cf.locate_search_mm.is_some()),
+                ("locate_polar_deg", cf.locate_polar_deg.is_some()),
+            ];
+            if let Some((key, _)) = set.iter().find(|(_, s)| *s) {
+                return Err(v.err(
+                    &cycle_key(key),
+                    format!("{key} sets the location of each sphere, which runs only with `locate = true` in [cycle]"),
+                ));
+            }
+            return Ok(None);
+        }
+        let d = LocateSettings::default();
+        let mm = |key: &'static str, x: Option<f64>, default: f64| {
+            x.map_or(Ok(default), |x| {
+                v.positive_upto(&cycle_key(key), x, 100.0, "mm").map(|x| x * MM)
+            })
+        };
+        let locate = LocateSettings {
+            prehit: mm("locate_prehit_mm", cf.locate_prehit_mm, d.prehit)?,
+            search: mm("locate_search_mm", cf.locate_search_mm, d.search)?,
+            polar: cf.locate_polar_deg.map_or(Ok(d.polar), |x| {
+                if x.is_finite() && x > 0.0 && x <= 80.0 {
+                    Ok(x.to_radians())
+                } else {
+                    Err(v.err(
+                        &cycle_key("locate_polar_deg"),
+                        format!(
+                            "expected a polar angle in (0, 80] degrees from the pole (at 0 the five touches are one point; past 80 the ring nears the stem), found {}",
+                            crate::loader::text::shown(x)
+                        ),
+                    ))
+                }
+            })?,
+        };
+        if cycle.margin >= locate.prehit {
+            return Err(v.err(
+                &cycle_key("locate_prehit_mm"),
+                format!(
+                    "the location's pre-hit distance {:.3} mm must exceed the move margin {:.3} mm (the moves start and end at pre-hit points)",
+                    locate.prehit / MM,
+                    cycle.margin / MM
+                ),
+            ));
+        }
+        Ok(Some(locate))
     }
 }

@@ -1,0 +1,202 @@
+//! Locating each sphere before measuring it (`[cycle] locate`): the location finds a sphere
+//! that stands away from where the scenario believes it, the plan then touches every point
+//! with the default 0.5 mm pre-hit, a sphere too far to find is reported, and the runs stay
+//! bit-identical over thread counts.
+
+use nalgebra::{Matrix3, Vector3};
+use pcmm::cycle::{CycleMissReason, location_points};
+use pcmm::scenario::parse_scenario;
+use pcmm::source::{MissReason, PhysicsSource};
+use pcmm::twin::TwinConfig;
+
+use crate::harness::{pcmm, root, text};
+use crate::probe::{IMPERFECT, digest, physics, scenario, table1, urdf};
+
+/// Table 1's plan with `points` points, the true rods at the nominal ones (the controller's
+/// frame is then the machine's, so a located centre compares with the true one) and the
+/// sphere `dx_mm` along x from where the scenario believes it (at x = −4.7 mm); `extra` after.
+fn displaced(points: usize, dx_mm: f64, extra: &str) -> String {
+    table1(points, extra)
+        .replace(
+            "rod_length_mm = [290.035, 289.970, 290.020]",
+            "rod_length_mm = [290.0, 290.0, 290.0]",
+        )
+        .replace(
+            "center_mm = [-4.7, -27.0, 114.0]\n",
+            &format!(
+                "center_mm = [{}, -27.0, 114.0]\nnominal_center_mm = [-4.7, -27.0, 114.0]\n",
+                -4.7 + dx_mm
+            ),
+        )
+}
+
+const LOCATE: &str = "\n[cycle]\nlocate = true\n";
+
+/// A sphere 1.5 mm from where it is believed: the five touches find it where the probe's
+/// pre-travel puts the fit. The latched ball centre lies the pre-travel δ_i (and the latency's
+/// 0.1 µm at 5 mm/s) inside the contact sphere along each normal n_i, so the fixed-radius fit
+/// moves the centre by −(Σ n_i n_iᵀ)⁻¹ Σ n_i δ_i, computed here from the probe (TP20-class:
+/// (−0.50, 0, −2.09) µm, the lobing's three lobes against the four points across); what is
+/// left is the trigger scatter's (σ 0.175 µm per touch: σ of the centre 0.18 µm across,
+/// 0.10 µm along z) and the twin's. The encoders are made fine (62.5 pm a count) for this: the
+/// shipped 0.625 µm counts, read by floor, add 0.6 µm along z. Measured: (0.18, −0.16, 0.12) µm
+/// left; the bound, 0.4 µm per axis, is 2.2 to 3.3 times that. The plan then runs from the
+/// located centre with the default 0.5 mm pre-hit and every one of its 36 points touches (from
+/// the believed centre, without the location, some of them miss).
+#[test]
+fn location_finds_a_displaced_sphere_and_the_plan_touches_every_point() {
+    let s = scenario(&displaced(36, 1.5, LOCATE));
+    assert_eq!(s.cycle.prehit, 0.5e-3, "the plan's pre-hit is the default");
+    let m = crate::probe::with_encoders(urdf(), 80_000_000);
+    let spec = PhysicsSource::with_machine(&s, &m, TwinConfig::default())
+        .unwrap()
+        .probe()
+        .spec;
+    let (mut nn, mut nd) = (Matrix3::zeros(), Vector3::zeros());
+    for p in location_points(0, &Vector3::zeros(), 1.0, 45f64.to_radians()) {
+        let delta = spec.pretravel(&p.normal) + spec.latency * s.cycle.probing_speed;
+        nn += p.normal * p.normal.transpose();
+        nd += p.normal * delta;
+    }
+    let bias = -(nn.try_inverse().unwrap() * nd);
+    let r = physics(&s, &m, TwinConfig::default());
+    let truth = s.artifacts[0].center;
+    for c in &r.cases {
+        assert_eq!(c.locations.len(), 1);
+        let l = &c.locations[0];
+        assert_eq!(l.touches.len(), 5, "{:?}", l.misses);
+        let located = l.located.unwrap_or_else(|| panic!("{:?}", l.failure));
+        let shift = l.shift().unwrap() * 1e3;
+        assert!(
+            (shift - Vector3::new(1.5, 0.0, 0.0)).norm() < 0.01,
+            "shift {shift:?} mm"
+        );
+        let e = (located - truth) * 1e6;
+        let left = e - bias * 1e6;
+        assert!(
+            left.iter().all(|v| v.abs() < 0.4),
+            "location error ({:.3}, {:.3}, {:.3}) µm, of which the pre-travel's ({:.3}, {:.3}, {:.3}) µm",
+            e.x,
+            e.y,
+            e.z,
+            bias.x * 1e6,
+            bias.y * 1e6,
+            bias.z * 1e6
+        );
+        assert!(c.misses.is_empty(), "{:?}", c.misses);
+        assert_eq!(c.touches.len(), 36);
+    }
+    let unlocated = physics(&scenario(&displaced(36, 1.5, "")), &m, TwinConfig::default());
+    assert!(!unlocated.cases[0].misses.is_empty());
+}
+
+/// A sphere 10 mm from where it is believed, beyond the location's 3 mm search: the location
+/// fails and says so (in the run's result, results.json and the printed report), the sphere's
+/// plan runs from the believed centre with the location's pre-hit and search (its points
+/// missing, each with its reason), and the run ends normally.
+#[test]
+fn a_sphere_too_far_to_locate_is_reported() {
+    let file_text = displaced(12, 10.0, LOCATE);
+    let s = scenario(&file_text);
+    let r = physics(&s, &urdf(), TwinConfig::default());
+    let c = &r.cases[0];
+    let l = &c.locations[0];
+    assert!(l.located.is_none(), "{l:?}");
+    let why = l.failure.as_deref().unwrap();
+    assert!(why.contains("touches made, 4 needed"), "{why}");
+    assert_eq!(l.touches.len() + l.misses.len(), 5);
+    assert_eq!(c.touches.len() + c.misses.len(), 12);
+    // The plan's approaches searched as far as the location's.
+    let searched: Vec<f64> = c
+        .misses
+        .iter()
+        .filter_map(|m| match m.reason {
+            MissReason::Cycle(CycleMissReason::NoTrigger { search, .. }) => Some(search),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        !searched.is_empty() && searched.iter().all(|&x| x == 3e-3),
+        "{:?}",
+        c.misses
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("far.toml");
+    std::fs::write(&file, &file_text).unwrap();
+    let out = tmp.path().join("out");
+    let o = pcmm(
+        &["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &root(),
+    );
+    // The case's identification fails on too few touches: the run says so, exits 1 and
+    // writes its files.
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let printed = text(&o.stdout);
+    assert!(
+        printed.contains("Location of sphere 1 before the plan") && printed.contains("NOT LOCATED"),
+        "{printed}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let loc = &json["cases"][0]["locations"][0];
+    assert_eq!(loc["located"], false, "{loc}");
+    assert!(loc["failure"].as_str().unwrap().contains("4 needed"), "{loc}");
+    assert!(loc["located_centre_mm"].is_null());
+}
+
+/// With location, the runs are bit-identical over runs and thread counts, the locations
+/// included (their scatter from their own stream).
+#[test]
+fn located_runs_are_bit_identical_over_runs_and_threads() {
+    let s =
+        scenario(&displaced(10, 1.5, &format!("{IMPERFECT}{LOCATE}")).replace("repeats = 1", "repeats = 3"));
+    let m = urdf();
+    let digest = |threads: usize| digest(&s, &m, threads);
+    let a = digest(2);
+    assert!(a.contains("located: Some"), "{a}");
+    assert_eq!(a, digest(2));
+    assert_eq!(a, digest(1));
+}
+
+/// The location's keys: refused without `locate = true`, out of range, or within the move
+/// margin, each naming the file, line and key.
+#[test]
+fn location_keys_are_checked_naming_their_line() {
+    let cases = [
+        (
+            "locate_prehit_mm = 2.0\n",
+            "locate_prehit_mm",
+            "only with `locate = true`",
+        ),
+        (
+            "locate = true\nlocate_polar_deg = 0.0\n",
+            "locate_polar_deg",
+            "(0, 80] degrees",
+        ),
+        (
+            "locate = true\nlocate_search_mm = -1.0\n",
+            "locate_search_mm",
+            "positive number of mm",
+        ),
+        (
+            "locate = true\nmargin_mm = 0.4\nprehit_mm = 0.5\nlocate_prehit_mm = 0.3\n",
+            "locate_prehit_mm",
+            "must exceed the move margin",
+        ),
+    ];
+    for (keys, key, says) in cases {
+        let file_text = table1(4, &format!("\n[cycle]\n{keys}"));
+        let line = file_text
+            .lines()
+            .position(|l| l.starts_with(&format!("{key} =")))
+            .unwrap()
+            + 1;
+        let e = parse_scenario(&file_text, "locate.toml").unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("locate.toml:{line}"))
+                && e.contains(&format!("cycle.{key}"))
+                && e.contains(says),
+            "{keys}: {e}"
+        );
+    }
+}
