@@ -166,7 +166,7 @@ fn check_refuses_a_stop_past_the_overtravel() {
             tmp.path(),
             "paper_table1_physics.toml",
             "stop.toml",
-            &[("prehit_mm = 3.0", &format!("prehit_mm = 3.0\n{key} = {value}"))],
+            &[("locate = true", &format!("locate = true\n{key} = {value}"))],
         );
         let line = line_of(&p, key);
         let (code, out, err) = check(&[p.to_str().unwrap()]);
@@ -187,8 +187,8 @@ fn check_refuses_a_stop_past_the_overtravel() {
             "paper_table1_physics.toml",
             name,
             &[(
-                "prehit_mm = 3.0",
-                &format!("prehit_mm = 3.0\nprobing_speed_mm_s = 10.0\nprobing_accel_mm_s2 = {accel}"),
+                "locate = true",
+                &format!("locate = true\nprobing_speed_mm_s = 10.0\nprobing_accel_mm_s2 = {accel}"),
             )],
         );
         let (code, out, err) = check(&[p.to_str().unwrap()]);
@@ -213,13 +213,15 @@ fn check_refuses_a_stop_past_the_overtravel() {
     // Inside the overtravel but not inside the stylus: at 30 mm/s and 300 mm/s² the ball stops
     // 1.5 mm past the contact, and the undeflected stylus would reach the sphere first; the
     // cycle refuses every point of the plan before it moves (the run did, while check said ok).
+    // With the 3 mm pre-hit the scenario had before it located its sphere: from the default
+    // 0.5 mm not every point is refused.
     let p = edited(
         tmp.path(),
         "paper_table1_physics.toml",
         "stylus.toml",
         &[(
-            "prehit_mm = 3.0",
-            "prehit_mm = 3.0\nprobing_speed_mm_s = 30.0\nprobing_accel_mm_s2 = 300.0",
+            "locate = true",
+            "locate = true\nprehit_mm = 3.0\nsearch_mm = 3.0\nprobing_speed_mm_s = 30.0\nprobing_accel_mm_s2 = 300.0",
         )],
     );
     let line = line_of(&p, "probing_speed_mm_s");
