@@ -12,6 +12,7 @@ mod kinematics;
 mod lab;
 mod lab_lengths;
 mod layering;
+mod locate;
 mod mechanism;
 mod outputs;
 mod probe;
