@@ -12,6 +12,7 @@ use super::{LabError, probe_touches};
 use crate::identify::Touch;
 use crate::kinematics::{Params, inverse};
 use crate::metrology::ProbeTouch;
+pub use crate::metrology::iso10360_2::{LengthMiss, LengthReading, LengthReadings, misses_by_line};
 use crate::metrology::iso10360_2::{
     LengthPlan, LengthPlanSettings, LengthRecord, LengthTestReport, Mpe, judge_lengths, measure_ball_bar,
     measure_gauge, plan_length_test,
@@ -28,47 +29,6 @@ pub const TWIN_BALL_BAR_DIAMETER_M: f64 = 0.010;
 /// The ball-bar points stay this far (rad) from the direction of the other ball, where the
 /// bar meets the ball.
 pub const BALL_BAR_STEM_CLEARANCE_RAD: f64 = 35.0 * std::f64::consts::PI / 180.0;
-
-/// The readings of one repetition of one planned length.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LengthReading {
-    /// Which repetition (0-based).
-    pub repetition: usize,
-    /// Face A and face B of the gauge (`None` when the gauge was not measured in this
-    /// repetition).
-    pub gauge: Option<[Touch; 2]>,
-    /// The ball bar's ball A and ball B points (both empty when the bar was not measured in
-    /// this repetition).
-    pub bar: [Vec<Touch>; 2],
-}
-
-/// A planned measurement of the length test without a reading, with why.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LengthMiss {
-    /// Index of the planned length.
-    pub length: usize,
-    /// Its line.
-    pub line: crate::metrology::iso10360_2::LineKind,
-    /// The repetition (0-based).
-    pub repetition: usize,
-    /// What was not measured: "gauge", "ball bar", or "ball-bar point" (one point of a ball
-    /// bar measured from its other points).
-    pub what: &'static str,
-    /// Why, in words.
-    pub reason: String,
-}
-
-/// The length test's plan and readings (per planned length, per repetition).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LengthReadings {
-    /// The plan.
-    pub plan: LengthPlan,
-    /// `readings[length]`: the repetitions measured, each with a gauge reading (a repetition
-    /// whose gauge was not measured is left out).
-    pub readings: Vec<Vec<LengthReading>>,
-    /// What was planned and not measured.
-    pub misses: Vec<LengthMiss>,
-}
 
 /// The length test's plan for `s`: 5 lengths on each of the 7 lines of its verification volume,
 /// 3 repetitions, a ball bar beside each gauge ([`BALL_BAR_DIAMETER_M`], on the twin
@@ -156,6 +116,15 @@ pub struct LengthFigures {
     pub ball_bar_records: Vec<LengthRecord>,
 }
 
+impl LengthFigures {
+    /// Whether every planned gauge measurement was made (a verdict otherwise judges only
+    /// those that were).
+    #[must_use]
+    pub fn is_complete(&self) -> bool {
+        self.report.results.len() == self.planned
+    }
+}
+
 /// Measure every length of `readings` through `params` with `probe`, judged against `mpe`.
 pub fn length_test_through(
     readings: &LengthReadings,
@@ -220,30 +189,4 @@ pub fn length_test_through(
         planned: readings.plan.lengths.len() * readings.plan.repetitions,
         misses: readings.misses.clone(),
     })
-}
-
-/// The misses of a length test grouped by line and standard, in plan order: (line, "gauge"
-/// or "ball bar", how many measurements, the first one's reason).
-#[must_use]
-pub fn misses_by_line(
-    misses: &[LengthMiss],
-) -> Vec<(
-    crate::metrology::iso10360_2::LineKind,
-    &'static str,
-    usize,
-    String,
-)> {
-    let mut out: Vec<(
-        crate::metrology::iso10360_2::LineKind,
-        &'static str,
-        usize,
-        String,
-    )> = Vec::new();
-    for m in misses {
-        match out.iter_mut().find(|(l, w, _, _)| *l == m.line && *w == m.what) {
-            Some(g) => g.2 += 1,
-            None => out.push((m.line, m.what, 1, m.reason.clone())),
-        }
-    }
-    out
 }

@@ -128,8 +128,10 @@ pub struct LengthJson {
     pub e0_um: f64,
     /// The largest |E| at the longest length of each line (µm).
     pub e0_longest_um: f64,
-    /// Whether every |E| ≤ MPE_E.
+    /// Whether every |E| ≤ MPE_E (of the measurements made: see `complete`).
     pub conforms: bool,
+    /// Whether every planned gauge measurement was made.
+    pub complete: bool,
     /// The worst case, named.
     pub worst: String,
     /// Ball bars measured (centre to centre, beside each gauge).
@@ -306,6 +308,7 @@ fn model_json(m: &ModelFigures, s: &Scenario) -> ModelJson {
                 e0_um: l.report.e0_max_m * 1e6,
                 e0_longest_um: l.report.e0_longest_m * 1e6,
                 conforms: l.report.conforms,
+                complete: l.is_complete(),
                 worst: l.report.worst_case_text(),
                 ball_bars: l.ball_bars,
                 ball_bar_e_max_um: l.ball_bar_e_max_m.map(|v| v * 1e6),
@@ -532,13 +535,21 @@ pub fn lab_table(result: &RunResult) -> String {
         {
             let _ = writeln!(
                 out,
-                "  on the twin, one gauge (then its ball bar) at a time, the moves planned through the first calibrated model: {} of {} gauge and {} ball-bar measurements made",
+                "  on the twin, one gauge (then its ball bar) at a time, the moves planned through the first identifiable calibration (else the nominal model): {} of {} gauge and {} ball-bar measurements made{}",
                 l.report.results.len(),
                 l.planned,
-                l.ball_bars
+                l.ball_bars,
+                if l.is_complete() {
+                    ""
+                } else {
+                    " (incomplete: a verdict on what was measured only)"
+                }
             );
             for (line, what, count, reason) in crate::lab::misses_by_line(&l.misses) {
-                let _ = writeln!(out, "    not measured, {line}: {count} {what}(s): {reason}");
+                let _ = writeln!(
+                    out,
+                    "    not measured, {line}: {count} {what} measurement(s): {reason}"
+                );
             }
         }
         for m in &lab.models {

@@ -202,11 +202,17 @@ fn run_repeat(
 }
 
 /// The model the length test's moves are planned through after `cases`: the first calibrated
-/// one (the machine a lab accepts), else the nominal one.
+/// one that converged and is identifiable (the machine a lab accepts), else the nominal one.
 fn length_controller_of(scenario: &Scenario, cases: &[CaseOutcome]) -> crate::kinematics::Params {
     cases
         .iter()
-        .find(|c| c.identification.converged())
+        .find(|c| {
+            c.identification.converged()
+                && c.identification
+                    .statistics
+                    .as_ref()
+                    .is_some_and(|s| s.identifiable)
+        })
         .map_or(scenario.nominal, |c| c.identification.model.params)
 }
 

@@ -19,7 +19,7 @@ use super::progress::Counted;
 use crate::cycle::{Cycle, CycleRun};
 use crate::identify::Touch;
 use crate::kinematics::Params;
-use crate::lab::{LengthMiss, LengthReading, LengthReadings};
+use crate::metrology::iso10360_2::{LengthMiss, LengthReading, LengthReadings};
 use crate::metrology::iso10360_2::{LengthPlan, PlannedLength};
 use crate::plan::PlannedPoint;
 use crate::probe::gauge::{ball_bar_obstacles, gauge_obstacles};
@@ -365,6 +365,7 @@ fn named(text: &str, setup: &Setup) -> String {
         Standard::Gauge => vec![
             (format!("the stem of sphere {a}"), "the gauge's post"),
             (format!("gauge {a}"), "the gauge"),
+            (format!("sphere {a}"), "the gauge"),
         ],
         Standard::BallBar => vec![
             (format!("the stem of sphere {a}"), "the ball bar's bar or post"),
@@ -394,13 +395,15 @@ fn named(text: &str, setup: &Setup) -> String {
 /// The cycle's settings for the length test through `controller`: the scenario's, but through
 /// a calibrated model (not the nominal one) the tip is where the controller believes it to a
 /// few µm, so the pre-hit and search distances are at most the default cycle's (0.5 and
-/// 1 mm) even where the scenario widens them for its uncalibrated machine.
+/// 1 mm, or twice the scenario's move margin when that is wider) even where the scenario widens
+/// them for its uncalibrated machine.
 fn length_cycle(scenario: &Scenario, controller: &Params) -> crate::cycle::CycleSettings {
     let mut s = scenario.cycle;
     if *controller != scenario.nominal {
         let d = crate::cycle::CycleSettings::default();
-        s.prehit = s.prehit.min(d.prehit);
-        s.search = s.search.min(d.search);
+        // The move margin stays below the pre-hit (as the scenario's check demands).
+        s.prehit = s.prehit.min(d.prehit.max(2.0 * s.margin));
+        s.search = s.search.min(d.search.max(2.0 * s.margin));
     }
     s
 }
@@ -421,6 +424,30 @@ mod tests {
             points: Vec::new(),
             roles: Vec::new(),
             refused: None,
+        }
+    }
+
+    /// Review finding: a scenario's `margin_mm = 0.6` (valid beside its 3 mm pre-hit) lost the
+    /// whole length test on the twin, the pre-hit capped at 0.5 mm inside the move margin.
+    #[test]
+    fn through_a_calibration_the_prehit_is_capped_but_stays_above_the_move_margin() {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/acceptance.toml"))
+            .unwrap();
+        let wide = text.replace("prehit_mm = 3.0\n", "prehit_mm = 3.0\nmargin_mm = 0.6\n");
+        assert_ne!(wide, text);
+        let mut calibrated = crate::scenario::parse_scenario(&text, "a.toml").unwrap().nominal;
+        calibrated.rod[0] += 1e-4;
+        for (t, prehit, search) in [(&text, 0.5e-3, 1.0e-3), (&wide, 1.2e-3, 1.2e-3)] {
+            let s = crate::scenario::parse_scenario(t, "a.toml").unwrap();
+            let c = length_cycle(&s, &calibrated);
+            assert!(c.prehit > c.margin && c.search > c.margin, "{c:?}");
+            assert!(
+                (c.prehit - prehit).abs() < 1e-15 && (c.search - search).abs() < 1e-15,
+                "{c:?}"
+            );
+            // Through the nominal model (no calibration to trust): the scenario's cycle.
+            let n = length_cycle(&s, &s.nominal);
+            assert!(n.prehit == s.cycle.prehit && n.search == s.cycle.search);
         }
     }
 

@@ -61,7 +61,7 @@ pub trait TouchSource: Sync {
         _plan: &crate::metrology::iso10360_2::LengthPlan,
         _controller: &crate::kinematics::Params,
         _repeat: u64,
-    ) -> Option<Result<crate::lab::LengthReadings, SourceError>> {
+    ) -> Option<Result<crate::metrology::iso10360_2::LengthReadings, SourceError>> {
         None
     }
 }

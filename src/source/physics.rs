@@ -363,7 +363,7 @@ impl TouchSource for PhysicsSource {
         plan: &crate::metrology::iso10360_2::LengthPlan,
         controller: &crate::kinematics::Params,
         repeat: u64,
-    ) -> Option<Result<crate::lab::LengthReadings, SourceError>> {
+    ) -> Option<Result<crate::metrology::iso10360_2::LengthReadings, SourceError>> {
         Some(self.length_test(scenario, plan, controller, repeat))
     }
 

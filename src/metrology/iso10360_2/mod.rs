@@ -16,6 +16,7 @@
 
 mod gauge;
 mod lines;
+mod readings;
 mod verdict;
 
 use thiserror::Error;
@@ -26,6 +27,7 @@ pub use gauge::{
 pub use lines::{
     LineKind, MeasuringLine, longest_space_diagonal_m, measuring_lines, volume_contains, volume_is_valid,
 };
+pub use readings::{LengthMiss, LengthReading, LengthReadings, misses_by_line};
 pub use verdict::{LengthRecord, LengthResult, LengthTestReport, Mpe, VerdictError, judge_lengths};
 
 use crate::plan::VerificationVolume;
