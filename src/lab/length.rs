@@ -46,8 +46,11 @@ pub fn length_plan(s: &Scenario) -> Result<LengthPlan, LabError> {
     plan_length_test(&s.volume, &settings).map_err(|e| LabError::LengthPlan(e.to_string()))
 }
 
-fn read(truth: &Params, sigma: f64, t: &ProbeTouch, rng: &mut impl Rng) -> Result<Touch, LabError> {
-    let qm = inverse(truth, &t.centre).map_err(|source| LabError::Kinematics { index: 0, source })?;
+/// The readings of the planned touch `t` on the true machine `truth` with Gaussian encoder
+/// noise σ; why not when the true machine cannot reach its ball centre.
+fn read(truth: &Params, sigma: f64, t: &ProbeTouch, rng: &mut impl Rng) -> Result<Touch, String> {
+    let qm = inverse(truth, &t.centre)
+        .map_err(|e| format!("the true machine cannot reach its ball centre: {e}"))?;
     let mut noise = || -> f64 { sigma * rng.sample::<f64, _>(StandardNormal) };
     Ok(Touch {
         q: [qm[0] + noise(), qm[1] + noise(), qm[2] + noise()],
@@ -57,7 +60,9 @@ fn read(truth: &Params, sigma: f64, t: &ProbeTouch, rng: &mut impl Rng) -> Resul
 }
 
 /// Read every planned touch of `plan` on the true machine of `s` (exact probe, Gaussian
-/// encoder noise σ_q per axis from `rng`).
+/// encoder noise σ_q per axis from `rng`). A touch out of the true machine's reach is kept as a
+/// miss of its line, as the twin's are ([`LengthMiss`]): a gauge without both faces, a ball-bar
+/// point (a ball of fewer than [`crate::source::MIN_BALL_POINTS`] points: the ball bar).
 pub fn read_lengths_analytic(
     s: &Scenario,
     plan: LengthPlan,
@@ -65,36 +70,76 @@ pub fn read_lengths_analytic(
 ) -> Result<LengthReadings, LabError> {
     let r = s.ball_radius;
     let mut readings = Vec::with_capacity(plan.lengths.len());
-    for planned in &plan.lengths {
+    let mut misses = Vec::new();
+    for (length, planned) in plan.lengths.iter().enumerate() {
         let mut reps = Vec::with_capacity(plan.repetitions);
         for repetition in 0..plan.repetitions {
-            let [a, b] = planned.gauge.planned_touches(r);
-            let gauge = Some([
-                read(&s.truth, s.sigma_q, &a, rng)?,
-                read(&s.truth, s.sigma_q, &b, rng)?,
-            ]);
-            let bar = match &planned.ball_bar {
-                Some(bar) => {
-                    let [ta, tb] = bar.planned_touches(r, BALL_BAR_STEM_CLEARANCE_RAD);
-                    let mut one = |v: &[ProbeTouch]| -> Result<Vec<Touch>, LabError> {
-                        v.iter().map(|t| read(&s.truth, s.sigma_q, t, rng)).collect()
-                    };
-                    [one(&ta)?, one(&tb)?]
-                }
-                None => [Vec::new(), Vec::new()],
-            };
-            reps.push(LengthReading {
+            let miss = |what: &'static str, reason: String| LengthMiss {
+                length,
+                line: planned.line,
                 repetition,
-                gauge,
-                bar,
-            });
+                what,
+                reason,
+            };
+            let [a, b] = planned.gauge.planned_touches(r);
+            let gauge = match (
+                read(&s.truth, s.sigma_q, &a, rng),
+                read(&s.truth, s.sigma_q, &b, rng),
+            ) {
+                (Ok(a), Ok(b)) => Some([a, b]),
+                (Err(e), _) => {
+                    misses.push(miss("gauge", format!("face A: {e}")));
+                    None
+                }
+                (_, Err(e)) => {
+                    misses.push(miss("gauge", format!("face B: {e}")));
+                    None
+                }
+            };
+            let mut bar = [Vec::new(), Vec::new()];
+            if let Some(b) = &planned.ball_bar {
+                let mut lacking = Vec::new();
+                for (ball, touches) in b
+                    .planned_touches(r, BALL_BAR_STEM_CLEARANCE_RAD)
+                    .iter()
+                    .enumerate()
+                {
+                    for t in touches {
+                        match read(&s.truth, s.sigma_q, t, rng) {
+                            Ok(t) => bar[ball].push(t),
+                            Err(e) => lacking.push(format!("ball {}: {e}", ['A', 'B'][ball])),
+                        }
+                    }
+                }
+                let few = bar.iter().map(Vec::len).min().unwrap_or(0);
+                if few < crate::source::MIN_BALL_POINTS {
+                    let first = lacking.first().cloned().unwrap_or_default();
+                    misses.push(miss(
+                        "ball bar",
+                        format!(
+                            "{few} points on a ball, fewer than {} (first miss: {first})",
+                            crate::source::MIN_BALL_POINTS
+                        ),
+                    ));
+                    bar = [Vec::new(), Vec::new()];
+                } else {
+                    misses.extend(lacking.into_iter().map(|e| miss("ball-bar point", e)));
+                }
+            }
+            if gauge.is_some() || !bar[0].is_empty() {
+                reps.push(LengthReading {
+                    repetition,
+                    gauge,
+                    bar,
+                });
+            }
         }
         readings.push(reps);
     }
     Ok(LengthReadings {
         plan,
         readings,
-        misses: Vec::new(),
+        misses,
     })
 }
 
@@ -111,6 +156,8 @@ pub struct LengthFigures {
     pub planned: usize,
     /// The planned measurements without a reading, with why.
     pub misses: Vec<LengthMiss>,
+    /// What the plan could not do as ISO 10360-2 asks, in words (the plan's notes).
+    pub notes: Vec<String>,
     /// Each ball-bar measurement (centre to centre), in the gauges' order: E = measured −
     /// calibrated per line, length and repetition (the rerun plot of E against length).
     pub ball_bar_records: Vec<LengthRecord>,
@@ -188,5 +235,6 @@ pub fn length_test_through(
         ball_bar_records: bars,
         planned: readings.plan.lengths.len() * readings.plan.repetitions,
         misses: readings.misses.clone(),
+        notes: readings.plan.notes.clone(),
     })
 }

@@ -142,6 +142,8 @@ pub struct LengthJson {
     pub planned: usize,
     /// What was planned and not measured, per line and standard.
     pub not_measured: Vec<NotMeasuredJson>,
+    /// What the plan could not do as ISO 10360-2 asks, in words.
+    pub notes: Vec<String>,
 }
 
 /// Planned length measurements of one line and standard without a reading.
@@ -322,6 +324,7 @@ fn model_json(m: &ModelFigures, s: &Scenario) -> ModelJson {
                         reason,
                     })
                     .collect(),
+                notes: l.notes.clone(),
             }),
             None,
         ),
@@ -530,12 +533,21 @@ pub fn lab_table(result: &RunResult) -> String {
             "\n  ISO 10360-2 (adapted: 7 lines of the verification cylinder × 5 lengths × 3, gauges probed from opposite sides where the hanging stylus can; ball bars beside), MPE_E = {} + L/{} µm:",
             mpe.a_um, mpe.k
         );
-        if let Some(l) = lab.models.iter().find_map(|m| m.lengths.as_ref()?.as_ref().ok())
-            && s.mode == crate::scenario::Mode::Physics
+        let first = lab.models.iter().find_map(|m| m.lengths.as_ref()?.as_ref().ok());
+        for note in first.map(|l| l.notes.as_slice()).unwrap_or_default() {
+            let _ = writeln!(out, "  plan note: {note}");
+        }
+        if let Some(l) = first
+            && (s.mode == crate::scenario::Mode::Physics || !l.misses.is_empty())
         {
+            let how = if s.mode == crate::scenario::Mode::Physics {
+                "on the twin, one gauge (then its ball bar) at a time, the moves planned through the first identifiable calibration (else the nominal model)"
+            } else {
+                "read by the true machine's inverse kinematics"
+            };
             let _ = writeln!(
                 out,
-                "  on the twin, one gauge (then its ball bar) at a time, the moves planned through the first identifiable calibration (else the nominal model): {} of {} gauge and {} ball-bar measurements made{}",
+                "  {how}: {} of {} gauge and {} ball-bar measurements made{}",
                 l.report.results.len(),
                 l.planned,
                 l.ball_bars,

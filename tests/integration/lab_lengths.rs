@@ -183,3 +183,32 @@ fn gauges_the_hanging_probe_cannot_reach_are_reported_not_measured() {
         why(LineKind::Vertical, "gauge")
     );
 }
+
+/// Review finding: in analytic mode one gauge out of the true machine's reach (a verification
+/// volume larger than the workspace) lost the whole test, as "touch 0: no tip through the
+/// model". It is a miss of its line, as on the twin, named with why; the rest is measured.
+#[test]
+fn an_analytic_gauge_out_of_reach_is_a_miss_of_its_line() {
+    use rand::SeedableRng;
+    let mut s = scenario(IDEAL_PROBE);
+    s.mode = pcmm::scenario::Mode::Analytic;
+    s.volume.radius = 0.130;
+    s.volume.z_min = 0.100;
+    s.volume.z_max = 0.300;
+    let p = plan(&s, &LineKind::ALL);
+    let n = p.lengths.len();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let r = pcmm::lab::read_lengths_analytic(&s, p, &mut rng).unwrap_or_else(|e| panic!("{e}"));
+    let gauges = r.misses.iter().filter(|m| m.what == "gauge").count();
+    assert!(gauges > 0 && gauges < n, "{gauges} of {n}: {:?}", r.misses);
+    assert!(
+        r.misses.iter().all(|m| m.reason.contains("cannot reach")),
+        "{:?}",
+        r.misses
+    );
+    let f = length_test_through(&r, &QualifiedProbe::nominal(s.ball_radius), &s.truth, &MPE).unwrap();
+    assert_eq!(f.report.results.len(), n - gauges);
+    assert!(!f.is_complete());
+    // The ideal machine's exact readings: what was measured has no error.
+    assert!(f.report.e0_max_m < 1e-9, "{}", f.report.e0_max_m);
+}
