@@ -1,17 +1,14 @@
-//! ISO 10360-2 (adapted to the cylindrical verification volume, `metrology::iso10360_2`) on
-//! the analytic machine: every planned gauge face and ball-bar point is read by the true
-//! machine's inverse kinematics with the scenario's encoder noise, then measured through a
-//! model with the probe qualified through it. On the twin the same plan is set up one gauge
-//! (and one ball bar) at a time and probed by the cycle (`PhysicsSource::length_test`);
-//! what the cycle refuses or misses is kept as a [`LengthMiss`].
-
-use rand::Rng;
-use rand_distr::StandardNormal;
+//! ISO 10360-2 (adapted to the cylindrical verification volume, `metrology::iso10360_2`):
+//! the plan, and every reading measured through a model with the probe qualified through it.
+//! The readings come from the source (`TouchSource::measure_lengths`): on the analytic
+//! machines every planned gauge face and ball-bar point is a planned point of the source
+//! (`source::measure_length_points`: the true machine's inverse kinematics, the encoder noise
+//! and, with backlash, the flanks); on the twin the plan is set up one gauge (and one ball bar)
+//! at a time and probed by the cycle (`PhysicsSource::length_test`). What a source refuses or
+//! misses is kept as a [`LengthMiss`].
 
 use super::{LabError, probe_touches};
-use crate::identify::Touch;
-use crate::kinematics::{Params, inverse};
-use crate::metrology::ProbeTouch;
+use crate::kinematics::Params;
 pub use crate::metrology::iso10360_2::{LengthMiss, LengthReading, LengthReadings, misses_by_line};
 use crate::metrology::iso10360_2::{
     LengthPlan, LengthPlanSettings, LengthRecord, LengthTestReport, Mpe, judge_lengths, measure_ball_bar,
@@ -26,9 +23,6 @@ pub const BALL_BAR_DIAMETER_M: f64 = 0.0254;
 /// ... on the twin (m): its probe body (Ø 13.2 mm on a 6 mm stylus) meets a Ø 25.4 mm ball
 /// past ~60° from the pole, and clears a Ø 10 mm ball at its equator (the lab spheres' size).
 pub const TWIN_BALL_BAR_DIAMETER_M: f64 = 0.010;
-/// The ball-bar points stay this far (rad) from the direction of the other ball, where the
-/// bar meets the ball.
-pub const BALL_BAR_STEM_CLEARANCE_RAD: f64 = 35.0 * std::f64::consts::PI / 180.0;
 
 /// The length test's plan for `s`: 5 lengths on each of the 7 lines of its verification volume,
 /// 3 repetitions, a ball bar beside each gauge ([`BALL_BAR_DIAMETER_M`], on the twin
@@ -44,103 +38,6 @@ pub fn length_plan(s: &Scenario) -> Result<LengthPlan, LabError> {
         ..LengthPlanSettings::default()
     };
     plan_length_test(&s.volume, &settings).map_err(|e| LabError::LengthPlan(e.to_string()))
-}
-
-/// The readings of the planned touch `t` on the true machine `truth` with Gaussian encoder
-/// noise σ; why not when the true machine cannot reach its ball centre.
-fn read(truth: &Params, sigma: f64, t: &ProbeTouch, rng: &mut impl Rng) -> Result<Touch, String> {
-    let qm = inverse(truth, &t.centre)
-        .map_err(|e| format!("the true machine cannot reach its ball centre: {e}"))?;
-    let mut noise = || -> f64 { sigma * rng.sample::<f64, _>(StandardNormal) };
-    Ok(Touch {
-        q: [qm[0] + noise(), qm[1] + noise(), qm[2] + noise()],
-        sphere: 0,
-        approach: Some(t.direction.into()),
-    })
-}
-
-/// Read every planned touch of `plan` on the true machine of `s` (exact probe, Gaussian
-/// encoder noise σ_q per axis from `rng`). A touch out of the true machine's reach is kept as a
-/// miss of its line, as the twin's are ([`LengthMiss`]): a gauge without both faces, a ball-bar
-/// point (a ball of fewer than [`crate::source::MIN_BALL_POINTS`] points: the ball bar).
-pub fn read_lengths_analytic(
-    s: &Scenario,
-    plan: LengthPlan,
-    rng: &mut impl Rng,
-) -> Result<LengthReadings, LabError> {
-    let r = s.ball_radius;
-    let mut readings = Vec::with_capacity(plan.lengths.len());
-    let mut misses = Vec::new();
-    for (length, planned) in plan.lengths.iter().enumerate() {
-        let mut reps = Vec::with_capacity(plan.repetitions);
-        for repetition in 0..plan.repetitions {
-            let miss = |what: &'static str, reason: String| LengthMiss {
-                length,
-                line: planned.line,
-                repetition,
-                what,
-                reason,
-            };
-            let [a, b] = planned.gauge.planned_touches(r);
-            let gauge = match (
-                read(&s.truth, s.sigma_q, &a, rng),
-                read(&s.truth, s.sigma_q, &b, rng),
-            ) {
-                (Ok(a), Ok(b)) => Some([a, b]),
-                (Err(e), _) => {
-                    misses.push(miss("gauge", format!("face A: {e}")));
-                    None
-                }
-                (_, Err(e)) => {
-                    misses.push(miss("gauge", format!("face B: {e}")));
-                    None
-                }
-            };
-            let mut bar = [Vec::new(), Vec::new()];
-            if let Some(b) = &planned.ball_bar {
-                let mut lacking = Vec::new();
-                for (ball, touches) in b
-                    .planned_touches(r, BALL_BAR_STEM_CLEARANCE_RAD)
-                    .iter()
-                    .enumerate()
-                {
-                    for t in touches {
-                        match read(&s.truth, s.sigma_q, t, rng) {
-                            Ok(t) => bar[ball].push(t),
-                            Err(e) => lacking.push(format!("ball {}: {e}", ['A', 'B'][ball])),
-                        }
-                    }
-                }
-                let few = bar.iter().map(Vec::len).min().unwrap_or(0);
-                if few < crate::source::MIN_BALL_POINTS {
-                    let first = lacking.first().cloned().unwrap_or_default();
-                    misses.push(miss(
-                        "ball bar",
-                        format!(
-                            "{few} points on a ball, fewer than {} (first miss: {first})",
-                            crate::source::MIN_BALL_POINTS
-                        ),
-                    ));
-                    bar = [Vec::new(), Vec::new()];
-                } else {
-                    misses.extend(lacking.into_iter().map(|e| miss("ball-bar point", e)));
-                }
-            }
-            if gauge.is_some() || !bar[0].is_empty() {
-                reps.push(LengthReading {
-                    repetition,
-                    gauge,
-                    bar,
-                });
-            }
-        }
-        readings.push(reps);
-    }
-    Ok(LengthReadings {
-        plan,
-        readings,
-        misses,
-    })
 }
 
 /// ISO 10360-2 figures through one model.

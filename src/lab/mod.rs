@@ -32,7 +32,7 @@ pub mod length;
 pub use crate::scenario::plans::{PROBING_TEST_TURN_DEG, probing_test_plan, qualification_plan};
 pub use length::{
     LengthFigures, LengthMiss, LengthReading, LengthReadings, length_plan, length_test_through,
-    misses_by_line, read_lengths_analytic,
+    misses_by_line,
 };
 
 pub use crate::scenario::LAB_NOMINAL_MODEL;

@@ -199,8 +199,10 @@ fn length_errors_are_the_nominal_model_s_reading_of_the_true_faces() {
     s.truth.rod = [290.03e-3, 289.98e-3, 290.01e-3];
     s.truth.dq = [20e-6, -10e-6, 5e-6];
     let plan = length_plan(&s).unwrap();
-    let mut rng = crate::simulate::rng_for(1, 0);
-    let readings = read_lengths_analytic(&s, plan.clone(), &mut rng).unwrap();
+    use crate::source::TouchSource;
+    let readings = crate::source::AnalyticSource
+        .measure_lengths(&s, &plan, &s.nominal, 0)
+        .unwrap();
     let probe = QualifiedProbe::nominal(s.ball_radius);
     let mpe = Mpe::new(5.0, 150.0);
     let through_nominal = length_test_through(&readings, &probe, &s.nominal, &mpe).unwrap();

@@ -4,7 +4,9 @@
 //! qualified probe's map along each touch's planned contact normal.
 
 use crate::kinematics::Params;
+use crate::lab::LabError;
 use crate::lab::{LAB_NOMINAL_MODEL, LabTouches, model_figures, probing_test_plan, qualification_plan};
+use crate::metrology::iso10360_2::LengthReadings;
 use crate::metrology::qualification::QualifiedProbe;
 use crate::plan::PlannedPoint;
 use crate::scenario::Scenario;
@@ -27,6 +29,26 @@ fn lab_measure(
             .map(|x| (x.index, x.reason.to_string()))
             .collect(),
     })
+}
+
+/// The ISO 10360-2 readings of repeat `repeat`, with `[acceptance] mpe_e_um` (`None`
+/// without), from `source` ([`TouchSource::measure_lengths`]): the twin probes gauges with its
+/// moves planned through `controller`, the analytic machines read them as planned points. The
+/// outer error is the source failing; the inner one a plan that cannot be made (kept for the
+/// report, as every model's figures carry it).
+pub fn length_readings(
+    scenario: &Scenario,
+    source: &dyn TouchSource,
+    controller: &Params,
+    repeat: usize,
+) -> Result<Option<Result<LengthReadings, LabError>>, SourceError> {
+    if !crate::lab::length_test_runs(scenario) {
+        return Ok(None);
+    }
+    Ok(Some(match crate::lab::length_plan(scenario) {
+        Ok(plan) => Ok(source.measure_lengths(scenario, &plan, controller, repeat as u64)?),
+        Err(e) => Err(e),
+    }))
 }
 
 /// The lab day's readings of one repeat and the stylus qualified through the nominal model.

@@ -16,9 +16,6 @@ use crate::scenario::{Case, Mode, Scenario};
 use crate::simulate::{VERIFICATION_STREAM, Verification, rng_for, verify};
 use crate::source::{AnalyticSource, Measured, Miss, SourceError, TouchSource, TouchTruth};
 
-/// Random stream of repeat 0's ISO 10360-2 readings; repeat r uses this − r.
-pub const LENGTH_STREAM: u64 = u64::MAX - 1;
-
 /// Observer of a scenario run; `()` observes nothing. Only the first repeat is observed.
 pub trait RunObserver {
     /// A case starts.
@@ -151,31 +148,13 @@ fn run_repeat(
     lab.measure_probing(scenario, source, repeat)?;
     let q_touches = lab.qualification_touches();
     let p_touches = lab.probing_touches();
-    // ISO 10360-2: the analytic machine's readings are drawn here; a source that probes gauges
-    // (the twin) measures them with the moves planned through the first calibrated model (the
-    // machine as a lab accepts it), else the nominal one.
-    let lengths = match crate::lab::length_test_runs(scenario) {
-        false => None,
-        true if scenario.mode == Mode::Analytic => {
-            let mut rng = rng_for(scenario.seed, LENGTH_STREAM - repeat as u64);
-            Some(
-                crate::lab::length_plan(scenario)
-                    .and_then(|p| crate::lab::read_lengths_analytic(scenario, p, &mut rng)),
-            )
-        }
-        true => {
-            let controller = length_controller
-                .copied()
-                .unwrap_or_else(|| length_controller_of(scenario, &out));
-            match crate::lab::length_plan(scenario) {
-                Err(e) => Some(Err(e)),
-                Ok(p) => source
-                    .measure_lengths(scenario, &p, &controller, repeat as u64)
-                    .transpose()?
-                    .map(Ok),
-            }
-        }
-    };
+    // ISO 10360-2: a source that probes gauges (the twin) measures them with the moves planned
+    // through the first calibrated model (the machine as a lab accepts it), else the nominal
+    // one; the analytic machine's readings are drawn.
+    let controller = length_controller
+        .copied()
+        .unwrap_or_else(|| length_controller_of(scenario, &out));
+    let lengths = super::lab_day::length_readings(scenario, source, &controller, repeat)?;
     let figures = |name: String, params: &crate::kinematics::Params| {
         let mut f = model_figures(scenario, name, params, q_touches, p_touches);
         if let Some(r) = &lengths {

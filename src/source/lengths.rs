@@ -14,12 +14,13 @@ use std::sync::{Arc, OnceLock};
 use rayon::prelude::*;
 
 use super::SourceError;
+use super::length_points::{ball_bar_or_miss, push_reading};
 use super::physics::PhysicsSource;
 use super::progress::Counted;
 use crate::cycle::{Cycle, CycleRun};
 use crate::identify::Touch;
 use crate::kinematics::Params;
-use crate::metrology::iso10360_2::{LengthMiss, LengthReading, LengthReadings};
+use crate::metrology::iso10360_2::{LengthMiss, LengthReadings};
 use crate::metrology::iso10360_2::{LengthPlan, PlannedLength};
 use crate::plan::PlannedPoint;
 use crate::probe::gauge::{ball_bar_obstacles, gauge_obstacles};
@@ -312,39 +313,24 @@ impl PhysicsSource {
                     }
                 };
                 let mut bar = std::mem::take(&mut balls[k][rep]);
-                if plan.lengths[k].ball_bar.is_some() && bar.iter().any(|b| b.len() < MIN_BALL_POINTS) {
-                    let few = bar.iter().map(Vec::len).min().unwrap_or(0);
-                    let reason = why[2 * k + 1][rep].clone().map_or_else(
-                        || format!("{few} points on a ball, fewer than {MIN_BALL_POINTS}"),
-                        |w| format!("{few} points on a ball, fewer than {MIN_BALL_POINTS} (first miss: {w})"),
-                    );
-                    misses.push(LengthMiss {
+                if plan.lengths[k].ball_bar.is_some() {
+                    // Measured from the points it has: say which it lacks.
+                    let lacking = point_misses
+                        .iter()
+                        .filter(|(l, r, _)| *l == k && *r == rep)
+                        .map(|(_, _, reason)| reason.clone())
+                        .collect();
+                    let miss = |what: &'static str, reason: String| LengthMiss {
                         length: k,
                         line: plan.lengths[k].line,
                         repetition: rep,
-                        what: "ball bar",
+                        what,
                         reason,
-                    });
-                    bar = [Vec::new(), Vec::new()];
-                } else {
-                    // Measured from the points it has: say which it lacks.
-                    misses.extend(point_misses.iter().filter(|(l, r, _)| *l == k && *r == rep).map(
-                        |(_, _, reason)| LengthMiss {
-                            length: k,
-                            line: plan.lengths[k].line,
-                            repetition: rep,
-                            what: "ball-bar point",
-                            reason: reason.clone(),
-                        },
-                    ));
+                    };
+                    let first = why[2 * k + 1][rep].clone();
+                    bar = ball_bar_or_miss(bar, first.as_deref(), lacking, &miss, &mut misses);
                 }
-                if gauge.is_some() || !bar[0].is_empty() {
-                    out.push(LengthReading {
-                        repetition: rep,
-                        gauge,
-                        bar,
-                    });
-                }
+                push_reading(&mut out, rep, gauge, bar);
             }
             readings.push(out);
         }

@@ -12,6 +12,7 @@
 mod analytic;
 mod backlash;
 mod error;
+mod length_points;
 mod lengths;
 mod measured;
 mod miss;
@@ -22,6 +23,7 @@ pub use crate::scenario::true_machine;
 pub use analytic::AnalyticSource;
 pub use backlash::{AnalyticBacklashSource, declared_physics, machine_physics};
 pub use error::SourceError;
+pub use length_points::{BALL_BAR_STEM_CLEARANCE_RAD, LENGTH_STREAM, measure_length_points};
 pub use lengths::{LENGTH_TWIN_STREAM, MIN_BALL_POINTS, TWIN_BALL_BAR_STEM_CLEARANCE_RAD};
 pub use measured::{Measured, TouchTruth};
 pub use miss::{Miss, MissReason};
@@ -52,16 +54,18 @@ pub trait TouchSource: Sync {
         repeat: u64,
     ) -> Result<Measured, SourceError>;
 
-    /// The ISO 10360-2 length test of `plan` in Monte-Carlo repeat `repeat`, the moves planned
-    /// through the model `controller`, when this source probes gauges itself (the twin);
-    /// `None` when it does not (the analytic machine's readings are drawn by the runner).
+    /// The ISO 10360-2 length test of `plan` in Monte-Carlo repeat `repeat`. A source that
+    /// probes gauges itself (the twin) plans its moves through the model `controller`; the
+    /// default measures every gauge face and ball-bar point as planned points of this source
+    /// ([`measure_length_points`]: the analytic machines, with their noise and flanks), and
+    /// ignores `controller`.
     fn measure_lengths(
         &self,
-        _scenario: &Scenario,
-        _plan: &crate::metrology::iso10360_2::LengthPlan,
+        scenario: &Scenario,
+        plan: &crate::metrology::iso10360_2::LengthPlan,
         _controller: &crate::kinematics::Params,
-        _repeat: u64,
-    ) -> Option<Result<crate::metrology::iso10360_2::LengthReadings, SourceError>> {
-        None
+        repeat: u64,
+    ) -> Result<crate::metrology::iso10360_2::LengthReadings, SourceError> {
+        measure_length_points(self, scenario, plan.clone(), repeat)
     }
 }

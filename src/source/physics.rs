@@ -363,8 +363,8 @@ impl TouchSource for PhysicsSource {
         plan: &crate::metrology::iso10360_2::LengthPlan,
         controller: &crate::kinematics::Params,
         repeat: u64,
-    ) -> Option<Result<crate::metrology::iso10360_2::LengthReadings, SourceError>> {
-        Some(self.length_test(scenario, plan, controller, repeat))
+    ) -> Result<crate::metrology::iso10360_2::LengthReadings, SourceError> {
+        self.length_test(scenario, plan, controller, repeat)
     }
 
     fn prepare(&self, scenario: &Scenario, plans: &[Vec<PlannedPoint>]) -> Result<(), SourceError> {

@@ -10,7 +10,7 @@ use pcmm::metrology::iso10360_2::{
 use pcmm::metrology::qualification::QualifiedProbe;
 use pcmm::metrology::sphere_fit::{SphereFitSettings, fit_sphere};
 use pcmm::scenario::Scenario;
-use pcmm::source::{PhysicsSource, TWIN_BALL_BAR_STEM_CLEARANCE_RAD};
+use pcmm::source::{PhysicsSource, TWIN_BALL_BAR_STEM_CLEARANCE_RAD, TouchSource};
 use pcmm::twin::TwinConfig;
 
 // The ideal machine (true = nominal) of the lab-day tests, with the shipped machine's encoders
@@ -189,7 +189,6 @@ fn gauges_the_hanging_probe_cannot_reach_are_reported_not_measured() {
 /// model". It is a miss of its line, as on the twin, named with why; the rest is measured.
 #[test]
 fn an_analytic_gauge_out_of_reach_is_a_miss_of_its_line() {
-    use rand::SeedableRng;
     let mut s = scenario(IDEAL_PROBE);
     s.mode = pcmm::scenario::Mode::Analytic;
     s.volume.radius = 0.130;
@@ -197,12 +196,16 @@ fn an_analytic_gauge_out_of_reach_is_a_miss_of_its_line() {
     s.volume.z_max = 0.300;
     let p = plan(&s, &LineKind::ALL);
     let n = p.lengths.len();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let r = pcmm::lab::read_lengths_analytic(&s, p, &mut rng).unwrap_or_else(|e| panic!("{e}"));
+    let r = pcmm::source::AnalyticSource
+        .measure_lengths(&s, &p, &s.nominal, 0)
+        .unwrap_or_else(|e| panic!("{e}"));
     let gauges = r.misses.iter().filter(|m| m.what == "gauge").count();
     assert!(gauges > 0 && gauges < n, "{gauges} of {n}: {:?}", r.misses);
+    // Out of the true machine's reach, or of its carriages' stroke, as a calibration touch.
     assert!(
-        r.misses.iter().all(|m| m.reason.contains("cannot reach")),
+        r.misses
+            .iter()
+            .all(|m| m.reason.contains("out of reach") || m.reason.contains("outside its stroke")),
         "{:?}",
         r.misses
     );
@@ -211,4 +214,44 @@ fn an_analytic_gauge_out_of_reach_is_a_miss_of_its_line() {
     assert!(!f.is_complete());
     // The ideal machine's exact readings: what was measured has no error.
     assert!(f.report.e0_max_m < 1e-9, "{}", f.report.e0_max_m);
+}
+
+/// The analytic machine with backlash reads its gauges as it reads its calibration touches:
+/// each carriage on the flank its statics decide, the encoders on the nuts. The flanks do not
+/// depend on the width, so every gauge error through the true model grows linearly with it
+/// (E(2b) − E(b) = E(b) − E(0), to the nm the forward kinematics' curvature leaves), and is
+/// nothing without backlash.
+#[test]
+fn analytic_backlash_enters_the_gauge_readings_linearly() {
+    use pcmm::mechanics::TriggerForce;
+    use pcmm::source::{AnalyticBacklashSource, machine_physics};
+    let mut s = scenario(IDEAL_PROBE);
+    s.mode = pcmm::scenario::Mode::Analytic;
+    let p = plan(&s, &LineKind::ALL);
+    let trigger = TriggerForce {
+        lateral: 0.055,
+        axial: 0.65,
+    };
+    let (physics, _) = machine_physics(&s, &machine(), trigger).unwrap_or_else(|e| panic!("{e}"));
+    let errors = |b: f64| -> Vec<f64> {
+        let src = AnalyticBacklashSource {
+            width: [b; 3],
+            physics: physics.clone(),
+        };
+        let r = src
+            .measure_lengths(&s, &p, &s.nominal, 0)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let f = length_test_through(&r, &QualifiedProbe::nominal(s.ball_radius), &s.truth, &MPE).unwrap();
+        assert!(f.is_complete(), "{:?}", f.misses);
+        f.report.results.iter().map(|r| r.error_m).collect()
+    };
+    let (e0, e1, e2) = (errors(0.0), errors(10e-6), errors(20e-6));
+    assert!(e0.iter().all(|e| e.abs() < 1e-9), "{e0:?}");
+    for (a, b) in e1.iter().zip(&e2) {
+        assert!((b - 2.0 * a).abs() < 1e-9, "E(10 µm) {a}, E(20 µm) {b}");
+    }
+    // The two faces are approached from opposite sides: some carriage changes flank between
+    // them on some gauge, so the backlash shows in E.
+    let worst = e1.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    assert!(worst > 1e-6, "largest |E| at 10 µm of backlash: {worst} m");
 }
