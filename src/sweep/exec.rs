@@ -10,10 +10,15 @@ use crate::identify::{
     Backlash, Identification, Problem, ReadingNoise, SolverSettings, Unknown, observability,
     predicted_covariance_for, solve,
 };
-use crate::lab::{LAB_NOMINAL_MODEL, model_figures, probing_test_plan, qualification_plan};
+use crate::kinematics::Params;
+use crate::lab::{
+    LAB_NOMINAL_MODEL, LabError, ModelFigures, add_length_figures, length_test_runs, model_figures,
+    probing_test_plan, qualification_plan,
+};
 use crate::mechanics::{FlankPhysics, predict, true_bearing};
+use crate::metrology::iso10360_2::LengthReadings;
 use crate::plan::{Layout, PlannedPoint, reverse_approaches};
-use crate::run::{LabReadings, probe_offsets};
+use crate::run::{LabReadings, length_readings, probe_offsets};
 use crate::scenario::{Case, Scenario};
 use crate::simulate::verify;
 use crate::source::{Measured, Miss, SourceError, TouchSource, TouchTruth};
@@ -75,6 +80,14 @@ pub struct FitRecord {
     /// With `[acceptance]`: ISO 10360-5 P_Size through this fit's model (µm), when converged.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub p_size_um: Option<f64>,
+    /// With `[acceptance] mpe_e_um`: ISO 10360-2 E0, the largest |E| of the gauges (measured
+    /// bidirectionally where the stylus allows) through this fit's model (µm), when converged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub e0_um: Option<f64>,
+    /// With `[acceptance] mpe_e_um`: the largest |E| of the ball bars (centre to centre)
+    /// through this fit's model (µm), when converged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_bar_e_um: Option<f64>,
 }
 
 /// The lab figures through the nominal model (before calibration), once per task.
@@ -86,6 +99,16 @@ pub struct NominalLabRecord {
     pub p_form_um: Option<f64>,
     /// ISO 10360-5 P_Size through the nominal model (µm).
     pub p_size_um: Option<f64>,
+    /// ISO 10360-2 E0 through the nominal model (µm), with `mpe_e_um`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub e0_um: Option<f64>,
+    /// The largest ball-bar |E| through the nominal model (µm), with `mpe_e_um`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_bar_e_um: Option<f64>,
+    /// Gauge measurements made of those the length test planned (`[made, planned]`), with
+    /// `mpe_e_um`: the same readings feed every model's E0, so one count per task.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gauges_measured: Option<[usize; 2]>,
 }
 
 /// Everything one task produced.
@@ -275,19 +298,40 @@ fn finite_um(x: f64) -> Option<f64> {
     Some(x * 1e6).filter(|v| v.is_finite())
 }
 
+/// The ISO 10360-2 figures of `f` (E0, the largest ball-bar |E| in µm, and the gauge
+/// measurements made and planned), when its length test gave them.
+fn length_cells(f: &ModelFigures) -> (Option<f64>, Option<f64>, Option<[usize; 2]>) {
+    match f.lengths.as_ref().and_then(|l| l.as_ref().ok()) {
+        None => (None, None, None),
+        Some(l) => (
+            finite_um(l.report.e0_max_m),
+            l.ball_bar_e_max_m.and_then(finite_um),
+            Some([l.report.results.len(), l.planned]),
+        ),
+    }
+}
+
 /// The lab figures through the nominal model, when the scenario has a lab day.
-fn nominal_lab(p: &PreparedPoint, lab: &LabReadings) -> Option<NominalLabRecord> {
-    if lab.qualification.is_none() && lab.probing.is_none() {
+fn nominal_lab(
+    p: &PreparedPoint,
+    lab: &LabReadings,
+    lengths: Option<&Result<LengthReadings, LabError>>,
+) -> Option<NominalLabRecord> {
+    if lab.qualification.is_none() && lab.probing.is_none() && lengths.is_none() {
         return None;
     }
-    let f = model_figures(
+    let mut f = model_figures(
         &p.scenario,
         LAB_NOMINAL_MODEL.into(),
         &p.scenario.nominal,
         lab.qualification_touches(),
         lab.probing_touches(),
     );
+    if let Some(r) = lengths {
+        add_length_figures(&p.scenario, &mut f, &p.scenario.nominal, r);
+    }
     let test = f.probing.as_ref().and_then(|t| t.as_ref().ok());
+    let (e0_um, ball_bar_e_um, gauges_measured) = length_cells(&f);
     Some(NominalLabRecord {
         r_eff_mm: f
             .probe
@@ -297,7 +341,22 @@ fn nominal_lab(p: &PreparedPoint, lab: &LabReadings) -> Option<NominalLabRecord>
             .filter(|v| v.is_finite()),
         p_form_um: test.and_then(|t| finite_um(t.form_m)),
         p_size_um: test.and_then(|t| finite_um(t.size_m)),
+        e0_um,
+        ball_bar_e_um,
+        gauges_measured,
     })
+}
+
+/// A fit's record and what the length test needs of it.
+struct FitOutcome {
+    record: FitRecord,
+    /// The identified model, when converged.
+    model: Option<Params>,
+    /// Converged and identifiable: a model a lab would plan the length test's moves through.
+    accepted: bool,
+    /// The lab figures through the model (the probe qualified through it), when converged and
+    /// the scenario has a probing or a length test; the length test's added by [`run_task`].
+    figures: Option<ModelFigures>,
 }
 
 /// One fit of `case` with `method` on the measured touches `m` of plan `planned`: with the
@@ -312,7 +371,7 @@ fn fit(
     method: Method,
     planned: &[PlannedPoint],
     m: &Measured,
-) -> Result<FitRecord, SweepError> {
+) -> Result<FitOutcome, SweepError> {
     let (fs, _) = lab.requalified(&p.scenario, |s| {
         let solved = solve_fit(p, spec, s, case, method, planned, m).ok()?;
         solved.id.converged().then_some(solved.id.model.params)
@@ -339,25 +398,27 @@ fn fit(
     let obs = id.jacobian.as_ref().and_then(observability);
     let verification = converged.then(|| verify(&p.scenario.truth, &id.model.params, &p.verification));
     // The probing test through this fit's model, the probe qualified through it (as the
-    // runner's lab day: converged models only).
-    let test = (converged && lab.probing.is_some())
-        .then(|| {
-            model_figures(
-                &p.scenario,
-                case.name.clone(),
-                &id.model.params,
-                lab.qualification_touches(),
-                lab.probing_touches(),
-            )
-            .probing?
-            .ok()
-        })
-        .flatten();
+    // runner's lab day: converged models only); the length test's figures are added once its
+    // readings are made, after every fit ([`run_task`]).
+    let figures = (converged && (lab.probing.is_some() || length_test_runs(&p.scenario))).then(|| {
+        model_figures(
+            &p.scenario,
+            case.name.clone(),
+            &id.model.params,
+            lab.qualification_touches(),
+            lab.probing_touches(),
+        )
+    });
+    let test = figures
+        .as_ref()
+        .and_then(|f| f.probing.as_ref())
+        .and_then(|t| t.as_ref().ok());
+    let accepted = converged && id.statistics.as_ref().is_some_and(|s| s.identifiable);
     let termination = serde_json::to_value(&id.termination)
         .ok()
         .and_then(|v| v.get("reason").and_then(|r| r.as_str()).map(str::to_string))
         .unwrap_or_default();
-    Ok(FitRecord {
+    let record = FitRecord {
         case: case.name.clone(),
         method,
         touches: m.touches.len(),
@@ -383,8 +444,16 @@ fn fit(
             .as_ref()
             .map(|q| q.effective_radius_m * 1e3)
             .filter(|v| v.is_finite()),
-        p_form_um: test.as_ref().and_then(|t| finite_um(t.form_m)),
-        p_size_um: test.as_ref().and_then(|t| finite_um(t.size_m)),
+        p_form_um: test.and_then(|t| finite_um(t.form_m)),
+        p_size_um: test.and_then(|t| finite_um(t.size_m)),
+        e0_um: None,
+        ball_bar_e_um: None,
+    };
+    Ok(FitOutcome {
+        record,
+        model: converged.then_some(id.model.params),
+        accepted,
+        figures,
     })
 }
 
@@ -447,11 +516,16 @@ fn restrict(m: &Measured, whole: &[PlannedPoint], part: &[PlannedPoint]) -> Meas
     out
 }
 
-/// Run repeat `repeat` of the prepared point.
-pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<TaskRecord, SweepError> {
-    let t0 = std::time::Instant::now();
-    // The lab day's readings, once for every fit of the task (the point's own source).
-    let lab = LabReadings::measure(&p.scenario, p.source.as_ref(), repeat).map_err(SweepError::Source)?;
+/// Every fit of repeat `repeat` at `p` (case × method, in the spec's order) with the lab
+/// readings `lab` of that repeat; with `first_accepted`, only up to the first fit a lab would
+/// plan the length test through ([`FitOutcome::accepted`]).
+fn fits_of(
+    p: &PreparedPoint,
+    spec: &SweepSpec,
+    lab: &LabReadings,
+    repeat: usize,
+    first_accepted: bool,
+) -> Result<Vec<FitOutcome>, SweepError> {
     let mut measured: Vec<(usize, Measured)> = Vec::new();
     let mut fits = Vec::new();
     for (slot, &ci) in spec.cases.iter().enumerate() {
@@ -483,15 +557,66 @@ pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<Ta
             restrict(&m, &p.plans[whole], planned)
         };
         for &method in &spec.methods {
-            fits.push(fit(p, spec, &lab, case, method, planned, &m)?);
+            let f = fit(p, spec, lab, case, method, planned, &m)?;
+            let done = first_accepted && f.accepted;
+            fits.push(f);
+            if done {
+                return Ok(fits);
+            }
+        }
+    }
+    Ok(fits)
+}
+
+/// The model the twin's length test at `p` plans its moves through, the same in every repeat
+/// (as `pcmm run`'s): repeat 0's first fit that converged and is identifiable, else the
+/// nominal model. `fits` are repeat `repeat`'s (repeat 0's are fitted again otherwise: the
+/// source's runs are cached, so that costs identifications only).
+fn length_controller(
+    p: &PreparedPoint,
+    spec: &SweepSpec,
+    repeat: usize,
+    fits: &[FitOutcome],
+) -> Result<Params, SweepError> {
+    let first = |fits: &[FitOutcome]| fits.iter().find(|f| f.accepted).and_then(|f| f.model);
+    let model = if repeat == 0 {
+        first(fits)
+    } else {
+        let lab = LabReadings::measure(&p.scenario, p.source.as_ref(), 0).map_err(SweepError::Source)?;
+        first(&fits_of(p, spec, &lab, 0, true)?)
+    };
+    Ok(model.unwrap_or(p.scenario.nominal))
+}
+
+/// Run repeat `repeat` of the prepared point.
+pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<TaskRecord, SweepError> {
+    let t0 = std::time::Instant::now();
+    // The lab day's readings, once for every fit of the task (the point's own source).
+    let lab = LabReadings::measure(&p.scenario, p.source.as_ref(), repeat).map_err(SweepError::Source)?;
+    let mut fits = fits_of(p, spec, &lab, repeat, false)?;
+    // ISO 10360-2, once per task: the same readings through every converged fit's model.
+    let controller = match (length_test_runs(&p.scenario), p.point.mode) {
+        (true, Mode::Physics) => length_controller(p, spec, repeat, &fits)?,
+        _ => p.scenario.nominal,
+    };
+    let lengths =
+        length_readings(&p.scenario, p.source.as_ref(), &controller, repeat).map_err(SweepError::Source)?;
+    if let Some(r) = &lengths {
+        for f in &mut fits {
+            if let (Some(model), Some(figures)) = (&f.model, &mut f.figures) {
+                add_length_figures(&p.scenario, figures, model, r);
+                let (e0, bar, _) = length_cells(figures);
+                f.record.e0_um = e0;
+                f.record.ball_bar_e_um = bar;
+            }
         }
     }
     Ok(TaskRecord {
         point: p.point.index,
         key: p.point.key(),
         repeat,
-        fits,
-        nominal_lab: nominal_lab(p, &lab),
+        fits: fits.into_iter().map(|f| f.record).collect(),
+        nominal_lab: nominal_lab(p, &lab, lengths.as_ref()),
         wall_s: t0.elapsed().as_secs_f64(),
     })
 }

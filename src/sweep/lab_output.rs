@@ -30,6 +30,9 @@ pub struct LabDayRecord {
     pub mpe_p_form_um: Option<f64>,
     /// MPE of P_Size (µm), when given.
     pub mpe_p_size_um: Option<f64>,
+    /// With the ISO 10360-2 length test: MPE_E = A + L/K as `[A_um, K]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mpe_e_um: Option<[f64; 2]>,
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -52,6 +55,7 @@ impl LabDayRecord {
             probing_sphere: a.map(|a| a.probing_sphere + 1),
             mpe_p_form_um: a.and_then(|a| a.mpe_p_form).map(|m| m * 1e6),
             mpe_p_size_um: a.and_then(|a| a.mpe_p_size).map(|m| m * 1e6),
+            mpe_e_um: a.and_then(|a| a.mpe_e).map(|m| [m.a_um, m.k]),
         })
     }
 
@@ -61,6 +65,10 @@ impl LabDayRecord {
 
     fn probing(&self) -> bool {
         self.probing_sphere.is_some()
+    }
+
+    fn lengths(&self) -> bool {
+        self.mpe_e_um.is_some()
     }
 
     /// One line for a summary: what the lab day did around every fit.
@@ -83,6 +91,14 @@ impl LabDayRecord {
                  (the probe qualified through it) and through the nominal model (before)"
             ));
         }
+        if let Some([a, k]) = self.mpe_e_um {
+            parts.push(format!(
+                "the ISO 10360-2 length test (adapted to this machine: gauges probed \
+                 bidirectionally where the stylus allows, ball bars centre to centre), measured \
+                 once per repeat with the point's own source and evaluated through the same \
+                 models; E0 is the largest |E| of the gauges (MPE_E = {a} µm + L/{k})"
+            ));
+        }
         format!("Lab day: {}.", parts.join("; "))
     }
 }
@@ -90,36 +106,46 @@ impl LabDayRecord {
 /// The lab figures, `(key, heading, digits)`: the `sweep.csv` / `summary.json` key, the
 /// heading in `summary.md` and its digits there; a figure's values are at its index in
 /// [`fit_of`], [`nominal_of`], [`stat_of`] and [`nominal_stat_of`].
-const COLUMNS: [(&str, &str, usize); 3] = [
+const COLUMNS: [(&str, &str, usize); 5] = [
     ("r_eff_mm", "r_eff mm", 5),
     ("p_form_um", "P_Form µm", 2),
     ("p_size_um", "P_Size µm", 2),
+    ("e0_um", "E0 µm", 2),
+    ("ball_bar_e_um", "ball bar µm", 2),
 ];
 
-fn fit_of(f: &FitRecord) -> [Option<f64>; 3] {
-    [f.r_eff_mm, f.p_form_um, f.p_size_um]
+fn fit_of(f: &FitRecord) -> [Option<f64>; 5] {
+    [f.r_eff_mm, f.p_form_um, f.p_size_um, f.e0_um, f.ball_bar_e_um]
 }
 
-fn nominal_of(n: Option<&NominalLabRecord>) -> [Option<f64>; 3] {
-    n.map_or([None; 3], |n| [n.r_eff_mm, n.p_form_um, n.p_size_um])
+fn nominal_of(n: Option<&NominalLabRecord>) -> [Option<f64>; 5] {
+    n.map_or([None; 5], |n| {
+        [n.r_eff_mm, n.p_form_um, n.p_size_um, n.e0_um, n.ball_bar_e_um]
+    })
 }
 
-fn stat_of(s: &PointSummary) -> [Option<Stat>; 3] {
-    [s.r_eff_mm, s.p_form_um, s.p_size_um]
+fn stat_of(s: &PointSummary) -> [Option<Stat>; 5] {
+    [s.r_eff_mm, s.p_form_um, s.p_size_um, s.e0_um, s.ball_bar_e_um]
 }
 
-fn nominal_stat_of(n: Option<&NominalLabSummary>) -> [Option<Stat>; 3] {
-    n.map_or([None; 3], |n| [n.r_eff_mm, n.p_form_um, n.p_size_um])
+fn nominal_stat_of(n: Option<&NominalLabSummary>) -> [Option<Stat>; 5] {
+    n.map_or([None; 5], |n| {
+        [n.r_eff_mm, n.p_form_um, n.p_size_um, n.e0_um, n.ball_bar_e_um]
+    })
 }
 
 /// The lab day's figures (indices in [`COLUMNS`]): r_eff with a qualification, P_Form and
-/// P_Size with a probing test.
+/// P_Size with a probing test, E0 and the ball bars with a length test.
 fn columns(lab: Option<&LabDayRecord>) -> Vec<usize> {
     let Some(lab) = lab else {
         return Vec::new();
     };
     (0..COLUMNS.len())
-        .filter(|&i| if i == 0 { lab.qualified() } else { lab.probing() })
+        .filter(|&i| match i {
+            0 => lab.qualified(),
+            1 | 2 => lab.probing(),
+            _ => lab.lengths(),
+        })
         .collect()
 }
 
@@ -146,14 +172,23 @@ pub fn csv_cells(lab: Option<&LabDayRecord>, r: &TaskRecord, f: &FitRecord) -> V
 pub fn summary_json(lab: Option<&LabDayRecord>, s: &PointSummary) -> Option<Value> {
     lab?;
     let (fit, nominal) = (stat_of(s), nominal_stat_of(s.nominal_lab.as_ref()));
-    let keyed = |v: [Option<Stat>; 3]| -> serde_json::Map<String, Value> {
+    let keyed = |v: [Option<Stat>; COLUMNS.len()]| -> serde_json::Map<String, Value> {
         columns(lab)
             .iter()
             .map(|&i| (COLUMNS[i].0.to_string(), stat_json(v[i])))
             .collect()
     };
     let mut v = keyed(fit);
-    v.insert("nominal_model".into(), Value::Object(keyed(nominal)));
+    let mut n = keyed(nominal);
+    if let Some(g) = s
+        .nominal_lab
+        .as_ref()
+        .filter(|_| lab.is_some_and(LabDayRecord::lengths))
+    {
+        n.insert("gauges_measured".into(), stat_json(g.gauges_measured));
+        n.insert("gauges_planned".into(), serde_json::json!(g.gauges_planned));
+    }
+    v.insert("nominal_model".into(), Value::Object(n));
     Some(Value::Object(v))
 }
 
@@ -199,6 +234,9 @@ pub fn nominal_table(
     );
     let mut head: Vec<&str> = grid.0.to_vec();
     head.extend(md_head(Some(lab)));
+    if lab.lengths() {
+        head.push("gauges measured");
+    }
     let _ = writeln!(t, "| {} |", head.join(" | "));
     let _ = writeln!(t, "|{}", "---|".repeat(head.len()));
     let mut seen = Vec::new();
@@ -210,6 +248,18 @@ pub fn nominal_table(
         let n = nominal_stat_of(s.nominal_lab.as_ref());
         let mut row = (grid.1)(s);
         row.extend(columns(Some(lab)).iter().map(|&i| pm(n[i], COLUMNS[i].2)));
+        if lab.lengths() {
+            let g = s.nominal_lab.as_ref();
+            row.push(
+                match (
+                    g.and_then(|g| g.gauges_measured),
+                    g.and_then(|g| g.gauges_planned),
+                ) {
+                    (Some(m), Some(p)) => format!("{:.1} of {p}", m.mean),
+                    _ => "—".into(),
+                },
+            );
+        }
         let _ = writeln!(t, "| {} |", row.join(" | "));
     }
 }

@@ -1,5 +1,6 @@
 //! Plots of a sweep (I/O edge): identified rod-length error, verification error and (with
-//! `[acceptance]`) the ISO 10360-5 P_Form through each fit's model against
+//! `[acceptance]`) the ISO 10360-5 P_Form and (with `mpe_e_um`) the ISO 10360-2 E0 through
+//! each fit's model against
 //! every swept quantity with two or more values (backlash, clearance, guide friction): one
 //! figure per value of the other swept quantities, one panel per case × plan, one curve per fit
 //! method, error bars ± one standard deviation over the repeats. Each as SVG (text left to the viewer's fonts) and PNG (text drawn from the
@@ -59,7 +60,7 @@ struct Quantity {
 /// One series of a summary: the rod (for a signed quantity) and its statistics.
 type Series = (Option<usize>, Stat);
 
-const QUANTITIES: [Quantity; 4] = [
+const QUANTITIES: [Quantity; 5] = [
     Quantity {
         name: "rod_error",
         title: "identified rod-length error",
@@ -81,6 +82,14 @@ const QUANTITIES: [Quantity; 4] = [
         label: "P_Form (µm)",
         signed: false,
         series: |s| s.p_form_um.map(|st| (None, st)).into_iter().collect(),
+    },
+    // With `[acceptance] mpe_e_um` only.
+    Quantity {
+        name: "e0",
+        title: "ISO 10360-2 E0 through the calibrated model",
+        label: "E0: largest |gauge length error| (µm)",
+        signed: false,
+        series: |s| s.e0_um.map(|st| (None, st)).into_iter().collect(),
     },
     Quantity {
         name: "rod_signed_error",

@@ -104,6 +104,12 @@ pub struct PointSummary {
     pub p_form_um: Option<Stat>,
     /// ISO 10360-5 P_Size through the converged fits' models (µm), with `[acceptance]`.
     pub p_size_um: Option<Stat>,
+    /// ISO 10360-2 E0 through the converged fits' models (µm), with `mpe_e_um`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub e0_um: Option<Stat>,
+    /// The largest ball-bar |E| through the converged fits' models (µm), with `mpe_e_um`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_bar_e_um: Option<Stat>,
     /// The lab figures through the nominal model over the repeats (the grid point's, the
     /// same for every case and method), with a lab day.
     pub nominal_lab: Option<NominalLabSummary>,
@@ -118,6 +124,18 @@ pub struct NominalLabSummary {
     pub p_form_um: Option<Stat>,
     /// P_Size (µm).
     pub p_size_um: Option<Stat>,
+    /// ISO 10360-2 E0 (µm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub e0_um: Option<Stat>,
+    /// The largest ball-bar |E| (µm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ball_bar_e_um: Option<Stat>,
+    /// Gauge measurements made per repeat (of `gauges_planned`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gauges_measured: Option<Stat>,
+    /// Gauge measurements the length test planned.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gauges_planned: Option<usize>,
 }
 
 impl NominalLabSummary {
@@ -134,6 +152,10 @@ impl NominalLabSummary {
             r_eff_mm: stat(|l| l.r_eff_mm),
             p_form_um: stat(|l| l.p_form_um),
             p_size_um: stat(|l| l.p_size_um),
+            e0_um: stat(|l| l.e0_um),
+            ball_bar_e_um: stat(|l| l.ball_bar_e_um),
+            gauges_measured: stat(|l| l.gauges_measured.map(|g| g[0] as f64)),
+            gauges_planned: labs.iter().find_map(|l| l.gauges_measured.map(|g| g[1])),
         })
     }
 }
@@ -234,6 +256,8 @@ fn summarize_fits(point: GridPoint, fits: &[&FitRecord]) -> PointSummary {
         r_eff_mm: stat(|f| f.r_eff_mm),
         p_form_um: stat(|f| f.p_form_um),
         p_size_um: stat(|f| f.p_size_um),
+        e0_um: stat(|f| f.e0_um),
+        ball_bar_e_um: stat(|f| f.ball_bar_e_um),
         nominal_lab: None,
     }
 }
@@ -298,6 +322,8 @@ mod tests {
             r_eff_mm: None,
             p_form_um: None,
             p_size_um: None,
+            e0_um: None,
+            ball_bar_e_um: None,
         }
     }
 

@@ -136,20 +136,24 @@ fn csv_value(csv: &str, column: &str, point: usize, repeat: usize, method: &str)
     panic!("no row {point}/{repeat}/{method}")
 }
 
+/// `pcmm sweep` of the scenario text `body` (written as `<name>.toml` in `dir`), its output
+/// directory `dir/<name>`.
+fn sweep_dir(dir: &std::path::Path, body: &str, name: &str) -> std::path::PathBuf {
+    let scen = dir.join(format!("{name}.toml"));
+    std::fs::write(&scen, body).unwrap();
+    let out = dir.join(name);
+    let (sc, o) = (scen.to_str().unwrap(), out.to_str().unwrap());
+    let o = pcmm(&["sweep", sc, "--out", o, "--jobs", "2"], &root());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    out
+}
+
 #[test]
 fn the_sweeps_files_carry_the_lab_day_and_only_with_one() {
     let tmp = tempfile::tempdir().unwrap();
     let grid = ANALYTIC_GRID.replace("backlash_um = [0]", "backlash_um = [0, 5]");
     let scen_text = lab_day("analytic", &grid);
-    let run_dir = |body: &str, name: &str| {
-        let scen = tmp.path().join(format!("{name}.toml"));
-        std::fs::write(&scen, body).unwrap();
-        let out = tmp.path().join(name);
-        let (sc, o) = (scen.to_str().unwrap(), out.to_str().unwrap());
-        let o = pcmm(&["sweep", sc, "--out", o, "--jobs", "2"], &root());
-        assert!(o.status.success(), "{}", text(&o.stderr));
-        out
-    };
+    let run_dir = |body: &str, name: &str| sweep_dir(tmp.path(), body, name);
     let out = run_dir(&scen_text, "lab");
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let rec = task(&scen_text, 1);
@@ -202,7 +206,10 @@ repeats = 1
 fn on_the_twin_the_qualified_fit_takes_the_pretravel_out_of_the_rods() {
     let soft = "[probe]\nball_diameter_mm = 2.0\nstiffness_lateral_n_per_mm = 3.0\n\
                 stiffness_axial_n_per_mm = 30.0\nlobing_um = 0.0\n";
-    let text = lab_day("physics", PHYSICS_GRID).replace("[probe]\nball_diameter_mm = 2.0\n", soft);
+    // Without the length test (not what this checks, and ~1.5 min of the twin).
+    let text = lab_day("physics", PHYSICS_GRID)
+        .replace("[probe]\nball_diameter_mm = 2.0\n", soft)
+        .replace("mpe_e_um = [5.0, 150.0]\n", "");
     let rod_error = |f: &pcmm::sweep::FitRecord| f.error_um[..3].iter().fold(0.0f64, |m, e| m.max(e.abs()));
     let qualified = task(&text, 0);
     let plain = task(&unqualified(&text), 0);
@@ -215,4 +222,128 @@ fn on_the_twin_the_qualified_fit_takes_the_pretravel_out_of_the_rods() {
     let (eq, ep) = (rod_error(q), rod_error(p));
     eprintln!("soft stylus: r_eff {r_eff} mm; rod error qualified {eq:.2} µm, unqualified {ep:.2} µm");
     assert!(eq < ep / 3.0, "rods: qualified {eq} µm, unqualified {ep} µm");
+}
+
+/// E0 and the largest ball-bar |E| of model `name` in a run's lab day.
+fn run_lengths(lab: &pcmm::lab::LabOutcome, name: &str) -> (f64, f64, usize) {
+    let m = lab.models.iter().find(|m| m.model == name).unwrap();
+    let l = m.lengths.as_ref().expect("a length test").as_ref().unwrap();
+    (
+        l.report.e0_max_m * 1e6,
+        l.ball_bar_e_max_m.unwrap() * 1e6,
+        l.report.results.len(),
+    )
+}
+
+#[test]
+fn an_analytic_sweep_measures_e0_as_pcmm_run_does() {
+    let text = lab_day("analytic", ANALYTIC_GRID);
+    let (s, _) = parsed(&text);
+    let run = pcmm::run::run(&s, &mut ());
+    let lab = run.lab.as_ref().expect("a lab day");
+    let rec = task(&text, 0);
+    // Repeat 0 of the sweep is repeat 0 of the run: the same readings (the same random
+    // stream) through the same models, the probe qualified through each.
+    let (e0, bar, n) = run_lengths(lab, "4 spheres");
+    let paper = &rec.fits[0];
+    assert_eq!(paper.e0_um, Some(e0));
+    assert_eq!(paper.ball_bar_e_um, Some(bar));
+    let (e0_nominal, bar_nominal, _) = run_lengths(lab, pcmm::lab::LAB_NOMINAL_MODEL);
+    let nominal = rec.nominal_lab.as_ref().unwrap();
+    assert_eq!(nominal.e0_um, Some(e0_nominal));
+    assert_eq!(nominal.ball_bar_e_um, Some(bar_nominal));
+    // The analytic machine reaches every line: all 7 × 5 × 3 gauges.
+    assert_eq!(nominal.gauges_measured, Some([n, 105]));
+    assert_eq!(n, 105);
+    // Uncalibrated, the ~1 mm of Δq shows as hundreds of µm; calibrated, within the MPE
+    // (5 µm + L/150 at ≥ 30 mm: ≥ 5.2 µm).
+    assert!(e0_nominal > 100.0, "E0 before {e0_nominal} µm");
+    assert!(e0 < 5.2, "E0 after {e0} µm");
+    // The aware fit has its own model, so its own E0.
+    let aware = &rec.fits[1];
+    assert!(aware.e0_um.is_some_and(|e| e < 5.2 && e != e0), "{aware:?}");
+    // With encoder noise each repeat draws its own gauge readings (without, they are exact).
+    let noisy = format!("{text}\n[noise]\nq_sigma_um = 0.5\n");
+    let (r0, r1) = (task(&noisy, 0), task(&noisy, 1));
+    let nominal_e0 = |r: &TaskRecord| r.nominal_lab.as_ref().unwrap().e0_um.unwrap();
+    assert_ne!(nominal_e0(&r0), nominal_e0(&r1));
+    // Without mpe_e_um: no length test, no E0.
+    let none = task(&text.replace("mpe_e_um = [5.0, 150.0]\n", ""), 0);
+    assert_eq!((none.fits[0].e0_um, none.fits[0].ball_bar_e_um), (None, None));
+    assert_eq!(none.nominal_lab.as_ref().unwrap().gauges_measured, None);
+}
+
+#[test]
+fn the_sweeps_files_carry_e0_with_a_length_test_only() {
+    let tmp = tempfile::tempdir().unwrap();
+    let grid = ANALYTIC_GRID.replace("backlash_um = [0]", "backlash_um = [0, 5]");
+    let scen_text = lab_day("analytic", &grid);
+    let run_dir = |body: &str, name: &str| sweep_dir(tmp.path(), body, name);
+    let out = run_dir(&scen_text, "lengths");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let rec = task(&scen_text, 1);
+    let cell = |c: &str, method: &str| -> f64 { csv_value(&csv, c, 0, 1, method).parse().unwrap() };
+    let close = |a: f64, b: Option<f64>| (a - b.unwrap()).abs() <= 1e-14 * a.abs();
+    assert!(close(cell("e0_um", "none"), rec.fits[0].e0_um));
+    assert!(close(
+        cell("ball_bar_e_um", "direction"),
+        rec.fits[1].ball_bar_e_um
+    ));
+    let nominal = rec.nominal_lab.as_ref().unwrap();
+    assert!(close(cell("nominal_e0_um", "none"), nominal.e0_um));
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("| P_Size µm | E0 µm | ball bar µm |"), "{md}");
+    assert!(md.contains("MPE_E = 5 µm + L/150"), "{md}");
+    assert!(md.contains("105.0 of 105"), "{md}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json["lab_day"]["mpe_e_um"], serde_json::json!([5.0, 150.0]));
+    let point = &json["points"][0]["lab"];
+    assert!(point["e0_um"]["mean"].as_f64().unwrap() < 5.2, "{point}");
+    assert!(
+        point["nominal_model"]["e0_um"]["mean"].as_f64().unwrap() > 100.0,
+        "{point}"
+    );
+    assert_eq!(point["nominal_model"]["gauges_planned"], 105);
+    for ext in ["svg", "png"] {
+        assert!(out.join(format!("e0_vs_backlash.{ext}")).is_file());
+    }
+    // The same lab day without mpe_e_um: P_Form, but no E0 column, key or plot.
+    let plain = run_dir(&scen_text.replace("mpe_e_um = [5.0, 150.0]\n", ""), "plain");
+    let csv = std::fs::read_to_string(plain.join("sweep.csv")).unwrap();
+    assert!(csv.contains("p_form_um") && !csv.contains("e0_um") && !csv.contains("ball_bar"));
+    let md = std::fs::read_to_string(plain.join("summary.md")).unwrap();
+    assert!(!md.contains("E0") && !md.contains("gauges measured"), "{md}");
+    assert!(!plain.join("e0_vs_backlash.svg").exists());
+}
+
+#[test]
+fn on_the_twin_a_sweep_task_probes_the_length_test_through_repeat_0s_fit() {
+    // Repeat 1 first, on a fresh point: its moves are planned through repeat 0's first
+    // accepted fit (fitted again here), as `pcmm run` plans every repeat's; repeat 0 then finds
+    // that length test in the source's cache.
+    // The URDF's TP20 scatter (a grid point given straight to `prepare_point` has none unless
+    // the grid says so: `pcmm sweep` fills the URDF's in).
+    let grid = PHYSICS_GRID.replace("repeats = 1", "repeats = 2\nprobe_repeatability_um = [0.175]");
+    let text = lab_day("physics", &grid);
+    let (_, spec, p) = prepared(&text);
+    let r1 = run_task(&p, &spec, 1).unwrap_or_else(|e| panic!("{e}"));
+    let r0 = run_task(&p, &spec, 0).unwrap_or_else(|e| panic!("{e}"));
+    for r in [&r0, &r1] {
+        let nominal = r.nominal_lab.as_ref().unwrap();
+        let fit = &r.fits[0];
+        assert!(fit.converged, "{fit:?}");
+        // The lines the hanging stylus reaches on the twin: x and y, 5 lengths × 3
+        // repetitions each (docs/lab.md "ISO 10360-2").
+        assert_eq!(nominal.gauges_measured, Some([30, 105]), "{nominal:?}");
+        // Before: the ~1 mm of Δq; after: within MPE_E at the shortest length (5.2 µm).
+        assert!(nominal.e0_um.unwrap() > 100.0, "{nominal:?}");
+        assert!(nominal.ball_bar_e_um.unwrap() > 100.0, "{nominal:?}");
+        assert!(fit.e0_um.unwrap() < 5.2, "{fit:?}");
+        assert!(fit.ball_bar_e_um.unwrap() < 5.2, "{fit:?}");
+    }
+    // The same twin run, re-latched: the repeats differ by the probe's scatter (σ 0.175 µm
+    // per touch) only.
+    let (a, b) = (r0.fits[0].e0_um.unwrap(), r1.fits[0].e0_um.unwrap());
+    assert!(a != b && (a - b).abs() < 2.0, "E0 {a} / {b} µm");
 }
