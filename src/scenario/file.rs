@@ -2,6 +2,21 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The elements of each fixed-size array key of the scenario and parameter files (this file's
+/// and [`super::lab_sections`]'s), for the message of an array of the wrong length (a unit
+/// test keeps the list whole).
+pub(crate) const ARRAY_ELEMENTS: [(&str, &str); 9] = [
+    ("stroke_mm", "[min, max]"),
+    ("rod_length_mm", "[l0, l1, l2]"),
+    ("carriage_offset_error_mm", "[Δq0, Δq1, Δq2]"),
+    ("center_mm", "[x, y, z]"),
+    ("nominal_center_mm", "[x, y, z]"),
+    ("stem_direction", "[x, y, z]"),
+    ("base_size_mm", "[across, across, along the stem]"),
+    ("paper_rod_length_mm", "[l0, l1, l2]"),
+    ("mpe_e_um", "[A_um, K]"),
+];
+
 /// A whole scenario file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -313,4 +328,35 @@ pub struct CaseFile {
     /// The rod lengths a publication identified for this case (mm), to compare with.
     #[serde(default)]
     pub paper_rod_length_mm: Option<[f64; 3]>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ARRAY_ELEMENTS;
+
+    /// Every `[f64; N]` field of the file types has its elements named in [`ARRAY_ELEMENTS`].
+    #[test]
+    fn every_fixed_size_array_key_has_its_elements_named() {
+        let mut fields = Vec::new();
+        for text in [include_str!("file.rs"), include_str!("lab_sections.rs")] {
+            for line in text.lines().map(str::trim) {
+                if let Some(rest) = line.strip_prefix("pub ")
+                    && let Some((name, ty)) = rest.split_once(':')
+                    && ty.contains("[f64; ")
+                {
+                    fields.push(name.trim().to_string());
+                }
+            }
+        }
+        assert!(fields.len() >= 9, "{fields:?}");
+        for f in &fields {
+            assert!(
+                ARRAY_ELEMENTS.iter().any(|(k, _)| k == f),
+                "`{f}` is not in ARRAY_ELEMENTS"
+            );
+        }
+        for (k, _) in ARRAY_ELEMENTS {
+            assert!(fields.iter().any(|f| f == k), "`{k}` is no field");
+        }
+    }
 }

@@ -368,3 +368,76 @@ fn extreme_stem_directions_read_as_unit_vectors() {
         assert!(msg.contains("non-zero direction"), "{msg}");
     }
 }
+
+/// Review finding: a fixed-size array read only as many elements as it holds and dropped the
+/// rest (`mpe_e_um = [5, 150, -1]` ran as `[5, 150]`); one too short was refused in serde's
+/// words. Either is refused naming the file, the key, its line and what was expected.
+#[test]
+fn arrays_of_the_wrong_length_are_refused() {
+    let acceptance = std::fs::read_to_string(shipped("acceptance.toml")).unwrap();
+    for (text, from, to, key, says) in [
+        (
+            &acceptance,
+            "mpe_e_um = [5.0, 150.0]",
+            "mpe_e_um = [5, 150, -1]",
+            "acceptance.mpe_e_um",
+            "expected 2 numbers [A_um, K], found 3",
+        ),
+        (
+            &acceptance,
+            "mpe_e_um = [5.0, 150.0]",
+            "mpe_e_um = [5]",
+            "acceptance.mpe_e_um",
+            "expected 2 numbers [A_um, K], found 1",
+        ),
+        (
+            &acceptance,
+            "base_size_mm = [40.0, 40.0, 20.0]",
+            "base_size_mm = [40.0, 40.0, 20.0, 1.0]",
+            "artifact[",
+            "expected 3 numbers",
+        ),
+        (
+            &acceptance,
+            "nominal_center_mm = [0.0, -120.0, 180.0]",
+            "nominal_center_mm = [0.0, -120.0]",
+            "artifact[",
+            "expected 3 numbers [x, y, z], found 2",
+        ),
+        (
+            &base(),
+            "stroke_mm = [0.0, 360.0]",
+            "stroke_mm = [0.0, 360.0, 720.0]",
+            "machine.stroke_mm",
+            "expected 2 numbers [min, max], found 3",
+        ),
+        (
+            &base(),
+            "rod_length_mm = [291.0, 290.0, 289.0]",
+            "rod_length_mm = [291.0, 290.0, 289.0, 288.0]",
+            "machine.true.rod_length_mm",
+            "expected 3 numbers [l0, l1, l2], found 4",
+        ),
+        (
+            &base(),
+            "center_mm = [0.0, 0.0, 114.0]",
+            "center_mm = [0.0, 0.0, 114.0, 1.0]",
+            "artifact[0].center_mm",
+            "expected 3 numbers [x, y, z], found 4",
+        ),
+        (
+            &base(),
+            "center_mm = [0.0, 0.0, 114.0]",
+            "center_mm = []",
+            "artifact[0].center_mm",
+            "expected 3 numbers [x, y, z], found 0",
+        ),
+    ] {
+        let t = text.replacen(from, to, 1);
+        assert_ne!(&t, text, "{from}");
+        let (line, msg) = expect_err(&t);
+        assert_eq!(line, line_of(&t, to), "{msg}");
+        assert!(msg.contains(&format!("key `{key}")), "{msg}");
+        assert!(msg.contains(says), "{to}: {msg}");
+    }
+}

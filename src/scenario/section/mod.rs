@@ -17,10 +17,11 @@ use nalgebra::Vector3;
 
 pub(crate) use validator::{Validator, path_name};
 
-use super::file::{ParamsFile, ScenarioFile};
+use super::file::{ARRAY_ELEMENTS, ParamsFile, ScenarioFile};
 use super::limits::{MAX_POINTS_PER_CASE, MAX_REPEATS, MAX_TOUCHES_PER_RUN, MAX_VERIFICATION_EVALUATIONS};
 use super::{LAB_NOMINAL_MODEL, Scenario, ScenarioError};
 use crate::kinematics::{Params, SingularityLimits, inverse, singularity_measures};
+use crate::loader::arrays::dropped_items;
 use crate::loader::key_lines::KeyLines;
 use crate::loader::spans::{Seg, line_of_offset, path_at};
 use crate::plan::{Layout, sample_volume};
@@ -29,10 +30,11 @@ use crate::simulate::rng_for;
 fn syntax(file: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
     let key = e.span().and_then(|s| path_at(text, s.start));
     let message = e.message().trim();
-    // `[sweep]`'s refusals in its own words (the keys its table takes).
+    // `[sweep]`'s refusals in its own words (the keys its table takes), a fixed-size array
+    // too short in the words of one too long.
     let message = key
         .as_deref()
-        .and_then(|k| super::sweep::sweep_message(k, message))
+        .and_then(|k| super::sweep::sweep_message(k, message).or_else(|| short_array(k, message)))
         .unwrap_or_else(|| message.to_string());
     ScenarioError::Syntax {
         file: file.to_string(),
@@ -42,9 +44,41 @@ fn syntax(file: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
     }
 }
 
+/// What an array of `found` numbers at `key` (dotted) is, where the file takes `expected`.
+fn array_length(key: &str, expected: usize, found: usize) -> String {
+    let leaf = key.rsplit('.').next().unwrap_or(key);
+    let elements = ARRAY_ELEMENTS
+        .iter()
+        .find(|(k, _)| *k == leaf)
+        .map_or_else(String::new, |(_, e)| format!(" {e}"));
+    format!("expected {expected} numbers{elements}, found {found}")
+}
+
+/// serde's refusal `message` of a fixed-size array too short at `key`, as [`array_length`].
+fn short_array(key: &str, message: &str) -> Option<String> {
+    let rest = message.strip_prefix("invalid length ")?;
+    let (found, expected) = rest.split_once(", expected an array of length ")?;
+    Some(array_length(key, expected.parse().ok()?, found.parse().ok()?))
+}
+
+/// `raw` read from `text`, or the first fixed-size array it read shorter than written (serde
+/// keeps the first elements of a longer array and drops the rest).
+fn whole_arrays<T: serde::Serialize>(file: &str, text: &str, raw: T) -> Result<T, ScenarioError> {
+    match dropped_items(text, &raw) {
+        None => Ok(raw),
+        Some(d) => Err(ScenarioError::Syntax {
+            file: file.to_string(),
+            line: d.line,
+            message: array_length(&d.key, d.expected, d.found),
+            key: Some(d.key),
+        }),
+    }
+}
+
 /// Parse a parameter file (`rod_length_mm`, `carriage_offset_error_mm`, `probe_length_mm`).
 pub fn parse_params_file(text: &str, file: &str) -> Result<Params, ScenarioError> {
     let raw: ParamsFile = toml::from_str(text).map_err(|e| syntax(file, text, &e))?;
+    let raw = whole_arrays(file, text, raw)?;
     let lines = KeyLines::of(text);
     let v = Validator { file, lines: &lines };
     v.params(&raw, &[])
@@ -53,6 +87,7 @@ pub fn parse_params_file(text: &str, file: &str) -> Result<Params, ScenarioError
 /// Parse and validate a scenario from its text; `file` names it in messages.
 pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
     let raw: ScenarioFile = toml::from_str(text).map_err(|e| syntax(file, text, &e))?;
+    let raw = whole_arrays(file, text, raw)?;
     let lines = KeyLines::of(text);
     let v = Validator { file, lines: &lines };
     let k = Seg::Key;
