@@ -1,9 +1,10 @@
 //! `pcmm check`: validate a scenario file (and, where a physics run would need it, against
-//! its machine) and say what it holds.
+//! its machine; with `mpe_e_um`, the ISO 10360-2 length test's plan) and say what it holds.
 
 use std::path::Path;
 
 use super::CommandError;
+use crate::loader::spans::Seg;
 use crate::report::Console;
 use crate::scenario::{Mode, Scenario, load_scenario};
 
@@ -34,6 +35,18 @@ pub fn check(path: &Path, mode: Option<Mode>, console: &mut Console) -> Result<C
             return Err(e.into());
         }
     }
+    // The ISO 10360-2 length test, planned as the run plans it (planning only: no twin), so
+    // that a volume it cannot be planned in fails here and not after the calibration.
+    let length_plan = crate::lab::length_test_runs(&s)
+        .then(|| {
+            crate::lab::length_plan(&s).map_err(|e| {
+                s.twin.invalid(
+                    &[Seg::Key("acceptance"), Seg::Key("mpe_e_um")],
+                    format!("{e} (the test is planned in the verification volume, [verification])"),
+                )
+            })
+        })
+        .transpose()?;
     console.line(&format!(
         "{}: ok — scenario `{}`, {} artifact(s), {} case(s), {} repeat(s)",
         path.display(),
@@ -47,6 +60,17 @@ pub fn check(path: &Path, mode: Option<Mode>, console: &mut Console) -> Result<C
             "  physics: the twin's overrides and the probe are valid on {}",
             s.twin.urdf
         ));
+    }
+    if let Some(p) = &length_plan {
+        console.line(&format!(
+            "  ISO 10360-2: {} lengths on {} lines × {} repetitions planned in the verification volume",
+            p.lengths.len(),
+            p.lines.len(),
+            p.repetitions
+        ));
+        for note in &p.notes {
+            console.line(&format!("  plan note: {note}"));
+        }
     }
     for note in s.ignored_by_every_command() {
         console.line(&format!("  note: {note}"));

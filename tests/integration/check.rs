@@ -439,3 +439,33 @@ fn a_rod_through_an_artifact_at_a_planned_point_is_refused_and_is_so_on_the_twin
     // has it (measured 0.11 µm apart, with the servo's settling and the mm's 6 decimals).
     assert!((gap.max(0.0) - reported).abs() < 1e-6, "{gap} vs {reported}");
 }
+
+/// Review finding: `check` did not plan the ISO 10360-2 length test, so a verification volume
+/// too small for it passed `check` and failed only in the run. `check` plans it as the run
+/// does (planning only), refuses what cannot be planned naming `mpe_e_um` and its line, and
+/// prints the plan's notes as the run does.
+#[test]
+fn check_plans_the_length_test_as_the_run_does() {
+    let (code, out, err) = check(&[shipped("acceptance.toml").to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(out.contains("ISO 10360-2"), "{out}");
+    assert!(out.contains("  plan note: vertical: "), "{out}");
+    let tmp = tempfile::tempdir().unwrap();
+    let p = edited(
+        tmp.path(),
+        "acceptance.toml",
+        "flat.toml",
+        &[(
+            "[acceptance]",
+            "[verification]\npoints = 100\nradius_mm = 100.0\nz_min_mm = 120.0\nz_max_mm = 140.0\n\n[acceptance]",
+        )],
+    );
+    let (code, out, err) = check(&[p.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{out}{err}");
+    let line = line_of(&p, "mpe_e_um");
+    assert!(
+        err.contains(&format!("flat.toml:{line}: key `acceptance.mpe_e_um`")),
+        "{err}"
+    );
+    assert!(err.contains("vertical: it allows lengths up to"), "{err}");
+}
