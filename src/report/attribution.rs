@@ -23,6 +23,12 @@ pub fn attribution_text(a: &Attribution, s: &Scenario) -> String {
         "(mean over {} repeat(s); identified − true rods in µm; verification: median of the maximum error over {} points)",
         s.repeats, s.verification_points
     );
+    if s.acceptance.is_some() {
+        let _ = writeln!(
+            out,
+            "(the runs identify and verify only: no acceptance test, ISO 10360-5 or ISO 10360-2, is measured in them; the lab figures above are the scenario's run's)"
+        );
+    }
     for (ci, case) in s.cases.iter().enumerate() {
         let _ = writeln!(out, "\n  case `{}`", case.name);
         let _ = writeln!(

@@ -4,6 +4,9 @@
 //! per micrometre of it — and, where a case states the rods a publication found, the size of
 //! the imperfection that would explain them if the effect stayed linear.
 //!
+//! The runs compute the identification only: no acceptance test (`[acceptance]`'s ISO
+//! 10360-5 and ISO 10360-2 figures are the scenario's run's), the qualification kept.
+//!
 //! "Imperfections" are what the unknowns do not model: the carriages' zero-offset errors Δq
 //! (when the case does not identify them), ball-screw backlash, bearing clearance, the probe's
 //! lobing and scatter. The ideal row keeps the true rods (they are what is identified), the
@@ -125,6 +128,11 @@ fn variant(s: &Scenario, machine: &Mechanism, on: &[Imperfection]) -> Result<Sce
         v.probe.lobing = Some(0.0);
         v.probe.repeatability = Some(0.0);
     }
+    // The runs are of the identification (rods and verification, all a row holds): no
+    // acceptance test after it, whose figures no row shows (the ISO 10360-2 length test alone
+    // probes every gauge and ball bar on the twin, minutes per run). The qualification stays:
+    // its radius is what the cases fit with.
+    v.acceptance = None;
     Ok(v)
 }
 
@@ -246,4 +254,33 @@ pub fn attribution_with(
     Ok(Attribution {
         rows: rows.into_iter().collect::<Result<_, _>>()?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Review finding: with `mpe_e_um`, every attribution run measured the ISO 10360-2 length
+    /// test again (on the twin, every gauge probed: minutes per run) for figures the table
+    /// does not show. The runs are of the identification: no acceptance test, the
+    /// qualification kept (the cases fit with its radius).
+    #[test]
+    fn the_runs_measure_no_acceptance_test_and_keep_the_qualification() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/acceptance.toml");
+        let mut s = crate::scenario::load_scenario(std::path::Path::new(path)).unwrap();
+        s.attribution = true;
+        assert!(crate::lab::length_test_runs(&s) && s.qualification.is_some());
+        let machine = s.load_machine().unwrap();
+        use Imperfection::*;
+        for on in [
+            &[][..],
+            &[Backlash],
+            &[ZeroOffset, Backlash, Clearance, ProbeScatter],
+        ] {
+            let v = variant(&s, &machine, on).unwrap();
+            assert!(!crate::lab::length_test_runs(&v), "{on:?}");
+            assert_eq!(v.acceptance, None, "{on:?}");
+            assert_eq!(v.qualification, s.qualification, "{on:?}");
+        }
+    }
 }
