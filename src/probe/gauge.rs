@@ -51,8 +51,9 @@ fn post(artifact: usize, top: &Vector3<f64>, bottom_z: f64) -> Obstacle {
 /// A bidirectional gauge `gauge` (a block: its faces' normals opposed) as artifact `artifact`:
 /// the block, faces where the plan has them and a [`GAUGE_SECTION_M`] square section (one side
 /// level where the block is not vertical), and a post from its centre down. `None` for a
-/// unidirectional (step) gauge: its two faces on one axis looking the same way cannot both be
-/// reached by a hanging stylus.
+/// unidirectional (step) gauge, which is not modelled: its two faces on the line look the same
+/// way, the lower one below the upper, and a hanging stylus is taken not to reach the lower
+/// one past the upper (an argument, not a checked collision).
 #[must_use]
 pub fn gauge_obstacles(gauge: &LengthGauge, artifact: usize) -> Option<Vec<Obstacle>> {
     if !gauge.is_bidirectional() {

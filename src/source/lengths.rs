@@ -122,7 +122,7 @@ fn gauge_setup(
     }
     let obstacles = gauge_obstacles(&planned.gauge, 2 * k);
     let refused = obstacles.is_none().then(|| {
-        "a step gauge's two faces on one axis, facing the same way: a hanging stylus cannot reach the lower one past the upper (and the effector, 14 mm above the ball and 130 mm across, would meet a column beside it)".to_string()
+        "a step gauge (its two faces on the line look the same way, the lower one below the upper on the line): not set up on the twin, which models gauge blocks and ball bars only, so not probed; that a hanging stylus cannot reach the lower face past the upper is an argument from the plan's geometry, not checked by the cycle (nor against the effector or the columns)".to_string()
     });
     let setup = Setup {
         length: k,
@@ -475,5 +475,30 @@ mod tests {
             ),
             "the stylus would come within 0.1 mm of the gauge; the gauge's post"
         );
+    }
+
+    /// Review finding: a step gauge's refusal said the effector "would meet a column" as fixed
+    /// text, a collision no check made (no step gauge is set up, no move made). The reason says
+    /// what is known and that it was not checked.
+    #[test]
+    fn a_step_gauge_s_reason_claims_no_collision_the_cycle_did_not_check() {
+        use crate::metrology::iso10360_2::{LengthGauge, LineKind};
+        use nalgebra::Vector3;
+        let (mid, up) = (Vector3::new(0.0, 0.0, 0.18), Vector3::z());
+        let planned = |gauge| PlannedLength {
+            line: LineKind::Vertical,
+            length_index: 0,
+            gauge,
+            ball_bar: None,
+        };
+        let step = planned(LengthGauge::unidirectional(&mid, &up, 0.05, &up));
+        let (setup, obstacles) = gauge_setup(0, &step, 3, 0.005);
+        let why = setup.refused.expect("a step gauge is refused");
+        assert!(obstacles.is_empty());
+        assert!(why.starts_with("a step gauge"), "{why}");
+        assert!(!why.contains("would meet"), "{why}");
+        assert!(why.contains("not set up") && why.contains("not checked"), "{why}");
+        let block = planned(LengthGauge::block(&mid, &up, 0.05));
+        assert_eq!(gauge_setup(0, &block, 3, 0.005).0.refused, None);
     }
 }

@@ -155,7 +155,8 @@ fn a_gauge_reads_short_by_the_pretravel_at_its_two_faces() {
 
 /// What the twin's probe cannot reach is refused, with why, never measured wrong: a rising
 /// gauge's lower face (the probe body would meet the block), a ball bar on a diagonal (the
-/// effector would meet the upper ball), the vertical step gauge.
+/// effector would meet the upper ball), the vertical step gauge (not set up: the twin has no
+/// step gauge).
 #[test]
 fn gauges_the_hanging_probe_cannot_reach_are_reported_not_measured() {
     let s = scenario(IDEAL_PROBE);
@@ -177,10 +178,10 @@ fn gauges_the_hanging_probe_cannot_reach_are_reported_not_measured() {
         why(d, "gauge")
     );
     assert!(why(d, "ball bar").contains("effector"), "{}", why(d, "ball bar"));
+    let step = why(LineKind::Vertical, "gauge");
     assert!(
-        why(LineKind::Vertical, "gauge").starts_with("a step gauge"),
-        "{}",
-        why(LineKind::Vertical, "gauge")
+        step.starts_with("a step gauge") && step.contains("not checked by the cycle"),
+        "{step}"
     );
 }
 
