@@ -105,6 +105,12 @@ pub fn check(path: &Path, mode: Option<Mode>, console: &mut Console) -> Result<C
 /// the README's speed figures come from (loaded / idle).
 pub const TWIN_TOUCHES_PER_CORE_S: [f64; 2] = [25.0, 60.0];
 
+/// CPU time of the ISO 10360-2 length test on the twin per grid point (min; a fresh, homed
+/// twin per gauge and ball-bar set-up, the 20 reachable set-ups probed), the range measured by
+/// `pcmm run scenarios/acceptance.toml` and the sweep test of it on the 2-core machine (idle /
+/// loaded): its set-ups, not its touches, dominate.
+pub const TWIN_LENGTH_TEST_CPU_MIN: [f64; 2] = [1.2, 2.2];
+
 /// What the physics points of a `[sweep]` cost: the twin's planned touches over the grid (full
 /// and `--quick`; an upper bound, the cycle refuses unreachable points without moving) and the
 /// wall time they take at [`TWIN_TOUCHES_PER_CORE_S`] on this machine's cores; `None` without
@@ -114,12 +120,14 @@ fn physics_cost(
     sw: &crate::scenario::sweep::SweepSpec,
 ) -> Result<Option<String>, CommandError> {
     use crate::scenario::Mode;
+    // (grid points, planned touches, points with a length test)
     let touches = |axes: &crate::scenario::sweep::Axes, machine: &crate::mechanism::Mechanism| {
-        let mut n = (0usize, 0usize);
+        let mut n = (0usize, 0usize, 0usize);
         for p in axes.points().into_iter().filter(|p| p.mode == Mode::Physics) {
             let prepared = crate::sweep::prepare_point(s, sw, machine, p)?;
             n.0 += 1;
             n.1 += crate::sweep::twin_touches(&prepared);
+            n.2 += usize::from(crate::lab::length_test_runs(&prepared.scenario));
         }
         Ok::<_, crate::sweep::SweepError>(n)
     };
@@ -132,17 +140,26 @@ fn physics_cost(
     let machine = s.load_machine()?;
     let (full, quick) = (touches(&sw.full, &machine)?, touches(&sw.quick, &machine)?);
     let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get) as f64;
-    let minutes = |t: usize| {
+    let minutes = |(_, t, lengths): (usize, usize, usize)| {
         let [slow, fast] = TWIN_TOUCHES_PER_CORE_S.map(|r| t as f64 / (r * cores) / 60.0);
-        format!("{fast:.1}-{slow:.1} min")
+        let [fast_l, slow_l] = TWIN_LENGTH_TEST_CPU_MIN.map(|m| lengths as f64 * m / cores);
+        format!("{:.1}-{:.1} min", fast + fast_l, slow + slow_l)
+    };
+    let lengths = if full.2 + quick.2 > 0 {
+        format!(
+            ", and the ISO 10360-2 length test at {} of them (about {}-{} min of CPU each)",
+            full.2, TWIN_LENGTH_TEST_CPU_MIN[0], TWIN_LENGTH_TEST_CPU_MIN[1]
+        )
+    } else {
+        String::new()
     };
     Ok(Some(format!(
-        "  [sweep] physics: {} grid points, {} planned twin touches (the repeats reuse their runs; a point the cycle refuses as unreachable costs nothing): at most about {} on {cores} core(s); --quick: {} points, {} touches, at most about {}",
+        "  [sweep] physics: {} grid points, {} planned twin touches (the repeats reuse their runs; a point the cycle refuses as unreachable costs nothing){lengths}: at most about {} on {cores} core(s); --quick: {} points, {} touches, at most about {}",
         full.0,
         full.1,
-        minutes(full.1),
+        minutes(full),
         quick.0,
         quick.1,
-        minutes(quick.1)
+        minutes(quick)
     )))
 }

@@ -450,6 +450,11 @@ fn check_plans_the_length_test_as_the_run_does() {
     assert_eq!(code, Some(0), "{out}{err}");
     assert!(out.contains("ISO 10360-2"), "{out}");
     assert!(out.contains("  plan note: vertical: "), "{out}");
+    // Its [sweep] has 4 physics points: the cost counts their length tests, which dominate.
+    assert!(
+        out.contains("and the ISO 10360-2 length test at 4 of them"),
+        "{out}"
+    );
     let tmp = tempfile::tempdir().unwrap();
     let p = edited(
         tmp.path(),

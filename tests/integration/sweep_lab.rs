@@ -7,10 +7,11 @@ use pcmm::sweep::{PreparedPoint, SweepSpec, TaskRecord, parse_sweep, prepare_poi
 
 use crate::harness::{pcmm, root, shipped, text};
 
-/// `scenarios/acceptance.toml` in `mode`, its `[sweep]` being `sweep`.
+/// `scenarios/acceptance.toml` in `mode`, its `[sweep]` being `sweep` (instead of its own).
 fn lab_day(mode: &str, sweep: &str) -> String {
     let t = std::fs::read_to_string(shipped("acceptance.toml")).unwrap();
-    t.replace("mode = \"physics\"", &format!("mode = \"{mode}\"")) + sweep
+    let t = &t[..t.find("\n[sweep]").expect("the shipped [sweep]")];
+    t.replace("mode = \"physics\"", &format!("mode = \"{mode}\"")) + "\n" + sweep
 }
 
 /// `text` without its `[qualification]` and `[acceptance]` sections (the spheres stay).
