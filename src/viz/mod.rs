@@ -5,7 +5,8 @@
 //! Entity paths: `machine/<URDF link>` (shapes static, poses as `Transform3D`; the probe's
 //! `probe_body`, `stylus` and `ball` links move with the `effector`), `artifacts/sphere<k>`
 //! (the ball, `/stem` a cylinder, `/base` a box, where the twin's obstacles are),
-//! `cases/<case>/…` (touch path, triggers, identification scalars, verification), `lab/<model>/…`
+//! `cases/<case>/…` (touch path, triggers, identification scalars, verification; with
+//! `[cycle] locate` the spheres' locations under `locations/sphere<k>/`, see `locate.rs`), `lab/<model>/…`
 //! (the lab day through each model: qualification, ISO 10360-5, ISO 10360-2; see `lab.rs`), `probe/…`
 //! (physics runs: `deflection_um`, and at each touch `contact`, `contacts` (all so far),
 //! `trigger`, `trigger_normal`), `events` (`TextLog`), `session/…` (an I++ DME session: [`SessionRecorder`]).
@@ -21,6 +22,7 @@ mod cycle;
 mod draw;
 mod error;
 mod lab;
+mod locate;
 mod recorder;
 mod runner;
 mod session;
@@ -31,5 +33,6 @@ pub use blueprint::{LabLayout, LabTab, PlotView, ViewerLayout, lab_tabs, plot_vi
 pub use draw::{ERROR_ARROW_MAX, StandShapes, magnification, stand_shapes};
 pub use error::VizError;
 pub use lab::{LENGTH_TIMELINE, lab_root, line_slug, plotted_length_mm};
+pub use locate::location_root;
 pub use recorder::{Recorder, Target};
 pub use session::{SESSION_TIME, SessionRecorder};

@@ -87,6 +87,7 @@ impl RunObserver for Recorder {
 
     fn case_finished(&mut self, _index: usize, o: &CaseOutcome, _scenario: &Scenario) {
         let base = format!("cases/{}", self.case_slug);
+        self.log_locations(&o.case.name, &o.locations);
         // All triggers of the case, coloured by |residual| (relative to the largest).
         if let Some(f) = &o.identification.residuals {
             let fmax = f.amax().max(f64::MIN_POSITIVE);

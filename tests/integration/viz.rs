@@ -585,3 +585,102 @@ fn lab_day_rrd_of_a_physics_run_holds_the_figures_of_results_json() {
     let (rrd, out) = run_to_rrd(&scen, &[], tmp.path(), "physics.rrd");
     assert_eq!(check_lab_rrd(&rrd, &out), ["nominal", "4 spheres"]);
 }
+
+/// `pcmm run --rrd` of a physics scenario with `[cycle] locate` (Table 1's, 8 points): per
+/// case and located sphere, as rerun's decoder reads the file back, the location's touches (the
+/// ball centres read), the believed and the located centre and the shift's arrow at the
+/// positions results.json `cases[].locations` gives (to f32, rerun's 3-D precision), and the
+/// shift and largest residual as f64 scalars equal to results.json's.
+#[test]
+fn locations_rrd_holds_the_locations_of_results_json() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = small_physics_scenario(tmp.path());
+    let (rrd, out) = run_to_rrd(&scen, &[], tmp.path(), "locate.rrd");
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let chunks = rrd_chunks(&rrd, rerun::StoreKind::Recording);
+    let of = |entity: &str, id: rerun::ComponentIdentifier| -> Vec<[f32; 3]> {
+        chunks
+            .iter()
+            .filter(|c| c.entity_path().to_string() == entity)
+            .flat_map(|c| {
+                c.iter_slices::<[f32; 3]>(id)
+                    .flat_map(<[[f32; 3]]>::to_vec)
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    };
+    let points = rerun::Points3D::descriptor_positions().component;
+    let mm3 = |v: &serde_json::Value| -> [f64; 3] { std::array::from_fn(|i| v[i].as_f64().unwrap()) };
+    // The logged f32 metres against results.json's f64 millimetres: to f32's rounding.
+    let close = |got: &[[f32; 3]], want_mm: &[[f64; 3]], what: &str| {
+        assert_eq!(got.len(), want_mm.len(), "{what}: {got:?} against {want_mm:?}");
+        for (g, w) in got.iter().zip(want_mm) {
+            for i in 0..3 {
+                let w = w[i] * 1e-3;
+                assert!(
+                    (f64::from(g[i]) - w).abs() <= f64::from(f32::EPSILON) * w.abs().max(1e-3),
+                    "{what}: logged {g:?} m, results.json {want_mm:?} mm"
+                );
+            }
+        }
+    };
+    let mut located = 0;
+    for c in results["cases"].as_array().unwrap() {
+        let name = c["name"].as_str().unwrap();
+        let locations = c["locations"].as_array().unwrap();
+        assert!(!locations.is_empty(), "case `{name}` has no locations");
+        for l in locations {
+            let sphere = l["sphere"].as_u64().unwrap() as usize;
+            let root = format!("/{}", pcmm::viz::location_root(name, sphere - 1));
+            let tips: Vec<[f64; 3]> = l["touches"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|t| mm3(&t["tip_mm"]))
+                .collect();
+            close(&of(&format!("{root}/touches"), points), &tips, "touches");
+            let believed = mm3(&l["nominal_centre_mm"]);
+            close(&of(&format!("{root}/believed"), points), &[believed], "believed");
+            if l["located"].as_bool().unwrap() {
+                located += 1;
+                let centre = mm3(&l["located_centre_mm"]);
+                close(&of(&format!("{root}/located"), points), &[centre], "located");
+                let shift = mm3(&l["shift_mm"]);
+                close(
+                    &of(
+                        &format!("{root}/shift"),
+                        rerun::Arrows3D::descriptor_vectors().component,
+                    ),
+                    &[shift],
+                    "shift arrow",
+                );
+                close(
+                    &of(
+                        &format!("{root}/shift"),
+                        rerun::Arrows3D::descriptor_origins().component,
+                    ),
+                    &[believed],
+                    "shift arrow's origin",
+                );
+                for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+                    let v = scalars_under(&chunks, &format!("{root}/shift_mm/{axis}"));
+                    assert_eq!(v.len(), 1, "{root}/shift_mm/{axis}: {v:?}");
+                    assert!(
+                        (v[0] - shift[i]).abs() <= 1e-15 * shift[i].abs(),
+                        "{v:?} {shift:?}"
+                    );
+                }
+                let r = scalars_under(&chunks, &format!("{root}/max_residual_um"));
+                let want = l["max_residual_um"].as_f64().unwrap();
+                assert!(
+                    r.len() == 1 && (r[0] - want).abs() <= 1e-15 * want,
+                    "{r:?} {want}"
+                );
+            } else {
+                assert!(of(&format!("{root}/located"), points).is_empty());
+            }
+        }
+    }
+    assert!(located > 0, "no sphere was located");
+}
