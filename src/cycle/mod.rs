@@ -39,6 +39,7 @@ pub use miss::{CycleMiss, CycleMissReason, MoveRefusal, StopRun, Unsensed};
 pub use observer::{CycleObserver, CycleStage};
 pub use plan::CycleRun;
 pub use point::{Probed, approach_refusal};
+pub use route::SAFE_HEIGHT_CLEARANCE;
 pub use settings::{CycleSettings, PROBING_SPEED_RANGE_MM_S};
 pub use trace::{Latched, TouchTrace};
 

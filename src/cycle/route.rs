@@ -25,9 +25,13 @@ fn path_length(from: &Vector3<f64>, legs: &[Vector3<f64>]) -> f64 {
     l
 }
 
+/// How far over the highest sphere (or gauge top) the ball passes on a re-routed move by
+/// default (m): the default safe height is this over the highest top, plus the ball's radius.
+pub const SAFE_HEIGHT_CLEARANCE: f64 = 0.010;
+
 impl Cycle<'_> {
-    /// The height of re-routed moves (m): the settings', else 10 mm over the highest sphere
-    /// or gauge top (and the ball's radius).
+    /// The height of re-routed moves (m): the settings', else [`SAFE_HEIGHT_CLEARANCE`] over
+    /// the highest sphere or gauge top (and the ball's radius).
     pub fn safe_height(&self) -> f64 {
         self.settings.safe_height.unwrap_or_else(|| {
             self.planned_obstacles
@@ -36,7 +40,7 @@ impl Cycle<'_> {
                 .map(|o| o.shape.compute_aabb(&o.pose).maxs.z)
                 .fold(f64::NEG_INFINITY, f64::max)
                 + self.probe.spec.ball_radius
-                + 0.010
+                + SAFE_HEIGHT_CLEARANCE
         })
     }
 

@@ -158,8 +158,9 @@ fn located_runs_are_bit_identical_over_runs_and_threads() {
     assert_eq!(a, digest(1));
 }
 
-/// The location's keys: refused without `locate = true`, out of range, or within the move
-/// margin, each naming the file, line and key.
+/// The location's keys: refused without `locate = true`, out of range (a pre-hit beyond what
+/// the cycle's re-routed moves allow), or within the move margin, each naming the file, line
+/// and key; the largest pre-hit allowed parses.
 #[test]
 fn location_keys_are_checked_naming_their_line() {
     let cases = [
@@ -172,6 +173,24 @@ fn location_keys_are_checked_naming_their_line() {
             "locate = true\nlocate_polar_deg = 0.0\n",
             "locate_polar_deg",
             "(0, 80] degrees",
+        ),
+        // The location's moves keep 100 − 0.2 mm from every stand; the moves the cycle
+        // re-routes pass 10 mm over the highest sphere.
+        (
+            "locate = true\nlocate_prehit_mm = 100.0\n",
+            "locate_prehit_mm",
+            "expected a location pre-hit distance in (0.2, 10.2] mm, found 100",
+        ),
+        (
+            "locate = true\nlocate_prehit_mm = 10.3\n",
+            "locate_prehit_mm",
+            "in (0.2, 10.2] mm",
+        ),
+        // An explicit safe height 4 mm over the sphere's top (126.7 mm) and the 1 mm ball.
+        (
+            "locate = true\nsafe_height_mm = 131.7\nlocate_prehit_mm = 6.0\n",
+            "locate_prehit_mm",
+            "in (0.2, 4.2] mm",
         ),
         (
             "locate = true\nlocate_search_mm = -1.0\n",
@@ -199,4 +218,6 @@ fn location_keys_are_checked_naming_their_line() {
             "{keys}: {e}"
         );
     }
+    let s = scenario(&table1(4, "\n[cycle]\nlocate = true\nlocate_prehit_mm = 10.2\n"));
+    assert!((s.locate.unwrap().prehit - 10.2e-3).abs() < 1e-15);
 }

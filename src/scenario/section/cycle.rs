@@ -1,12 +1,38 @@
 //! `[cycle]`: the probing cycle of physics mode.
 
 use super::Validator;
-use crate::cycle::{CycleSettings, LocateSettings, PROBING_SPEED_RANGE_MM_S};
+use crate::cycle::{CycleSettings, LocateSettings, PROBING_SPEED_RANGE_MM_S, SAFE_HEIGHT_CLEARANCE};
 use crate::loader::spans::Seg;
+use crate::loader::text::shown;
+use crate::scenario::Artifact;
 use crate::scenario::ScenarioError;
 use crate::scenario::file::CycleFile;
 
 const MM: f64 = 1e-3;
+
+/// The largest location pre-hit distance (m) the cycle can work with, and the clearance it
+/// comes from: the location's moves keep its pre-hit less the move margin from every stand
+/// ([`LocateSettings::cycle`]), and a move the cycle re-routes passes over the safe height,
+/// where the ball is the clearance over the highest sphere it believes (by default
+/// [`SAFE_HEIGHT_CLEARANCE`]; with `[cycle] safe_height_mm`, that less the ball's radius and
+/// the highest believed top of `artifacts`): a margin beyond the clearance blocks every
+/// re-routed move. Pure geometry of the cycle's routing; the margin + clearance, 10.2 mm with
+/// the defaults.
+#[must_use]
+pub(crate) fn max_locate_prehit(
+    cycle: &CycleSettings,
+    artifacts: &[Artifact],
+    ball_radius: f64,
+) -> (f64, f64) {
+    let clearance = cycle.safe_height.map_or(SAFE_HEIGHT_CLEARANCE, |z| {
+        let top = artifacts
+            .iter()
+            .map(|a| a.nominal_center.z + a.radius)
+            .fold(f64::NEG_INFINITY, f64::max);
+        z - ball_radius - top
+    });
+    (cycle.margin + clearance, clearance)
+}
 
 impl Validator<'_> {
     pub(crate) fn cycle(&self, cf: &CycleFile) -> Result<CycleSettings, ScenarioError> {
@@ -75,12 +101,16 @@ impl Validator<'_> {
     }
 
     /// The location of `[cycle]` (`locate = true` and its `locate_*` keys), on the cycle
-    /// `cycle`: `None` without `locate = true`; a `locate_*` key without it is refused, as is a
-    /// location pre-hit within the move margin or a polar angle outside (0°, 80°].
+    /// `cycle` among `artifacts` probed with a ball of radius `ball_radius` (m): `None` without
+    /// `locate = true`; a `locate_*` key without it is refused, as is a polar angle outside
+    /// (0°, 80°] and a location pre-hit outside (margin, margin + the safe height's clearance]
+    /// ([`max_locate_prehit`]).
     pub(crate) fn locate(
         &self,
         cf: &CycleFile,
         cycle: &CycleSettings,
+        artifacts: &[Artifact],
+        ball_radius: f64,
     ) -> Result<Option<LocateSettings>, ScenarioError> {
         let v = self;
         let k = Seg::Key;
@@ -116,12 +146,35 @@ impl Validator<'_> {
                         &cycle_key("locate_polar_deg"),
                         format!(
                             "expected a polar angle in (0, 80] degrees from the pole (at 0 the five touches are one point; past 80 the ring nears the stem), found {}",
-                            crate::loader::text::shown(x)
+                            shown(x)
                         ),
                     ))
                 }
             })?,
         };
+        let (max_prehit, clearance) = max_locate_prehit(cycle, artifacts, ball_radius);
+        if locate.prehit > max_prehit {
+            let height = cycle.safe_height.map_or_else(
+                || {
+                    format!(
+                        "{} mm over the highest sphere, the default",
+                        shown(SAFE_HEIGHT_CLEARANCE / MM)
+                    )
+                },
+                |z| format!("[cycle] safe_height_mm = {}", shown(z / MM)),
+            );
+            return Err(v.err(
+                &cycle_key("locate_prehit_mm"),
+                format!(
+                    "expected a location pre-hit distance in ({}, {}] mm, found {}: the location's moves keep its pre-hit less the move margin ({} mm) from every stand, and a move the cycle re-routes passes the ball {} mm over the highest sphere (the safe height: {height}): with a larger pre-hit no re-routed move could keep that",
+                    shown(cycle.margin / MM),
+                    shown(((max_prehit / MM) * 1e6).round() / 1e6),
+                    shown(locate.prehit / MM),
+                    shown(cycle.margin / MM),
+                    shown(((clearance / MM) * 1e6).round() / 1e6),
+                ),
+            ));
+        }
         if cycle.margin >= locate.prehit {
             return Err(v.err(
                 &cycle_key("locate_prehit_mm"),

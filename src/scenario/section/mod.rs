@@ -63,7 +63,7 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
     let artifacts = v.artifacts(&raw.artifacts)?;
     let probe = v.probe(&raw.probe)?;
     let cycle = v.cycle(&raw.cycle)?;
-    let locate = v.locate(&raw.cycle, &cycle)?;
+    let locate = v.locate(&raw.cycle, &cycle, &artifacts, ball_radius)?;
     let layout = v.plan(&raw.plan)?;
     let sigma_um = v.noise(&raw.noise)?;
     let vf = raw.verification;
