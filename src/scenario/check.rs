@@ -5,15 +5,17 @@
 //! overtravel. `check`, `run` and `sweep` all call it; the physics source is built from its
 //! result ([`PhysicsMachine`]).
 
+use nalgebra::Vector3;
+
 use super::{Mode, Scenario, ScenarioError, URDF_KEY};
 use crate::cycle::approach_refusal;
 use crate::kinematics::{forward, inverse};
 use crate::loader::spans::Seg;
 use crate::loader::text::shown;
-use crate::mechanism::{Mechanism, Override, ProbeSpec};
+use crate::mechanism::{Mechanism, Override, ProbeSpec, VirtualLink};
 use crate::probe::{
-    ArtifactStand, FixedPart, Obstacle, ProbeModel, ProbePart, fixed_parts, machine_in_stand, moving_parts,
-    obstacles, probe_parts, stand_in_machine,
+    ArtifactStand, FixedPart, MovingPart, Obstacle, ProbeModel, ProbePart, fixed_parts, machine_in_stand,
+    moving_parts, obstacles, probe_parts, stand_in_machine,
 };
 
 /// The machine of physics mode, checked: what the twin and its probing cycle are built from.
@@ -107,7 +109,7 @@ fn stand_error(scenario: &Scenario, all: &[Obstacle], hit: &Obstacle, part: &Fix
 pub const MOVING_PART_CLEARANCE: f64 = 1e-3;
 
 /// `v` in mm, rounded to the nm (for messages).
-fn mm(v: f64) -> String {
+pub(super) fn mm(v: f64) -> String {
     shown((v * 1e9).round() / 1e6)
 }
 
@@ -149,6 +151,9 @@ impl Scenario {
             self.check_stop(&physics.probe.spec).err().into_iter().collect();
         if cannot_work.is_empty() && self.uses_physics() {
             cannot_work.extend(self.check_approaches(&physics));
+        }
+        if cannot_work.is_empty() {
+            cannot_work.extend(self.check_locations(&physics)?);
         }
         Ok(MachineCheck {
             physics: Some(physics),
@@ -248,22 +253,7 @@ impl Scenario {
                 let commanded = self.commanded(p).tip;
                 let prehit = commanded - p.direction * self.cycle.prehit;
                 for (what, tip) in [("contact", commanded), ("pre-hit point", prehit)] {
-                    // A point out of reach is reported by the run as such.
-                    let Ok(qm) = inverse(&self.nominal, &tip) else {
-                        continue;
-                    };
-                    let Ok(true_tip) = forward(&self.truth, &qm) else {
-                        continue;
-                    };
-                    let q = [
-                        qm[0] + self.truth.dq[0],
-                        qm[1] + self.truth.dq[1],
-                        qm[2] + self.truth.dq[2],
-                    ];
-                    let poses = mech.analytic_poses(&vl, &q, &true_tip);
-                    let Some((part, o, d)) =
-                        machine_in_stand(&parts, &poses, &physics.obstacles, MOVING_PART_CLEARANCE)
-                    else {
+                    let Some((part, o, d)) = self.moving_part_near_stand(physics, &parts, &vl, &tip) else {
                         continue;
                     };
                     let target = p.sphere + 1;
@@ -290,6 +280,30 @@ impl Scenario {
             }
         }
         Ok(())
+    }
+
+    /// The moving part of the machine (a rod, a carriage, a nut) among `parts` within
+    /// [`MOVING_PART_CLEARANCE`] of an artifact or its stand with the tip commanded to `tip`,
+    /// the obstacle and their distance: the machine posed where the uncalibrated controller
+    /// puts it (the nominal model's readings for `tip` on the true machine, see
+    /// [`Scenario::check_moving_parts`]). `None` when clear, or out of reach (a point out of
+    /// reach is reported by the run as such).
+    pub(super) fn moving_part_near_stand<'a>(
+        &self,
+        physics: &'a PhysicsMachine,
+        parts: &'a [MovingPart],
+        vl: &VirtualLink,
+        tip: &Vector3<f64>,
+    ) -> Option<(&'a MovingPart, &'a Obstacle, f64)> {
+        let qm = inverse(&self.nominal, tip).ok()?;
+        let true_tip = forward(&self.truth, &qm).ok()?;
+        let q = [
+            qm[0] + self.truth.dq[0],
+            qm[1] + self.truth.dq[1],
+            qm[2] + self.truth.dq[2],
+        ];
+        let poses = physics.machine.analytic_poses(vl, &q, &true_tip);
+        machine_in_stand(parts, &poses, &physics.obstacles, MOVING_PART_CLEARANCE)
     }
 
     /// A plan of which the cycle would refuse every point before it moves (its approach

@@ -5,6 +5,7 @@
 //! [`load_scenario`] reads a file. Every error names the file, the line and the key.
 
 mod check;
+mod check_locate;
 mod error;
 mod file;
 pub mod lab_sections;

@@ -4,7 +4,7 @@
 //! bit-identical over thread counts.
 
 use nalgebra::{Matrix3, Vector3};
-use pcmm::cycle::{CycleMissReason, location_points};
+use pcmm::cycle::{CycleMissReason, LOCATE_MIN_TOUCHES, LOCATE_POINTS, location_points};
 use pcmm::scenario::parse_scenario;
 use pcmm::source::{MissReason, PhysicsSource};
 use pcmm::twin::TwinConfig;
@@ -158,9 +158,9 @@ fn located_runs_are_bit_identical_over_runs_and_threads() {
     assert_eq!(a, digest(1));
 }
 
-/// The location's keys: refused without `locate = true`, out of range (a pre-hit beyond what
-/// the cycle's re-routed moves allow), or within the move margin, each naming the file, line
-/// and key; the largest pre-hit allowed parses.
+/// The location's keys: refused without `locate = true`, out of range (a polar angle
+/// outside (0°, 180°), a pre-hit beyond what the cycle's re-routed moves allow), or within
+/// the move margin, each naming the file, line and key; the largest pre-hit allowed parses.
 #[test]
 fn location_keys_are_checked_naming_their_line() {
     let cases = [
@@ -172,7 +172,12 @@ fn location_keys_are_checked_naming_their_line() {
         (
             "locate = true\nlocate_polar_deg = 0.0\n",
             "locate_polar_deg",
-            "(0, 80] degrees",
+            "(0, 180) degrees",
+        ),
+        (
+            "locate = true\nlocate_polar_deg = 180.0\n",
+            "locate_polar_deg",
+            "(0, 180) degrees",
         ),
         // The location's moves keep 100 − 0.2 mm from every stand; the moves the cycle
         // re-routes pass 10 mm over the highest sphere.
@@ -220,4 +225,110 @@ fn location_keys_are_checked_naming_their_line() {
     }
     let s = scenario(&table1(4, "\n[cycle]\nlocate = true\nlocate_prehit_mm = 10.2\n"));
     assert!((s.locate.unwrap().prehit - 10.2e-3).abs() < 1e-15);
+}
+
+/// The line of `key =` in `text` (1-based).
+fn line_of(text: &str, key: &str) -> usize {
+    text.lines()
+        .position(|l| l.starts_with(&format!("{key} =")))
+        .unwrap()
+        + 1
+}
+
+/// `locate_polar_deg = 80` on Table 1's 25.4 mm sphere is refused against the machine (by
+/// `check`, and `run` before it runs), naming the file, key and line and the largest angle
+/// the cycle allows: past it the probe body's lower edge (6.6 mm in radius, 6 mm over the
+/// ball's centre) is within the location's 2.8 mm move margin of the sphere with the ball at
+/// a ring point's pre-hit point, 3 mm out (from that geometry 65.65°; the approach itself,
+/// the body within 0.1 mm of the sphere as the ball stops 79 µm past the contact, would allow
+/// 66.90°). The twin agrees: 0.5° under the limit the location makes its five touches, 1°
+/// over it the cycle refuses the moves to the ring's points (the probe body would meet the
+/// sphere), all but one (measured: one is reached by a re-routed move; the check's limit, the
+/// probe within the move margin at the pre-hit point, is on the safe side of the routing's
+/// shape casts), and the location fails.
+#[test]
+fn a_polar_angle_the_probe_cannot_reach_is_refused_naming_the_largest() {
+    let file_text = table1(4, "\n[cycle]\nlocate = true\nlocate_polar_deg = 80.0\n");
+    let s = parse_scenario(&file_text, "locate.toml").unwrap();
+    let e = s.check_against(&urdf()).unwrap_err().to_string();
+    let line = line_of(&file_text, "locate_polar_deg");
+    assert!(
+        e.contains(&format!("locate.toml:{line}")) && e.contains("cycle.locate_polar_deg"),
+        "{e}"
+    );
+    let says = "expected locate_polar_deg in (0, ";
+    let max: f64 = e[e.find(says).unwrap_or_else(|| panic!("{e}")) + says.len()..]
+        .split(']')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((max - 65.6).abs() < 0.15, "{max}: {e}");
+    assert!(e.contains("probe_body"), "{e}");
+    let at = |deg: f64| {
+        let file_text = table1(
+            4,
+            &format!("\n[cycle]\nlocate = true\nlocate_polar_deg = {deg:.3}\n"),
+        );
+        let s = parse_scenario(&file_text, "locate.toml").unwrap();
+        (
+            s.check_against(&urdf()).map(|c| c.cannot_work.is_empty()),
+            physics(&s, &urdf(), TwinConfig::default()),
+        )
+    };
+    let (checked, under) = at(max - 0.5);
+    assert_eq!(checked, Ok(true));
+    let l = &under.cases[0].locations[0];
+    assert_eq!(l.touches.len(), 5, "{:?}", l.misses);
+    assert!(l.located.is_some(), "{:?}", l.failure);
+    let (checked, over) = at(max + 1.0);
+    assert!(checked.is_err());
+    let l = &over.cases[0].locations[0];
+    assert!(l.located.is_none());
+    assert!(
+        l.misses.len() > LOCATE_POINTS - LOCATE_MIN_TOUCHES,
+        "{:?}",
+        l.misses
+    );
+    for m in &l.misses {
+        assert!(m.index > 0 && m.reason.is_refusal(), "{m:?}");
+        assert!(m.reason.to_string().contains("probe_body"), "{}", m.reason);
+    }
+}
+
+/// A location the cycle would refuse is reported by `check`: with a 20 mm search the
+/// location's approaches would end inside the sphere, where its stem is (the moves keep the
+/// location's 2.8 mm margin from it), so none of its five points would be touched, though the
+/// plan's own points (1 mm search) are fine; `check` refuses the scenario naming `[cycle]
+/// locate`'s line, and the twin refuses the five approaches as `check` said.
+#[test]
+fn a_location_the_cycle_would_refuse_is_reported_by_check() {
+    let file_text = table1(4, "\n[cycle]\nlocate = true\nlocate_search_mm = 20.0\n");
+    let s = parse_scenario(&file_text, "locate.toml").unwrap();
+    let c = s.check_against(&urdf()).unwrap();
+    assert_eq!(c.cannot_work.len(), 1, "{:?}", c.cannot_work);
+    let e = c.cannot_work[0].to_string();
+    let line = line_of(&file_text, "locate");
+    assert!(
+        e.contains(&format!("locate.toml:{line}"))
+            && e.contains("cycle.locate`")
+            && e.contains("sphere 1 cannot be located: 5 of its 5 location points")
+            && e.contains("stem"),
+        "{e}"
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("locate.toml");
+    std::fs::write(&file, &file_text).unwrap();
+    let o = pcmm(&["check", file.to_str().unwrap()], &root());
+    assert!(!o.status.success());
+    assert!(
+        text(&o.stderr).contains("sphere 1 cannot be located"),
+        "{}",
+        text(&o.stderr)
+    );
+    let r = physics(&s, &urdf(), TwinConfig::default());
+    let l = &r.cases[0].locations[0];
+    assert!(l.touches.is_empty() && l.located.is_none(), "{l:?}");
+    assert_eq!(l.misses.len(), 5);
+    assert!(l.misses.iter().all(|m| m.reason.is_refusal()), "{:?}", l.misses);
 }

@@ -103,8 +103,9 @@ impl Validator<'_> {
     /// The location of `[cycle]` (`locate = true` and its `locate_*` keys), on the cycle
     /// `cycle` among `artifacts` probed with a ball of radius `ball_radius` (m): `None` without
     /// `locate = true`; a `locate_*` key without it is refused, as is a polar angle outside
-    /// (0°, 80°] and a location pre-hit outside (margin, margin + the safe height's clearance]
-    /// ([`max_locate_prehit`]).
+    /// (0°, 180°) and a location pre-hit outside (margin, margin + the safe height's clearance]
+    /// ([`max_locate_prehit`]). The largest polar angle the probe allows is the machine's
+    /// ([`crate::scenario::Scenario::check_against`]).
     pub(crate) fn locate(
         &self,
         cf: &CycleFile,
@@ -139,13 +140,13 @@ impl Validator<'_> {
             prehit: mm("locate_prehit_mm", cf.locate_prehit_mm, d.prehit)?,
             search: mm("locate_search_mm", cf.locate_search_mm, d.search)?,
             polar: cf.locate_polar_deg.map_or(Ok(d.polar), |x| {
-                if x.is_finite() && x > 0.0 && x <= 80.0 {
+                if x.is_finite() && x > 0.0 && x < 180.0 {
                     Ok(x.to_radians())
                 } else {
                     Err(v.err(
                         &cycle_key("locate_polar_deg"),
                         format!(
-                            "expected a polar angle in (0, 80] degrees from the pole (at 0 the five touches are one point; past 80 the ring nears the stem), found {}",
+                            "expected a polar angle in (0, 180) degrees from the pole (at 0 and 180 the four ring touches are one point; the largest the probe's stylus and body allow on the located spheres is checked against the machine, `pcmm check`), found {}",
                             shown(x)
                         ),
                     ))
