@@ -431,8 +431,10 @@ mod tests {
     /// whole length test on the twin, the pre-hit capped at 0.5 mm inside the move margin.
     #[test]
     fn through_a_calibration_the_prehit_is_capped_but_stays_above_the_move_margin() {
+        // The lab day with the 3 mm pre-hit and search it had before it located its spheres.
         let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/acceptance.toml"))
-            .unwrap();
+            .unwrap()
+            .replace("[cycle]\n", "[cycle]\nprehit_mm = 3.0\nsearch_mm = 3.0\n");
         let wide = text.replace("prehit_mm = 3.0\n", "prehit_mm = 3.0\nmargin_mm = 0.6\n");
         assert_ne!(wide, text);
         let mut calibrated = crate::scenario::parse_scenario(&text, "a.toml").unwrap().nominal;
