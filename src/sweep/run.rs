@@ -118,9 +118,11 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
             }
         }
     }
-    // The twin's probe (the URDF's, with the scenario's [probe] values), written out for an
-    // all-physics grid that does not sweep its repeatability or lobing: the grid point keys
-    // then say what the probe is, and the physics source keeps it.
+    // The twin's probe (the URDF's, with the scenario's [probe] values) where the grid does not
+    // sweep its repeatability or lobing: written out as the axis of an all-physics grid, and for
+    // the physics points of a grid mixing analytic ones (whose machine has no probe model)
+    // as theirs; the grid point keys then say what the probe is, and the physics source keeps
+    // it.
     if let Some(e) = machine.probe.as_ref() {
         let probe = scenario.probe.apply(*e);
         let sweep = toml::from_str::<toml::Table>(&text)
@@ -131,6 +133,12 @@ fn load(path: &Path) -> Result<Loaded, SweepError> {
         let (rep, lob) = (given("probe_repeatability_um"), given("probe_lobing_um"));
         for axes in [&mut spec.full, &mut spec.quick] {
             if !axes.mode.iter().all(|m| *m == Mode::Physics) {
+                if !rep && axes.probe_repeatability == [0.0] {
+                    axes.physics_probe[0] = Some(probe.repeatability);
+                }
+                if !lob && axes.probe_lobing == [0.0] {
+                    axes.physics_probe[1] = Some(probe.lobing);
+                }
                 continue;
             }
             if !rep && axes.probe_repeatability == [0.0] {
@@ -461,4 +469,32 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, SweepError> {
         outputs,
         task_wall_s: records.values().map(|r| r.wall_s).sum(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found running `pcmm sweep scenarios/acceptance.toml`: in a grid mixing analytic and
+    /// physics points that does not sweep the probe, the twin's points lost the URDF's TP20
+    /// scatter and lobing (σ 0 and 0 µm, an ideal probe), because only an all-physics grid
+    /// was given them. Its physics points now take the URDF's; its analytic points keep 0.
+    #[test]
+    fn a_mixed_grid_s_physics_points_keep_the_urdf_s_probe() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let l = load(&root.join("scenarios/acceptance.toml")).unwrap_or_else(|e| panic!("{e}"));
+        let probe = l.scenario.probe.apply(*l.machine.probe.as_ref().unwrap());
+        assert!(probe.repeatability > 0.0 && probe.lobing > 0.0);
+        for axes in [&l.spec.full, &l.spec.quick] {
+            for p in axes.points() {
+                let want = match p.mode {
+                    Mode::Physics => [probe.repeatability, probe.lobing],
+                    Mode::Analytic => [0.0; 2],
+                };
+                assert_eq!([p.probe_repeatability, p.probe_lobing], want, "{}", p.key());
+            }
+        }
+        let modes: Vec<Mode> = l.spec.full.points().iter().map(|p| p.mode).collect();
+        assert!(modes.contains(&Mode::Physics) && modes.contains(&Mode::Analytic));
+    }
 }

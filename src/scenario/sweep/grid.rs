@@ -62,6 +62,15 @@ pub struct Axes {
     pub probe_lobing: Vec<f64>,
     /// Backlash width of each screw (m).
     pub backlash: Vec<[f64; 3]>,
+    /// The twin's probe repeatability and lobing (m) that the physics points of a grid mixing
+    /// analytic ones take where the grid does not sweep them (the analytic machine has no probe
+    /// model, so its points keep the axes' 0): `pcmm sweep` fills in the URDF's.
+    #[serde(default, skip_serializing_if = "is_unset")]
+    pub physics_probe: [Option<f64>; 2],
+}
+
+fn is_unset(p: &[Option<f64>; 2]) -> bool {
+    p.iter().all(Option::is_none)
 }
 
 /// One point of the grid: a value of every axis. SI units.
@@ -126,14 +135,16 @@ impl Axes {
                         for &probe_repeatability in &self.probe_repeatability {
                             for &probe_lobing in &self.probe_lobing {
                                 for &backlash in &self.backlash {
+                                    let physics = mode == Mode::Physics;
+                                    let [rep, lob] = self.physics_probe.map(|v| v.filter(|_| physics));
                                     out.push(GridPoint {
                                         index: out.len(),
                                         mode,
                                         plan,
                                         friction,
                                         clearance,
-                                        probe_repeatability,
-                                        probe_lobing,
+                                        probe_repeatability: rep.unwrap_or(probe_repeatability),
+                                        probe_lobing: lob.unwrap_or(probe_lobing),
                                         backlash,
                                     });
                                 }
@@ -166,5 +177,6 @@ pub(crate) fn reduce(a: &Axes) -> Axes {
         probe_repeatability: ends(&a.probe_repeatability),
         probe_lobing: ends(&a.probe_lobing),
         backlash: ends(&a.backlash),
+        physics_probe: a.physics_probe,
     }
 }

@@ -119,6 +119,7 @@ pub(crate) fn validate(
         probe_repeatability: vec![0.0],
         probe_lobing: vec![0.0],
         backlash: vec![[0.0; 3]],
+        physics_probe: [None; 2],
     };
     let full = cx.axes(&["sweep"], t.axes(), &defaults)?;
     let quick = match &t.quick {
