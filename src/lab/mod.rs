@@ -17,6 +17,7 @@ use thiserror::Error;
 
 use crate::identify::Touch;
 use crate::kinematics::{KinematicsError, Params, forward};
+use crate::mechanics::{FlankCompensation, true_bearing};
 use crate::metrology::ProbeTouch;
 use crate::metrology::iso10360_5::{ProbingTest, ProbingTestError, evaluate_iso10360_5};
 use crate::metrology::qualification::{
@@ -68,6 +69,15 @@ pub enum LabError {
     NoDirection {
         /// Index of the touch among those made.
         index: usize,
+    },
+    /// A touch's flanks could not be predicted (its compensation by a backlash-aware
+    /// calibration).
+    #[error("touch {index}: no flank prediction: {source}")]
+    Flank {
+        /// Index of the touch among those made.
+        index: usize,
+        /// Why.
+        source: KinematicsError,
     },
     /// The qualification fit failed.
     #[error("qualification: {0}")]
@@ -172,6 +182,66 @@ pub struct LabTouches {
     pub touches: Vec<Touch>,
     /// Planned points (indices) without a touch, with why.
     pub misses: Vec<(usize, String)>,
+    /// What the source knew behind each touch (in the order of `touches`; empty when it gave
+    /// none): the oracle of a flank compensation.
+    pub truth: Vec<crate::source::TouchTruth>,
+}
+
+impl LabTouches {
+    /// The touches with their readings compensated by `flanks` (each touch's flanks predicted
+    /// from its readings and approach, [`FlankCompensation::compensate`]; the oracle's from
+    /// the truth the source gave).
+    pub fn compensated(&self, flanks: &FlankCompensation) -> Result<Vec<Touch>, LabError> {
+        compensate_touches(&self.touches, &self.truth, flanks)
+    }
+}
+
+/// `touches` with their readings compensated by `flanks`; `truth` (aligned with the touches, or
+/// empty) serves the oracle.
+pub fn compensate_touches(
+    touches: &[Touch],
+    truth: &[crate::source::TouchTruth],
+    flanks: &FlankCompensation,
+) -> Result<Vec<Touch>, LabError> {
+    touches
+        .iter()
+        .enumerate()
+        .map(|(index, t)| {
+            let bearing = truth
+                .get(index)
+                .filter(|_| truth.len() == touches.len())
+                .map_or([None; 3], |tr| true_bearing(&tr.flank, tr.screw_force.as_ref()));
+            compensate_one(flanks, t, &bearing, index).map(|q| Touch { q, ..*t })
+        })
+        .collect()
+}
+
+/// The compensated readings of touch `t` (`index` names it in an error).
+fn compensate_one(
+    flanks: &FlankCompensation,
+    t: &Touch,
+    bearing: &[Option<f64>; 3],
+    index: usize,
+) -> Result<[f64; 3], LabError> {
+    let approach = t.approach.ok_or(LabError::NoDirection { index })?;
+    flanks
+        .compensate(&t.q, &approach, bearing)
+        .map_err(|source| LabError::Flank { index, source })
+}
+
+/// The length test's readings compensated by `flanks` (every gauge face and ball-bar point as
+/// [`LabTouches::compensated`]'s; the plan and the misses as they are). An error names the
+/// touch by its order in the readings.
+pub fn compensate_lengths(
+    readings: &LengthReadings,
+    flanks: &FlankCompensation,
+) -> Result<LengthReadings, LabError> {
+    let mut index = 0;
+    readings.map_q(|t, bearing| {
+        let q = compensate_one(flanks, t, bearing, index);
+        index += 1;
+        q
+    })
 }
 
 /// The figures of one model through its readings: the qualification (when `qual` has

@@ -202,6 +202,66 @@ pub fn predict(
     })
 }
 
+/// How a backlash-aware calibration corrects what the machine reads after it, as a controller
+/// with backlash compensation does: each reading's flanks predicted by the calibration's flank
+/// model (from the direction of the probe's motion, on the calibrated geometry), the
+/// identified widths applied. The virtual carriage of a reading
+/// is then `q^m + s_i·b_i/2` (the identification's backlash term, [`crate::identify::Backlash`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlankCompensation {
+    /// The flank model of the calibration.
+    pub model: FlankModel,
+    /// What the load model knows of the machine (the fit's predictor).
+    pub physics: FlankPhysics,
+    /// The geometry the predictions are made on: the calibrated one (the fit predicted its own
+    /// touches' flanks on the nominal geometry, all it had; after it the controller knows
+    /// better).
+    pub geometry: Params,
+    /// The identified width of each screw's dead band (m).
+    pub width: [f64; 3],
+    /// The load margin of [`FlankModel::Load`] (N).
+    pub margin: f64,
+}
+
+impl FlankCompensation {
+    /// The contact of a reading as the controller knows it: the tip where the readings `q`
+    /// put it through [`FlankCompensation::geometry`], moving along `approach`, on a surface facing it
+    /// (normal −approach: every probing move of a plan is along the surface normal).
+    pub fn contact_of(&self, q: &[f64; 3], approach: &[f64; 3]) -> Result<Contact, KinematicsError> {
+        let direction = Vector3::from(*approach);
+        Ok(Contact {
+            tip: crate::kinematics::forward(&self.geometry, q)?,
+            direction,
+            normal: -direction,
+        })
+    }
+
+    /// The virtual-carriage offset `s_i·b_i/2` (m) of a reading at contact `p` (`truth`, the
+    /// source's true bearing, serves the oracle). A test reading cannot be left out as an
+    /// uncertain calibration touch is: the controller applies the model's sign on every axis,
+    /// also within the model's margin (its best guess; the margin only says the fit should not
+    /// rely on it). Only the oracle has nothing to guess from where the source did not know a
+    /// flank: that axis is put mid-band (offset 0, an error of at most `b_i/2`).
+    pub fn offset(&self, p: &Contact, truth: &[Option<f64>; 3]) -> Result<[f64; 3], KinematicsError> {
+        let bearing: [f64; 3] = match self.model {
+            FlankModel::Truth => truth.map(|s| s.unwrap_or(0.0)),
+            model => predict(model, &self.physics, &self.geometry, p, truth, self.margin)?.bearing,
+        };
+        Ok(std::array::from_fn(|i| bearing[i] * self.width[i] * 0.5))
+    }
+
+    /// The reading `q` (m) of a touch moving along `approach`, compensated: `q + offset`.
+    pub fn compensate(
+        &self,
+        q: &[f64; 3],
+        approach: &[f64; 3],
+        truth: &[Option<f64>; 3],
+    ) -> Result<[f64; 3], KinematicsError> {
+        let o = self.offset(&self.contact_of(q, approach)?, truth)?;
+        Ok(std::array::from_fn(|i| q[i] + o[i]))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

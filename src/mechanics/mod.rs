@@ -12,8 +12,8 @@ mod flank;
 mod statics;
 
 pub use flank::{
-    AT_REST, Contact, FlankModel, FlankPhysics, Prediction, TriggerForce, bearing_of_load, carriage_velocity,
-    nut_loads, predict, true_bearing,
+    AT_REST, Contact, FlankCompensation, FlankModel, FlankPhysics, Prediction, TriggerForce, bearing_of_load,
+    carriage_velocity, nut_loads, predict, true_bearing,
 };
 pub use statics::{
     VirtualStatics, nut_load, rod_directions, rod_end_forces, rod_end_forces_accelerating, virtual_statics,

@@ -3,9 +3,14 @@
 //! qualified through the nominal model, the requalify-and-identify-again rounds, and the
 //! qualified probe's map along each touch's planned contact normal.
 
+use crate::identify::Touch;
 use crate::kinematics::Params;
 use crate::lab::LabError;
-use crate::lab::{LAB_NOMINAL_MODEL, LabTouches, model_figures, probing_test_plan, qualification_plan};
+use crate::lab::{
+    LAB_NOMINAL_MODEL, LabTouches, ModelFigures, add_length_figures, compensate_lengths, model_figures,
+    probing_test_plan, qualification_plan,
+};
+use crate::mechanics::FlankCompensation;
 use crate::metrology::iso10360_2::LengthReadings;
 use crate::metrology::qualification::QualifiedProbe;
 use crate::plan::PlannedPoint;
@@ -22,6 +27,7 @@ fn lab_measure(
     let m = source.measure(scenario, &planned, repeat as u64)?;
     Ok(LabTouches {
         planned,
+        truth: m.truth,
         touches: m.touches,
         misses: m
             .misses
@@ -138,12 +144,15 @@ impl LabReadings {
     /// probe. Returns the scenario of the last fit to make (the caller makes it) and the
     /// effective radius of each round (m).
     ///
+    /// A backlash-aware calibration requalifies on its compensated readings
+    /// ([`Calibrated::touches`]).
+    ///
     /// A map qualified through the uncalibrated model holds that model's distortion of the
     /// reference sphere, not the probe's lobing: the first calibration takes r_eff alone.
     pub fn requalified(
         &self,
         scenario: &Scenario,
-        mut identify: impl FnMut(&Scenario) -> Option<Params>,
+        mut identify: impl FnMut(&Scenario) -> Option<Calibrated>,
     ) -> (Scenario, Vec<f64>) {
         let mut fit = Scenario {
             fit_probe: self.qualified.clone().map(|p| QualifiedProbe { map: None, ..p }),
@@ -152,10 +161,13 @@ impl LabReadings {
         let mut radii = Vec::new();
         if let (Some(spec), Some(q)) = (scenario.qualification.as_ref(), self.qualification.as_ref()) {
             for _ in 0..spec.requalify {
-                let Some(params) = identify(&fit) else {
+                let Some(cal) = identify(&fit) else {
                     break;
                 };
-                match crate::lab::qualify_through(spec, scenario.ball_radius, &params, &q.touches) {
+                let Ok(touches) = cal.touches(q) else {
+                    break;
+                };
+                match crate::lab::qualify_through(spec, scenario.ball_radius, &cal.params, &touches) {
                     Ok(p) => {
                         radii.push(p.effective_radius_m);
                         fit.fit_probe = Some(p);
@@ -165,6 +177,67 @@ impl LabReadings {
             }
         }
         (fit, radii)
+    }
+}
+
+/// A calibration as the lab day uses it: the identified machine model and, for a
+/// backlash-aware one, how it compensates every reading after it (a controller with backlash
+/// compensation: each reading's flanks predicted, the identified widths applied).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibrated {
+    /// The identified machine parameters.
+    pub params: Params,
+    /// The compensation of a backlash-aware calibration (`None`: readings as the machine
+    /// gives them).
+    pub flanks: Option<FlankCompensation>,
+}
+
+impl Calibrated {
+    /// A calibration without backlash compensation.
+    #[must_use]
+    pub fn plain(params: Params) -> Self {
+        Self { params, flanks: None }
+    }
+
+    /// The touches of `lab` as this calibration reads them (compensated, or as they are).
+    pub fn touches(&self, lab: &LabTouches) -> Result<Vec<Touch>, LabError> {
+        match &self.flanks {
+            Some(f) => lab.compensated(f),
+            None => Ok(lab.touches.clone()),
+        }
+    }
+
+    /// The lab figures of this calibration, named `name`: the stylus qualified through its
+    /// model and the probing test through it, on the readings as it reads them (an error of
+    /// the compensation is every figure's).
+    #[must_use]
+    pub fn figures(&self, scenario: &Scenario, name: String, lab: &LabReadings) -> ModelFigures {
+        let qual = lab.qualification.as_ref().map(|q| self.touches(q)).transpose();
+        let probing = lab.probing.as_ref().map(|p| self.touches(p)).transpose();
+        match (qual, probing) {
+            (Ok(q), Ok(p)) => model_figures(scenario, name, &self.params, q.as_deref(), p.as_deref()),
+            (Err(e), _) | (_, Err(e)) => ModelFigures {
+                model: name,
+                probe: scenario.qualification.as_ref().map(|_| Err(e.clone())),
+                probing: scenario.acceptance.as_ref().map(|_| Err(e.clone())),
+                lengths: None,
+            },
+        }
+    }
+
+    /// Add the length test's figures of `readings` as this calibration reads them to `figures`
+    /// ([`add_length_figures`]).
+    pub fn add_lengths(
+        &self,
+        scenario: &Scenario,
+        figures: &mut ModelFigures,
+        readings: &Result<LengthReadings, LabError>,
+    ) {
+        let read = match (&self.flanks, readings) {
+            (Some(f), Ok(r)) => compensate_lengths(r, f),
+            _ => readings.clone(),
+        };
+        add_length_figures(scenario, figures, &self.params, &read);
     }
 }
 

@@ -8,7 +8,7 @@ mod runner;
 mod summary;
 
 pub use attribution::{Attribution, AttributionCase, AttributionRow, attribution, attribution_with};
-pub use lab_day::{LabReadings, length_readings, probe_offsets};
+pub use lab_day::{Calibrated, LabReadings, length_readings, probe_offsets};
 pub use runner::{CaseOutcome, RunObserver, RunResult, identify_case, run, run_with};
 pub(crate) use summary::mean_std;
 pub use summary::{CaseSummary, ParamSummary};

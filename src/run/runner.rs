@@ -127,7 +127,7 @@ fn run_repeat(
             let o = run_case(fit, case, planned.clone(), m.clone(), &[], false, &mut (), index);
             o.identification
                 .converged()
-                .then_some(o.identification.model.params)
+                .then(|| super::lab_day::Calibrated::plain(o.identification.model.params))
         });
         requalified.push(radii);
         observer.case_started(index, case, &fit);

@@ -7,8 +7,11 @@
 
 use super::{MIN_BALL_POINTS, Measured, SourceError, TouchSource};
 use crate::identify::Touch;
+use crate::mechanics::true_bearing;
 use crate::metrology::ProbeTouch;
-use crate::metrology::iso10360_2::{LengthMiss, LengthPlan, LengthReading, LengthReadings};
+use crate::metrology::iso10360_2::{
+    Bearing, LengthMiss, LengthPlan, LengthReading, LengthReadings, LengthTruth,
+};
 use crate::plan::PlannedPoint;
 use crate::scenario::Scenario;
 
@@ -71,11 +74,14 @@ pub fn measure_length_points<S: TouchSource + ?Sized>(
         ..
     } = source.measure(scenario, &points, LENGTH_STREAM.wrapping_sub(repeat))?;
     let (n, reps) = (plan.lengths.len(), plan.repetitions);
-    let mut gauges: Vec<Vec<[Option<Touch>; 2]>> = vec![vec![[None, None]; reps]; n];
-    let mut balls: Vec<Vec<[Vec<Touch>; 2]>> = vec![vec![[Vec::new(), Vec::new()]; reps]; n];
+    let mut gauges: Vec<Vec<[Option<Read>; 2]>> = vec![vec![[None, None]; reps]; n];
+    let mut balls: Vec<Vec<[Vec<Read>; 2]>> = vec![vec![[Vec::new(), Vec::new()]; reps]; n];
     for (t, tr) in touches.iter().zip(&truth) {
         let (k, rep, is_bar, which) = roles[tr.index];
-        let t = Touch { sphere: 0, ..*t };
+        let t = (
+            Touch { sphere: 0, ..*t },
+            true_bearing(&tr.flank, tr.screw_force.as_ref()),
+        );
         if is_bar {
             balls[k][rep][which].push(t);
         } else {
@@ -135,17 +141,20 @@ pub fn measure_length_points<S: TouchSource + ?Sized>(
     })
 }
 
+/// A touch of the length test and the true bearing at it.
+pub(super) type Read = (Touch, Bearing);
+
 /// A repetition's ball-bar points `bar`, kept when each ball has [`MIN_BALL_POINTS`] or more
 /// (its points without a touch, `lacking`, then misses of their own); else none, and one miss
 /// of the ball bar naming the first point's (`first`). `miss(what, why)` makes a miss of the
 /// repetition.
 pub(super) fn ball_bar_or_miss(
-    bar: [Vec<Touch>; 2],
+    bar: [Vec<Read>; 2],
     first: Option<&str>,
     lacking: Vec<String>,
     miss: &dyn Fn(&'static str, String) -> LengthMiss,
     misses: &mut Vec<LengthMiss>,
-) -> [Vec<Touch>; 2] {
+) -> [Vec<Read>; 2] {
     let few = bar.iter().map(Vec::len).min().unwrap_or(0);
     if few >= MIN_BALL_POINTS {
         misses.extend(lacking.into_iter().map(|e| miss("ball-bar point", e)));
@@ -166,14 +175,21 @@ pub(super) fn ball_bar_or_miss(
 pub(super) fn push_reading(
     out: &mut Vec<LengthReading>,
     rep: usize,
-    gauge: Option<[Touch; 2]>,
-    bar: [Vec<Touch>; 2],
+    gauge: Option<[Read; 2]>,
+    bar: [Vec<Read>; 2],
 ) {
     if gauge.is_some() || !bar[0].is_empty() {
+        let split = |ball: &[Read]| -> (Vec<Touch>, Vec<Bearing>) { ball.iter().copied().unzip() };
+        let (a, ta) = split(&bar[0]);
+        let (b, tb) = split(&bar[1]);
         out.push(LengthReading {
             repetition: rep,
-            gauge,
-            bar,
+            gauge: gauge.map(|g| [g[0].0, g[1].0]),
+            bar: [a, b],
+            truth: LengthTruth {
+                gauge: gauge.map(|g| [g[0].1, g[1].1]),
+                bar: [ta, tb],
+            },
         });
     }
 }

@@ -14,7 +14,7 @@ use std::sync::{Arc, OnceLock};
 use rayon::prelude::*;
 
 use super::SourceError;
-use super::length_points::{ball_bar_or_miss, push_reading};
+use super::length_points::{Read, ball_bar_or_miss, push_reading};
 use super::physics::PhysicsSource;
 use super::progress::Counted;
 use crate::cycle::{Cycle, CycleRun};
@@ -246,8 +246,8 @@ impl PhysicsSource {
         let n = plan.lengths.len();
         let reps = plan.repetitions;
         // Per length, per repetition: the gauge's two touches and each ball's touches.
-        let mut gauges: Vec<Vec<[Option<Touch>; 2]>> = vec![vec![[None, None]; reps]; n];
-        let mut balls: Vec<Vec<[Vec<Touch>; 2]>> = vec![vec![[Vec::new(), Vec::new()]; reps]; n];
+        let mut gauges: Vec<Vec<[Option<Read>; 2]>> = vec![vec![[None, None]; reps]; n];
+        let mut balls: Vec<Vec<[Vec<Read>; 2]>> = vec![vec![[Vec::new(), Vec::new()]; reps]; n];
         let mut misses = Vec::new();
         let mut why: Vec<Vec<Option<String>>> = vec![vec![None; reps]; 2 * n];
         // The ball-bar points without a touch (length, repetition, why).
@@ -268,11 +268,14 @@ impl PhysicsSource {
                         index: t.index,
                         error,
                     })?;
-                let touch = Touch {
-                    q: l.q,
-                    sphere: t.sphere,
-                    approach: Some(t.direction.into()),
-                };
+                let touch = (
+                    Touch {
+                        q: l.q,
+                        sphere: t.sphere,
+                        approach: Some(t.direction.into()),
+                    },
+                    crate::mechanics::true_bearing(&l.flank, Some(&l.screw_force)),
+                );
                 let (rep, which) = setup.roles[t.index];
                 match setup.standard {
                     Standard::Gauge => gauges[setup.length][rep][which] = Some(touch),

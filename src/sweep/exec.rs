@@ -15,10 +15,10 @@ use crate::lab::{
     LAB_NOMINAL_MODEL, LabError, ModelFigures, add_length_figures, length_test_runs, model_figures,
     probing_test_plan, qualification_plan,
 };
-use crate::mechanics::{FlankPhysics, predict, true_bearing};
+use crate::mechanics::{FlankCompensation, FlankPhysics, predict, true_bearing};
 use crate::metrology::iso10360_2::LengthReadings;
 use crate::plan::{Layout, PlannedPoint, reverse_approaches};
-use crate::run::{LabReadings, length_readings, probe_offsets};
+use crate::run::{Calibrated, LabReadings, length_readings, probe_offsets};
 use crate::scenario::{Case, Scenario};
 use crate::simulate::verify;
 use crate::source::{Measured, Miss, SourceError, TouchSource, TouchTruth};
@@ -350,8 +350,8 @@ fn nominal_lab(
 /// A fit's record and what the length test needs of it.
 struct FitOutcome {
     record: FitRecord,
-    /// The identified model, when converged.
-    model: Option<Params>,
+    /// The identified model and its flank compensation, when converged.
+    calibrated: Option<Calibrated>,
     /// Converged and identifiable: a model a lab would plan the length test's moves through.
     accepted: bool,
     /// The lab figures through the model (the probe qualified through it), when converged and
@@ -372,9 +372,22 @@ fn fit(
     planned: &[PlannedPoint],
     m: &Measured,
 ) -> Result<FitOutcome, SweepError> {
+    let calibrated = |id: &Identification| Calibrated {
+        params: id.model.params,
+        flanks: match method {
+            Method::Aware(model) => Some(FlankCompensation {
+                model,
+                physics: p.predictor.clone(),
+                geometry: id.model.params,
+                width: id.model.backlash.width,
+                margin: spec.load_margin,
+            }),
+            Method::Paper => None,
+        },
+    };
     let (fs, _) = lab.requalified(&p.scenario, |s| {
         let solved = solve_fit(p, spec, s, case, method, planned, m).ok()?;
-        solved.id.converged().then_some(solved.id.model.params)
+        solved.id.converged().then(|| calibrated(&solved.id))
     });
     let Solved {
         problem,
@@ -400,15 +413,11 @@ fn fit(
     // The probing test through this fit's model, the probe qualified through it (as the
     // runner's lab day: converged models only); the length test's figures are added once its
     // readings are made, after every fit ([`run_task`]).
-    let figures = (converged && (lab.probing.is_some() || length_test_runs(&p.scenario))).then(|| {
-        model_figures(
-            &p.scenario,
-            case.name.clone(),
-            &id.model.params,
-            lab.qualification_touches(),
-            lab.probing_touches(),
-        )
-    });
+    let cal = converged.then(|| calibrated(&id));
+    let figures = cal
+        .as_ref()
+        .filter(|_| lab.probing.is_some() || length_test_runs(&p.scenario))
+        .map(|c| c.figures(&p.scenario, case.name.clone(), lab));
     let test = figures
         .as_ref()
         .and_then(|f| f.probing.as_ref())
@@ -451,7 +460,7 @@ fn fit(
     };
     Ok(FitOutcome {
         record,
-        model: converged.then_some(id.model.params),
+        calibrated: cal,
         accepted,
         figures,
     })
@@ -578,7 +587,12 @@ fn length_controller(
     repeat: usize,
     fits: &[FitOutcome],
 ) -> Result<Params, SweepError> {
-    let first = |fits: &[FitOutcome]| fits.iter().find(|f| f.accepted).and_then(|f| f.model);
+    let first = |fits: &[FitOutcome]| {
+        fits.iter()
+            .find(|f| f.accepted)
+            .and_then(|f| f.calibrated.as_ref())
+            .map(|c| c.params)
+    };
     let model = if repeat == 0 {
         first(fits)
     } else {
@@ -603,8 +617,8 @@ pub fn run_task(p: &PreparedPoint, spec: &SweepSpec, repeat: usize) -> Result<Ta
         length_readings(&p.scenario, p.source.as_ref(), &controller, repeat).map_err(SweepError::Source)?;
     if let Some(r) = &lengths {
         for f in &mut fits {
-            if let (Some(model), Some(figures)) = (&f.model, &mut f.figures) {
-                add_length_figures(&p.scenario, figures, model, r);
+            if let (Some(cal), Some(figures)) = (&f.calibrated, &mut f.figures) {
+                cal.add_lengths(&p.scenario, figures, r);
                 let (e0, bar, _) = length_cells(figures);
                 f.record.e0_um = e0;
                 f.record.ball_bar_e_um = bar;

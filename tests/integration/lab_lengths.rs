@@ -217,13 +217,14 @@ fn an_analytic_gauge_out_of_reach_is_a_miss_of_its_line() {
     assert!(f.report.e0_max_m < 1e-9, "{}", f.report.e0_max_m);
 }
 
-/// The analytic machine with backlash reads its gauges as it reads its calibration touches:
-/// each carriage on the flank its statics decide, the encoders on the nuts. The flanks do not
-/// depend on the width, so every gauge error through the true model grows linearly with it
-/// (E(2b) − E(b) = E(b) − E(0), to the nm the forward kinematics' curvature leaves), and is
-/// nothing without backlash.
-#[test]
-fn analytic_backlash_enters_the_gauge_readings_linearly() {
+/// The ideal machine in analytic mode with the TP20's data-sheet trigger force deciding its
+/// flanks, its physics, and its length-test readings (every line, 2 lengths, 1 repetition)
+/// with `b` of backlash on every screw.
+fn analytic_backlash() -> (
+    Scenario,
+    pcmm::mechanics::FlankPhysics,
+    impl Fn(f64) -> LengthReadings,
+) {
     use pcmm::mechanics::TriggerForce;
     use pcmm::source::{AnalyticBacklashSource, machine_physics};
     let mut s = scenario(IDEAL_PROBE);
@@ -234,14 +235,28 @@ fn analytic_backlash_enters_the_gauge_readings_linearly() {
         axial: 0.65,
     };
     let (physics, _) = machine_physics(&s, &machine(), trigger).unwrap_or_else(|e| panic!("{e}"));
-    let errors = |b: f64| -> Vec<f64> {
+    let (s2, ph) = (s.clone(), physics.clone());
+    let readings = move |b: f64| {
         let src = AnalyticBacklashSource {
             width: [b; 3],
-            physics: physics.clone(),
+            physics: ph.clone(),
         };
-        let r = src
-            .measure_lengths(&s, &p, &s.nominal, 0)
-            .unwrap_or_else(|e| panic!("{e}"));
+        src.measure_lengths(&s2, &p, &s2.nominal, 0)
+            .unwrap_or_else(|e| panic!("{e}"))
+    };
+    (s, physics, readings)
+}
+
+/// The analytic machine with backlash reads its gauges as it reads its calibration touches:
+/// each carriage on the flank its statics decide, the encoders on the nuts. The flanks do not
+/// depend on the width, so every gauge error through the true model grows linearly with it
+/// (E(2b) − E(b) = E(b) − E(0), to the nm the forward kinematics' curvature leaves), and is
+/// nothing without backlash.
+#[test]
+fn analytic_backlash_enters_the_gauge_readings_linearly() {
+    let (s, _, readings) = analytic_backlash();
+    let errors = |b: f64| -> Vec<f64> {
+        let r = readings(b);
         let f = length_test_through(&r, &QualifiedProbe::nominal(s.ball_radius), &s.truth, &MPE).unwrap();
         assert!(f.is_complete(), "{:?}", f.misses);
         f.report.results.iter().map(|r| r.error_m).collect()
@@ -255,4 +270,61 @@ fn analytic_backlash_enters_the_gauge_readings_linearly() {
     // them on some gauge, so the backlash shows in E.
     let worst = e1.iter().fold(0.0f64, |m, e| m.max(e.abs()));
     assert!(worst > 1e-6, "largest |E| at 10 µm of backlash: {worst} m");
+}
+
+/// A backlash-aware controller's compensation of the gauge readings (`lab::compensate_lengths`)
+/// on the analytic machine with 10 µm of backlash on every screw: with the true flanks and the
+/// true widths it gives back, touch by touch, the readings of the same machine without
+/// backlash (the same noise draws), so E through the true model is nothing again; so does the
+/// load model given the machine's own masses, friction, probe and geometry.
+#[test]
+fn compensating_the_true_flanks_gives_back_the_backlash_free_readings() {
+    use pcmm::lab::compensate_lengths;
+    use pcmm::mechanics::{FlankCompensation, FlankModel};
+    let (s, physics, readings) = analytic_backlash();
+    let (free, play) = (readings(0.0), readings(10e-6));
+    let comp = |model| FlankCompensation {
+        model,
+        physics: physics.clone(),
+        geometry: s.truth,
+        width: [10e-6; 3],
+        margin: 0.2,
+    };
+    let qs = |r: &LengthReadings| -> Vec<[f64; 3]> {
+        let mut out = Vec::new();
+        for rd in r.readings.iter().flatten() {
+            out.extend(rd.gauge.iter().flatten().map(|t| t.q));
+            out.extend(rd.bar.iter().flatten().map(|t| t.q));
+        }
+        out
+    };
+    let truth = compensate_lengths(&play, &comp(FlankModel::Truth)).unwrap_or_else(|e| panic!("{e}"));
+    let (q_free, q_play, q_truth) = (qs(&free), qs(&play), qs(&truth));
+    assert_eq!(q_free.len(), q_truth.len());
+    let worst = |a: &[[f64; 3]], b: &[[f64; 3]]| {
+        a.iter()
+            .zip(b)
+            .flat_map(|(x, y)| (0..3).map(move |i| (x[i] - y[i]).abs()))
+            .fold(0.0f64, f64::max)
+    };
+    // Uncompensated, every carriage reads b/2 off; compensated, the free machine's readings.
+    assert!(
+        (worst(&q_free, &q_play) - 5e-6).abs() < 1e-12,
+        "{}",
+        worst(&q_free, &q_play)
+    );
+    assert!(worst(&q_free, &q_truth) < 1e-15, "{}", worst(&q_free, &q_truth));
+    let probe = QualifiedProbe::nominal(s.ball_radius);
+    let e_max = |r: &LengthReadings| {
+        let f = length_test_through(r, &probe, &s.truth, &MPE).unwrap();
+        assert!(f.is_complete(), "{:?}", f.misses);
+        f.report.e0_max_m
+    };
+    assert!(e_max(&play) > 1e-6, "{}", e_max(&play));
+    assert!(e_max(&truth) < 1e-9, "{}", e_max(&truth));
+    // The load model on the machine's own physics and geometry: the truth's flank at every
+    // carriage, also those within its margin (a test reading is compensated by the model's
+    // best guess, not left out).
+    let load = qs(&compensate_lengths(&play, &comp(FlankModel::Load)).unwrap_or_else(|e| panic!("{e}")));
+    assert!(worst(&load, &q_truth) < 1e-15, "{}", worst(&load, &q_truth));
 }

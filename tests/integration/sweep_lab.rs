@@ -348,3 +348,40 @@ fn on_the_twin_a_sweep_task_probes_the_length_test_through_repeat_0s_fit() {
     let (a, b) = (r0.fits[0].e0_um.unwrap(), r1.fits[0].e0_um.unwrap());
     assert!(a != b && (a - b).abs() < 2.0, "E0 {a} / {b} µm");
 }
+
+/// A backlash-aware fit reads the lab day's tests as a controller with backlash compensation
+/// does (each reading's flanks predicted, the identified widths applied): on the analytic
+/// machine with 10 µm of backlash, whose load model knows its physics, the aware fits take E0
+/// and P_Form back to the backlash-free machine's (0.02 µm E0 after the paper's fit at 0 µm),
+/// where the paper's fit, without widths to apply, leaves E0 at tens of µm (measured 39.8 µm,
+/// P_Form 16.5 µm).
+#[test]
+fn an_aware_fit_compensates_the_acceptance_readings() {
+    let grid = "
+[sweep]
+mode = [\"analytic\"]
+backlash_um = [10]
+friction_n = [2.0]
+plan = [\"cap\"]
+flank_models = [\"none\", \"load\", \"truth\"]
+trigger_force_n = [0.055, 0.65]
+load_margin_n = 0.2
+repeats = 1
+";
+    let rec = task(&lab_day("analytic", grid), 0);
+    let figure = |k: usize| {
+        let f = &rec.fits[k];
+        assert!(f.converged, "{f:?}");
+        (f.e0_um.unwrap(), f.p_form_um.unwrap(), f.ball_bar_e_um.unwrap())
+    };
+    let (paper, load, truth) = (figure(0), figure(1), figure(2));
+    eprintln!("E0, P_Form, ball bar (µm): paper {paper:?}, load {load:?}, truth {truth:?}");
+    assert!(paper.0 > 10.0 && paper.1 > 5.0, "{paper:?}");
+    // Measured: truth 0.0026 / 0.0002 / 0.0024 µm, load 0.046 / 0.003 / 0.043 µm (its fit
+    // leaves out the touches within 0.2 N of zero load, so its geometry is a little worse).
+    assert!(
+        truth.0 < 0.01 && truth.1 < 0.001 && truth.2 < 0.01,
+        "truth: {truth:?}"
+    );
+    assert!(load.0 < 0.1 && load.1 < 0.01 && load.2 < 0.1, "load: {load:?}");
+}

@@ -27,7 +27,7 @@ pub use gauge::{
 pub use lines::{
     LineKind, MeasuringLine, longest_space_diagonal_m, measuring_lines, volume_contains, volume_is_valid,
 };
-pub use readings::{LengthMiss, LengthReading, LengthReadings, misses_by_line};
+pub use readings::{Bearing, LengthMiss, LengthReading, LengthReadings, LengthTruth, misses_by_line};
 pub use verdict::{LengthRecord, LengthResult, LengthTestReport, Mpe, VerdictError, judge_lengths};
 
 use crate::plan::VerificationVolume;
