@@ -166,7 +166,7 @@ pub(crate) fn largest_ring_polar(
 impl Scenario {
     /// The spheres a physics run locates: every sphere of every plan it probes, in the order
     /// the plans first name them.
-    fn located_spheres(&self) -> Vec<usize> {
+    pub(crate) fn located_spheres(&self) -> Vec<usize> {
         let mut out: Vec<usize> = Vec::new();
         for p in self.plans().iter().flatten() {
             if !out.contains(&p.sphere) {

@@ -332,3 +332,46 @@ fn a_location_the_cycle_would_refuse_is_reported_by_check() {
     assert_eq!(l.misses.len(), 5);
     assert!(l.misses.iter().all(|m| m.reason.is_refusal()), "{:?}", l.misses);
 }
+
+/// `locate_search_mm` is bounded by the spheres it locates: past 2 × (sphere radius + ball
+/// radius), the diameter of the ball-centre sphere, a location approach (a line through the
+/// believed centre) has taken the ball's centre past the far side of where the sphere is
+/// believed, and a sphere met after that is not where it was believed at all. On Table 1's
+/// Ø 25.4 mm sphere with the Ø 2 mm ball that is 27.4 mm: 27.5 is refused naming the file,
+/// line, key and the range, 27.4 parses. The lab day's spheres count: on the shipped
+/// acceptance scenario the smallest located spheres are its Ø 10 mm reference and test
+/// spheres (sphere 5 first), 12 mm, though its calibration spheres allow 27.4.
+#[test]
+fn a_location_search_past_the_far_side_of_the_sphere_is_refused() {
+    let text = table1(4, "\n[cycle]\nlocate = true\nlocate_search_mm = 27.5\n");
+    let e = parse_scenario(&text, "locate.toml").unwrap_err().to_string();
+    let line = line_of(&text, "locate_search_mm");
+    assert!(
+        e.starts_with(&format!("locate.toml:{line}: key `cycle.locate_search_mm`"))
+            && e.contains("in (0, 27.4] mm, found 27.5")
+            && e.contains("sphere 1 (⌀ 25.4 mm")
+            && e.contains("far side"),
+        "{e}"
+    );
+    let s = scenario(&table1(4, "\n[cycle]\nlocate = true\nlocate_search_mm = 27.4\n"));
+    assert!((s.locate.unwrap().search - 27.4e-3).abs() < 1e-15);
+    let acceptance = std::fs::read_to_string(root().join("scenarios/acceptance.toml")).unwrap();
+    let with = |mm: &str| {
+        acceptance.replacen(
+            "locate = true\n",
+            &format!("locate = true\nlocate_search_mm = {mm}\n"),
+            1,
+        )
+    };
+    let text = with("12.5");
+    let e = parse_scenario(&text, "acceptance.toml").unwrap_err().to_string();
+    let line = line_of(&text, "locate_search_mm");
+    assert!(
+        e.starts_with(&format!("acceptance.toml:{line}: key `cycle.locate_search_mm`"))
+            && e.contains("in (0, 12] mm, found 12.5")
+            && e.contains("sphere 5 (⌀ 10 mm"),
+        "{e}"
+    );
+    let s = parse_scenario(&with("12"), "acceptance.toml").unwrap_or_else(|e| panic!("{e}"));
+    assert!((s.locate.unwrap().search - 12e-3).abs() < 1e-15);
+}

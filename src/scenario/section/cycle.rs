@@ -34,7 +34,68 @@ pub(crate) fn max_locate_prehit(
     (cycle.margin + clearance, clearance)
 }
 
+/// The largest location search past the expected contact (m) on the located spheres
+/// `spheres` (0-based) of `artifacts`, probed with a ball of radius `ball_radius`, and the
+/// sphere that sets it (`None` when no sphere is located): 2 (R + r) of the smallest, the
+/// diameter of its ball-centre sphere. Each location approach runs along a line through the
+/// believed centre c, from c + n (R + r) (the expected contact) on along −n; a search of
+/// 2 (R + r) ends at c − n (R + r), the far side of where the sphere is believed. Past it, a
+/// sphere met is one whose chord on that line lies wholly beyond the believed sphere's: not
+/// where it was believed at all (its centre more than R + r from the believed one), not a
+/// sphere the location finds. (A sphere within R + r of where it is believed is met within
+/// R + r of search on every such line.) Pure geometry, as [`max_locate_prehit`].
+#[must_use]
+pub(crate) fn max_locate_search(
+    artifacts: &[Artifact],
+    spheres: &[usize],
+    ball_radius: f64,
+) -> Option<(f64, usize)> {
+    spheres
+        .iter()
+        .filter_map(|&k| artifacts.get(k).map(|a| (2.0 * (a.radius + ball_radius), k)))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
 impl Validator<'_> {
+    /// `locate_search_mm` (`search`, m; `cf` the file's `[cycle]`) against the bound of the
+    /// located spheres `spheres` ([`max_locate_search`]): refused beyond it, naming the key
+    /// (or `locate` when the default is what is too long), the range and why.
+    pub(crate) fn locate_search(
+        &self,
+        cf: &CycleFile,
+        search: f64,
+        artifacts: &[Artifact],
+        spheres: &[usize],
+        ball_radius: f64,
+    ) -> Result<(), ScenarioError> {
+        let Some((max, k)) = max_locate_search(artifacts, spheres, ball_radius) else {
+            return Ok(());
+        };
+        if search <= max {
+            return Ok(());
+        }
+        let key = if cf.locate_search_mm.is_some() {
+            "locate_search_mm"
+        } else {
+            "locate"
+        };
+        let found = if cf.locate_search_mm.is_some() {
+            shown(search / MM)
+        } else {
+            format!("the default {}", shown(search / MM))
+        };
+        let max_mm = shown(((max / MM) * 1e6).round() / 1e6);
+        Err(self.err(
+            &[Seg::Key("cycle"), Seg::Key(key)],
+            format!(
+                "expected a location search distance (locate_search_mm) in (0, {max_mm}] mm, found {found}: a search past the expected contact of 2 × (sphere radius + ball radius) = {max_mm} mm on sphere {} (⌀ {} mm, the smallest sphere located, and the ⌀ {} mm ball) takes the ball's centre past the far side of where the sphere is believed, so a sphere met beyond it is not where it was believed at all (more than its radius plus the ball's away), and the ball runs on into what stands behind the sphere (under the pole, its stem)",
+                k + 1,
+                shown(artifacts[k].radius * 2.0 / MM),
+                shown(ball_radius * 2.0 / MM),
+            ),
+        ))
+    }
+
     pub(crate) fn cycle(&self, cf: &CycleFile) -> Result<CycleSettings, ScenarioError> {
         let v = self;
         let k = Seg::Key;

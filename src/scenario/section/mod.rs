@@ -218,6 +218,16 @@ pub fn parse_scenario(text: &str, file: &str) -> Result<Scenario, ScenarioError>
             ));
         }
     }
+    // The location's search against the spheres it locates (those of the plans).
+    if let Some(loc) = &scenario.locate {
+        v.locate_search(
+            &raw.cycle,
+            loc.search,
+            &scenario.artifacts,
+            &scenario.located_spheres(),
+            ball_radius,
+        )?;
+    }
     // An artifact is unreachable when the true machine cannot touch its pole, or no planned
     // point on it at all. (Single unreachable points become misses at run time.)
     let check = |tip: &Vector3<f64>| {
