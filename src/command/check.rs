@@ -5,6 +5,7 @@ use std::path::Path;
 
 use super::CommandError;
 use crate::loader::spans::Seg;
+use crate::metrology::iso10360_2::LengthPlan;
 use crate::report::Console;
 use crate::scenario::{Mode, Scenario, load_scenario};
 
@@ -37,16 +38,7 @@ pub fn check(path: &Path, mode: Option<Mode>, console: &mut Console) -> Result<C
     }
     // The ISO 10360-2 length test, planned as the run plans it (planning only: no twin), so
     // that a volume it cannot be planned in fails here and not after the calibration.
-    let length_plan = crate::lab::length_test_runs(&s)
-        .then(|| {
-            crate::lab::length_plan(&s).map_err(|e| {
-                s.twin.invalid(
-                    &[Seg::Key("acceptance"), Seg::Key("mpe_e_um")],
-                    format!("{e} (the test is planned in the verification volume, [verification])"),
-                )
-            })
-        })
-        .transpose()?;
+    let length_plan = planned_length_test(&s)?;
     console.line(&format!(
         "{}: ok — scenario `{}`, {} artifact(s), {} case(s), {} repeat(s)",
         path.display(),
@@ -62,15 +54,7 @@ pub fn check(path: &Path, mode: Option<Mode>, console: &mut Console) -> Result<C
         ));
     }
     if let Some(p) = &length_plan {
-        console.line(&format!(
-            "  ISO 10360-2: {} lengths on {} lines × {} repetitions planned in the verification volume",
-            p.lengths.len(),
-            p.lines.len(),
-            p.repetitions
-        ));
-        for note in &p.notes {
-            console.line(&format!("  plan note: {note}"));
-        }
+        print_length_plan(p, "  ", console);
     }
     for note in s.ignored_by_every_command() {
         console.line(&format!("  note: {note}"));
@@ -98,6 +82,37 @@ pub fn check(path: &Path, mode: Option<Mode>, console: &mut Console) -> Result<C
         scenario: s,
         machine_checked,
     })
+}
+
+/// The ISO 10360-2 length test of `s` planned (planning only: no twin, no touch), with
+/// `[acceptance] mpe_e_um` (`None` without): a plan that cannot be made in the verification
+/// volume is refused naming the file, `mpe_e_um`'s line and why. `check` and `run` (before
+/// any touch) both plan it so.
+pub(crate) fn planned_length_test(s: &Scenario) -> Result<Option<LengthPlan>, CommandError> {
+    Ok(crate::lab::length_test_runs(s)
+        .then(|| {
+            crate::lab::length_plan(s).map_err(|e| {
+                s.twin.invalid(
+                    &[Seg::Key("acceptance"), Seg::Key("mpe_e_um")],
+                    format!("{e} (the test is planned in the verification volume, [verification])"),
+                )
+            })
+        })
+        .transpose()?)
+}
+
+/// What the length test's plan `p` holds (its line indented by `indent`), and its notes (what
+/// it could not do as ISO 10360-2 asks, each `  plan note: …`), on `console`.
+pub(crate) fn print_length_plan(p: &LengthPlan, indent: &str, console: &mut Console) {
+    console.line(&format!(
+        "{indent}ISO 10360-2: {} lengths on {} lines × {} repetitions planned in the verification volume",
+        p.lengths.len(),
+        p.lines.len(),
+        p.repetitions
+    ));
+    for note in &p.notes {
+        console.line(&format!("  plan note: {note}"));
+    }
 }
 
 /// Touches per second of one core on the physics twin, the range measured by

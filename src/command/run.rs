@@ -51,6 +51,12 @@ pub fn run_scenario_with(
     for note in s.ignored_by_mode() {
         console.note(&format!("note: {note}"));
     }
+    // The ISO 10360-2 length test is measured after the calibration (minutes in on the twin):
+    // planned here, before any touch, a volume it cannot be planned in stops the run at once
+    // (as `check`) instead of after every plan, and the plan's notes are said once, up front.
+    if let Some(p) = super::check::planned_length_test(&s)? {
+        super::check::print_length_plan(&p, "", console);
+    }
     // What this command writes, checked before any work: never over the scenario or the
     // machine it reads, never the recording over one of the folder's files.
     let mut others = Vec::new();

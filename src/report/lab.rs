@@ -533,10 +533,9 @@ pub fn lab_table(result: &RunResult) -> String {
             "\n  ISO 10360-2 (adapted: 7 lines of the verification cylinder × 5 lengths × 3, gauges probed from opposite sides where the hanging stylus can; ball bars beside), MPE_E = {} + L/{} µm:",
             mpe.a_um, mpe.k
         );
+        // The plan's notes are printed once, when `pcmm run` plans the test before any touch
+        // (and kept in results.json).
         let first = lab.models.iter().find_map(|m| m.lengths.as_ref()?.as_ref().ok());
-        for note in first.map(|l| l.notes.as_slice()).unwrap_or_default() {
-            let _ = writeln!(out, "  plan note: {note}");
-        }
         if let Some(l) = first
             && (s.mode == crate::scenario::Mode::Physics || !l.misses.is_empty())
         {

@@ -33,6 +33,39 @@ fn check(args: &[&str]) -> (Option<i32>, String, String) {
     (o.status.code(), text(&o.stdout), text(&o.stderr))
 }
 
+/// `pcmm run` of `args`, its stdout and stderr to files in `dir` (no pipe to fill), killed when
+/// it has not ended within `limit`: the exit code (`None` when killed), stdout, stderr and the
+/// time it took.
+fn run_within(
+    args: &[&str],
+    dir: &std::path::Path,
+    limit: std::time::Duration,
+) -> (Option<i32>, String, String, std::time::Duration) {
+    let (out_path, err_path) = (dir.join("run.stdout"), dir.join("run.stderr"));
+    let t0 = std::time::Instant::now();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pcmm"))
+        .arg("run")
+        .args(args)
+        .current_dir(root())
+        .stdout(std::fs::File::create(&out_path).unwrap())
+        .stderr(std::fs::File::create(&err_path).unwrap())
+        .spawn()
+        .expect("run pcmm");
+    let code = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status.code();
+        }
+        if t0.elapsed() > limit {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let read = |p: &std::path::Path| std::fs::read_to_string(p).unwrap_or_default();
+    (code, read(&out_path), read(&err_path), t0.elapsed())
+}
+
 /// The shipped backlash study is analytic at the top level and physics in its `[sweep]`: its
 /// `[cycle]` is used by the sweep, so no note says it is ignored; its stands are checked
 /// against the machine (a 5 m stem through the base plate passed `check`, failed the sweep).
@@ -473,4 +506,72 @@ fn check_plans_the_length_test_as_the_run_does() {
         "{err}"
     );
     assert!(err.contains("vertical: it allows lengths up to"), "{err}");
+}
+
+/// Issue 16: `pcmm run` planned the ISO 10360-2 length test only after the calibration, so a
+/// verification volume too small for it was found after every plan had run on the twin, and
+/// the run then ended with exit code 0 and "no figures" for the test (measured before the
+/// change: the three plans' 150 touches and the locations made, results written, exit 0). It
+/// plans it up front, as `check` does: the acceptance lab day on the twin with a 20 mm-high
+/// volume stops at once, before any touch (no physics plan started, no output folder), exit
+/// code 2, naming the file, `[acceptance] mpe_e_um`'s line and why; the shipped scenario's
+/// plan is said up front with its notes, once (`pcmm run --mode analytic`, seconds).
+#[test]
+fn run_plans_the_length_test_before_it_calibrates() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = edited(
+        tmp.path(),
+        "acceptance.toml",
+        "flat.toml",
+        &[(
+            "[acceptance]",
+            "[verification]\npoints = 100\nradius_mm = 100.0\nz_min_mm = 120.0\nz_max_mm = 140.0\n\n[acceptance]",
+        )],
+    );
+    let out = tmp.path().join("out");
+    let limit = std::time::Duration::from_secs(30);
+    let (code, stdout, stderr, took) = run_within(
+        &[p.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        tmp.path(),
+        limit,
+    );
+    assert!(
+        code.is_some(),
+        "still running after {limit:?} (touching the spheres): {stdout}{stderr}"
+    );
+    assert_eq!(code, Some(2), "{stdout}{stderr}");
+    let line = line_of(&p, "mpe_e_um");
+    assert!(
+        stderr.contains(&format!("flat.toml:{line}: key `acceptance.mpe_e_um`")),
+        "{stderr}"
+    );
+    assert!(stderr.contains("vertical: it allows lengths up to"), "{stderr}");
+    assert!(
+        stderr.contains("the test is planned in the verification volume"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("physics:"), "a plan was started: {stderr}");
+    assert!(!out.exists(), "the run wrote {}", out.display());
+    assert!(took < limit, "{took:?}");
+    // The shipped lab day: the plan and its notes up front, once.
+    let out = tmp.path().join("analytic");
+    let (code, stdout, stderr, _) = run_within(
+        &[
+            shipped("acceptance.toml").to_str().unwrap(),
+            "--mode",
+            "analytic",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+        std::time::Duration::from_secs(300),
+    );
+    assert_eq!(code, Some(0), "{stdout}{stderr}");
+    assert!(
+        stdout.starts_with("ISO 10360-2: 35 lengths on 7 lines × 3 repetitions planned"),
+        "{stdout}"
+    );
+    let (start, tables) = stdout.split_once("Scenario `acceptance`").expect("the tables");
+    assert!(start.contains("\n  plan note: vertical: "), "{stdout}");
+    assert!(!tables.contains("plan note"), "the notes again: {stdout}");
 }
