@@ -172,6 +172,9 @@ pub struct LabTouches {
     pub touches: Vec<Touch>,
     /// Planned points (indices) without a touch, with why.
     pub misses: Vec<(usize, String)>,
+    /// The locations of the measurement's spheres before its points (physics mode with
+    /// `[cycle] locate`; empty otherwise), as the source made them.
+    pub locations: Vec<crate::cycle::SphereLocation>,
 }
 
 /// The figures of one model through its readings: the qualification (when `qual` has

@@ -10,6 +10,7 @@ use crate::lab::{LabTouches, ModelFigures, ModelSummary, Spread};
 use crate::metrology::iso10360_5::ProbingTest;
 use crate::metrology::map_record::MapRecord;
 use crate::metrology::qualification::QualifiedProbe;
+use crate::report::json::{LocationJson, locations_json};
 use crate::run::RunResult;
 use crate::scenario::Scenario;
 
@@ -64,6 +65,10 @@ pub struct QualificationJson {
     pub touches: usize,
     /// Planned points without a touch, with why.
     pub misses: Vec<MissJson>,
+    /// The sphere located before the points (physics mode with `[cycle] locate`, first
+    /// repeat; absent otherwise), as `cases[].locations`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub locations: Vec<LocationJson>,
 }
 
 /// The ISO 10360-5 test's setup and touches.
@@ -83,6 +88,10 @@ pub struct ProbingSetupJson {
     pub touches: usize,
     /// Planned points without a touch, with why.
     pub misses: Vec<MissJson>,
+    /// The sphere located before the points (physics mode with `[cycle] locate`, first
+    /// repeat; absent otherwise), as `cases[].locations`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub locations: Vec<LocationJson>,
 }
 
 /// A lab point without a touch.
@@ -258,6 +267,10 @@ fn misses(t: Option<&LabTouches>) -> (usize, Vec<MissJson>) {
     })
 }
 
+fn locations(t: Option<&LabTouches>) -> Vec<LocationJson> {
+    t.map_or_else(Vec::new, |t| locations_json(&t.locations))
+}
+
 fn probe_json(p: &QualifiedProbe, s: &Scenario) -> ProbeJson {
     let range = p.map.as_ref().and_then(|_| {
         let spec = s.qualification.as_ref()?;
@@ -367,6 +380,7 @@ pub fn lab_json(result: &RunResult) -> Option<LabJson> {
             planned: q.points,
             touches,
             misses,
+            locations: locations(lab.qualification.as_ref()),
         }
     });
     let probing_test = s.acceptance.as_ref().map(|a| {
@@ -379,6 +393,7 @@ pub fn lab_json(result: &RunResult) -> Option<LabJson> {
             planned: 25,
             touches,
             misses,
+            locations: locations(lab.probing.as_ref()),
         }
     });
     Some(LabJson {

@@ -28,6 +28,7 @@ fn lab_measure(
             .into_iter()
             .map(|x| (x.index, x.reason.to_string()))
             .collect(),
+        locations: m.locations,
     })
 }
 

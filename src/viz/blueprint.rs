@@ -6,6 +6,7 @@ use rerun::RecordingStream;
 use super::draw::{slug, v3};
 use super::error::{VizError, rr};
 use super::lab::{lab_root, line_slug, series_points};
+use super::locate::LabMeasurement;
 use crate::lab::LAB_NOMINAL_MODEL;
 use crate::metrology::iso10360_2::LineKind;
 use crate::scenario::Scenario;
@@ -177,6 +178,22 @@ pub fn lab_tabs(layout: &ViewerLayout) -> Vec<LabTab> {
         .collect()
 }
 
+/// The entity queries of the run's 3-D view ("Machine, sphere and touches"): everything but
+/// the lab day's figures per model (each model's tab has its own), and with a lab day the
+/// locations of its spheres before the qualification and the probing test
+/// (`lab/{qualification,probing}/locations/**`, in the controller's frame before calibration,
+/// beside the cases' locations).
+#[must_use]
+pub fn run_view_contents(layout: &ViewerLayout) -> Vec<String> {
+    let mut v = vec!["+ /**".to_string(), "- /lab/**".to_string()];
+    if layout.lab.is_some() {
+        for m in [LabMeasurement::Qualification, LabMeasurement::Probing] {
+            v.push(format!("+ /lab/{}/locations/**", m.slug()));
+        }
+    }
+    v
+}
+
 /// The default layout: the 3-D view beside the plots, one view per unit (µm, mm, mm²: no
 /// view mixes them), and the event log; the 3-D view's eye (its blueprint path and position).
 pub(super) fn blueprint(layout: &ViewerLayout) -> (rerun::blueprint::Blueprint, String) {
@@ -188,7 +205,7 @@ pub(super) fn blueprint(layout: &ViewerLayout) -> (rerun::blueprint::Blueprint, 
     };
     let spatial: ContainerLike = Spatial3DView::new("Machine, sphere and touches")
         .with_origin("/")
-        .with_contents(["+ /**", "- /lab/**"])
+        .with_contents(run_view_contents(layout))
         .into();
     let eye_path = match &spatial {
         ContainerLike::View(v) => v.blueprint_path().to_string(),

@@ -16,13 +16,19 @@
 //!   repetition on the `length_mm` timeline (the calibrated length rounded to a whole mm), one
 //!   point series per measuring line; `iso10360_2/mpe_um/{plus,minus}`: ±MPE_E = ±(A + L/K)
 //!   at L = 0 and at every plotted length, two line series;
-//! - `figures`: the model's figures as a markdown table.
+//! - `figures`: the model's figures as a markdown table;
+//!
+//! and, once (every model reads the same touches), with `[cycle] locate` the location of the
+//! qualification's and the probing test's sphere before their points under
+//! `lab/qualification/locations/sphere<k>/` and `lab/probing/locations/sphere<k>/`
+//! (`locate.rs`).
 //!
 //! A time-series view on `length_mm` is rerun's plot with real axes: E (µm) against L (mm),
 //! the lines as point series and the MPE as two line series is the plot of ISO 10360-2.
 
 use super::draw::{quat, ramp, rotation_z_to, slug, v3};
 use super::error::{VizError, rr};
+use super::locate::LabMeasurement;
 use super::recorder::Recorder;
 use crate::kinematics::Params;
 use crate::lab::{LAB_NOMINAL_MODEL, LabOutcome, LabTouches, LengthFigures, ModelFigures, probe_touches};
@@ -111,6 +117,16 @@ impl Recorder {
         cases: &[CaseOutcome],
     ) -> Result<(), VizError> {
         self.rec.reset_time();
+        // The lab measurements' own locations (with `[cycle] locate`), once: every model reads
+        // the same touches.
+        for (m, t) in [
+            (LabMeasurement::Qualification, &lab.qualification),
+            (LabMeasurement::Probing, &lab.probing),
+        ] {
+            if let Some(t) = t {
+                self.log_lab_locations(m, &t.locations);
+            }
+        }
         let mpe = scenario.acceptance.as_ref().and_then(|a| a.mpe_e);
         let plan = lab
             .models

@@ -299,4 +299,20 @@ fn the_default_layout_has_the_lab_tabs_only_with_a_lab_day() {
         names_physics.iter().filter(|n| n.contains("E (µm)")).count() == 4,
         "{names_physics:?}"
     );
+    // The run's 3-D view leaves the models' lab figures to their tabs but shows the lab
+    // spheres' locations (in the controller's frame, beside the cases'); without a lab day
+    // there are none.
+    let run = crate::viz::blueprint::run_view_contents(&physics);
+    for q in [
+        "+ /**",
+        "- /lab/**",
+        "+ /lab/qualification/locations/**",
+        "+ /lab/probing/locations/**",
+    ] {
+        assert!(run.iter().any(|x| x == q), "{run:?}");
+    }
+    assert_eq!(
+        crate::viz::blueprint::run_view_contents(&none),
+        ["+ /**", "- /lab/**"]
+    );
 }

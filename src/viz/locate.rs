@@ -12,6 +12,10 @@
 //!   f32), as results.json `cases[].locations[]` has them;
 //!
 //! and an event per sphere (its failure, when it was not located).
+//!
+//! The lab day's own measurements locate their spheres too: the qualification's reference
+//! sphere under `lab/qualification/locations/sphere<k>/`, the ISO 10360-5 test's sphere under
+//! `lab/probing/locations/sphere<k>/`, the same entities ([`lab_location_root`]).
 
 use super::draw::{slug, v3};
 use super::recorder::Recorder;
@@ -23,11 +27,58 @@ pub fn location_root(case: &str, sphere: usize) -> String {
     format!("cases/{}/locations/sphere{}", slug(case), sphere + 1)
 }
 
+/// The lab day's measurements whose spheres are located: the qualification (on the reference
+/// sphere) and the ISO 10360-5 probing test (on its sphere).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LabMeasurement {
+    /// The stylus qualification.
+    Qualification,
+    /// The ISO 10360-5 probing test.
+    Probing,
+}
+
+impl LabMeasurement {
+    /// Its entity name under `lab/`: `qualification`, `probing`.
+    #[must_use]
+    pub fn slug(self) -> &'static str {
+        match self {
+            Self::Qualification => "qualification",
+            Self::Probing => "probing",
+        }
+    }
+
+    /// Its name in the event log.
+    fn words(self) -> &'static str {
+        match self {
+            Self::Qualification => "lab day's qualification",
+            Self::Probing => "lab day's ISO 10360-5 test",
+        }
+    }
+}
+
+/// The entity root of the location of sphere `sphere` (0-based) before the lab day's
+/// measurement `m`: `lab/<qualification|probing>/locations/sphere<k>` (k from 1).
+#[must_use]
+pub fn lab_location_root(m: LabMeasurement, sphere: usize) -> String {
+    format!("lab/{}/locations/sphere{}", m.slug(), sphere + 1)
+}
+
 impl Recorder {
     /// Log the locations `locations` of the case named `case` (see the module).
     pub(super) fn log_locations(&self, case: &str, locations: &[SphereLocation]) {
+        self.log_locations_at(&format!("case `{case}`"), |k| location_root(case, k), locations);
+    }
+
+    /// Log the locations `locations` made before the lab day's measurement `m` (see the
+    /// module).
+    pub(super) fn log_lab_locations(&self, m: LabMeasurement, locations: &[SphereLocation]) {
+        self.log_locations_at(m.words(), |k| lab_location_root(m, k), locations);
+    }
+
+    /// Log `locations`, each under `root(sphere)`, their events saying `whose` they are.
+    fn log_locations_at(&self, whose: &str, root: impl Fn(usize) -> String, locations: &[SphereLocation]) {
         for l in locations {
-            let base = location_root(case, l.sphere);
+            let base = root(l.sphere);
             let tips: Vec<[f32; 3]> = l.touches.iter().map(|t| v3(&t.tip.into())).collect();
             let labels: Vec<String> = l
                 .touches
@@ -76,7 +127,7 @@ impl Recorder {
                     self.event(
                         "INFO",
                         format!(
-                            "case `{case}`: sphere {} located from {} touches, shifted by ({:.4}, {:.4}, {:.4}) mm from its believed centre, residuals up to {:.3} µm",
+                            "{whose}: sphere {} located from {} touches, shifted by ({:.4}, {:.4}, {:.4}) mm from its believed centre, residuals up to {:.3} µm",
                             l.sphere + 1,
                             l.touches.len(),
                             shift.x * 1e3,
@@ -89,7 +140,7 @@ impl Recorder {
                 _ => self.event(
                     "WARN",
                     format!(
-                        "case `{case}`: sphere {} not located ({}): its plan ran from the believed centre",
+                        "{whose}: sphere {} not located ({}): its plan ran from the believed centre",
                         l.sphere + 1,
                         l.failure.as_deref().unwrap_or("no centre")
                     ),

@@ -7,7 +7,9 @@
 //! (the ball, `/stem` a cylinder, `/base` a box, where the twin's obstacles are),
 //! `cases/<case>/…` (touch path, triggers, identification scalars, verification; with
 //! `[cycle] locate` the spheres' locations under `locations/sphere<k>/`, see `locate.rs`), `lab/<model>/…`
-//! (the lab day through each model: qualification, ISO 10360-5, ISO 10360-2; see `lab.rs`), `probe/…`
+//! (the lab day through each model: qualification, ISO 10360-5, ISO 10360-2; see `lab.rs`;
+//! with `[cycle] locate` the lab spheres' locations under
+//! `lab/{qualification,probing}/locations/sphere<k>/`), `probe/…`
 //! (physics runs: `deflection_um`, and at each touch `contact`, `contacts` (all so far),
 //! `trigger`, `trigger_normal`), `events` (`TextLog`), `session/…` (an I++ DME session: [`SessionRecorder`]).
 //! Timelines: `touch` (analytic runs), `iteration` (identification), `sim_time` (twin),
@@ -29,10 +31,10 @@ mod session;
 mod solver;
 mod twin;
 
-pub use blueprint::{LabLayout, LabTab, PlotView, ViewerLayout, lab_tabs, plot_views};
+pub use blueprint::{LabLayout, LabTab, PlotView, ViewerLayout, lab_tabs, plot_views, run_view_contents};
 pub use draw::{ERROR_ARROW_MAX, StandShapes, magnification, stand_shapes};
 pub use error::VizError;
 pub use lab::{LENGTH_TIMELINE, lab_root, line_slug, plotted_length_mm};
-pub use locate::location_root;
+pub use locate::{LabMeasurement, lab_location_root, location_root};
 pub use recorder::{Recorder, Target};
 pub use session::{SESSION_TIME, SessionRecorder};

@@ -576,7 +576,12 @@ fn lab_day_rrd_holds_the_figures_of_results_json() {
 }
 
 /// The same on the physics twin (one repeat): the qualification and ISO 10360-5 of both
-/// models; the E plots exactly when results.json has a length test.
+/// models; the E plots exactly when results.json has a length test. With `[cycle] locate`
+/// the lab day's own spheres are located too: results.json has the reference sphere's
+/// location in `lab.qualification.locations` and the test sphere's in
+/// `lab.probing_test.locations` (the cases' shape), and the recording has them under
+/// `lab/qualification/locations/sphere5` and `lab/probing/locations/sphere6`, as results.json
+/// gives them ([`check_locations_rrd`]).
 #[test]
 fn lab_day_rrd_of_a_physics_run_holds_the_figures_of_results_json() {
     let tmp = tempfile::tempdir().unwrap();
@@ -584,21 +589,40 @@ fn lab_day_rrd_of_a_physics_run_holds_the_figures_of_results_json() {
     let scen = edited_scenario(tmp.path(), "acceptance.toml", "acceptance_1.toml", &one_repeat);
     let (rrd, out) = run_to_rrd(&scen, &[], tmp.path(), "physics.rrd");
     assert_eq!(check_lab_rrd(&rrd, &out), ["nominal", "4 spheres"]);
-}
-
-/// `pcmm run --rrd` of a physics scenario with `[cycle] locate` (Table 1's, 8 points): per
-/// case and located sphere, as rerun's decoder reads the file back, the location's touches (the
-/// ball centres read), the believed and the located centre and the shift's arrow at the
-/// positions results.json `cases[].locations` gives (to f32, rerun's 3-D precision), and the
-/// shift and largest residual as f64 scalars equal to results.json's.
-#[test]
-fn locations_rrd_holds_the_locations_of_results_json() {
-    let tmp = tempfile::tempdir().unwrap();
-    let scen = small_physics_scenario(tmp.path());
-    let (rrd, out) = run_to_rrd(&scen, &[], tmp.path(), "locate.rrd");
     let results: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     let chunks = rrd_chunks(&rrd, rerun::StoreKind::Recording);
+    for (section, m, sphere) in [
+        ("qualification", pcmm::viz::LabMeasurement::Qualification, 5),
+        ("probing_test", pcmm::viz::LabMeasurement::Probing, 6),
+    ] {
+        let locations = results["lab"][section]["locations"]
+            .as_array()
+            .unwrap_or_else(|| panic!("results.json lab.{section} has no locations"));
+        assert_eq!(locations.len(), 1, "lab.{section}.locations: {locations:?}");
+        let l = &locations[0];
+        assert_eq!(l["sphere"], sphere, "{l}");
+        assert_eq!(l["located"], true, "{l}");
+        assert_eq!(l["touches"].as_array().unwrap().len(), 5, "{l}");
+        assert_eq!(
+            check_locations_rrd(&chunks, locations, |k| pcmm::viz::lab_location_root(m, k)),
+            1,
+            "lab.{section}"
+        );
+    }
+}
+
+/// The locations `locations` (results.json's `locations` array of a case or a lab
+/// measurement) against the recording `chunks`, each sphere's under `root(sphere, 0-based)`:
+/// the location's touches (the ball centres read), the believed and the located centre and
+/// the shift's arrow at the positions results.json gives (to f32, rerun's 3-D precision), and
+/// the shift and largest residual as f64 scalars equal to results.json's. Returns how many
+/// were located.
+fn check_locations_rrd(
+    chunks: &[Chunk],
+    locations: &[serde_json::Value],
+    root: impl Fn(usize) -> String,
+) -> usize {
     let of = |entity: &str, id: rerun::ComponentIdentifier| -> Vec<[f32; 3]> {
         chunks
             .iter()
@@ -626,61 +650,77 @@ fn locations_rrd_holds_the_locations_of_results_json() {
         }
     };
     let mut located = 0;
+    for l in locations {
+        let sphere = l["sphere"].as_u64().unwrap() as usize;
+        let root = format!("/{}", root(sphere - 1));
+        let tips: Vec<[f64; 3]> = l["touches"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| mm3(&t["tip_mm"]))
+            .collect();
+        close(&of(&format!("{root}/touches"), points), &tips, "touches");
+        let believed = mm3(&l["nominal_centre_mm"]);
+        close(&of(&format!("{root}/believed"), points), &[believed], "believed");
+        if l["located"].as_bool().unwrap() {
+            located += 1;
+            let centre = mm3(&l["located_centre_mm"]);
+            close(&of(&format!("{root}/located"), points), &[centre], "located");
+            let shift = mm3(&l["shift_mm"]);
+            close(
+                &of(
+                    &format!("{root}/shift"),
+                    rerun::Arrows3D::descriptor_vectors().component,
+                ),
+                &[shift],
+                "shift arrow",
+            );
+            close(
+                &of(
+                    &format!("{root}/shift"),
+                    rerun::Arrows3D::descriptor_origins().component,
+                ),
+                &[believed],
+                "shift arrow's origin",
+            );
+            for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+                let v = scalars_under(chunks, &format!("{root}/shift_mm/{axis}"));
+                assert_eq!(v.len(), 1, "{root}/shift_mm/{axis}: {v:?}");
+                assert!(
+                    (v[0] - shift[i]).abs() <= 1e-15 * shift[i].abs(),
+                    "{v:?} {shift:?}"
+                );
+            }
+            let r = scalars_under(chunks, &format!("{root}/max_residual_um"));
+            let want = l["max_residual_um"].as_f64().unwrap();
+            assert!(
+                r.len() == 1 && (r[0] - want).abs() <= 1e-15 * want,
+                "{r:?} {want}"
+            );
+        } else {
+            assert!(of(&format!("{root}/located"), points).is_empty());
+        }
+    }
+    located
+}
+
+/// `pcmm run --rrd` of a physics scenario with `[cycle] locate` (Table 1's, 8 points): per
+/// case and located sphere, the recording read back with rerun's decoder holds the location
+/// as results.json `cases[].locations` has it ([`check_locations_rrd`]).
+#[test]
+fn locations_rrd_holds_the_locations_of_results_json() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = small_physics_scenario(tmp.path());
+    let (rrd, out) = run_to_rrd(&scen, &[], tmp.path(), "locate.rrd");
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let chunks = rrd_chunks(&rrd, rerun::StoreKind::Recording);
+    let mut located = 0;
     for c in results["cases"].as_array().unwrap() {
         let name = c["name"].as_str().unwrap();
         let locations = c["locations"].as_array().unwrap();
         assert!(!locations.is_empty(), "case `{name}` has no locations");
-        for l in locations {
-            let sphere = l["sphere"].as_u64().unwrap() as usize;
-            let root = format!("/{}", pcmm::viz::location_root(name, sphere - 1));
-            let tips: Vec<[f64; 3]> = l["touches"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|t| mm3(&t["tip_mm"]))
-                .collect();
-            close(&of(&format!("{root}/touches"), points), &tips, "touches");
-            let believed = mm3(&l["nominal_centre_mm"]);
-            close(&of(&format!("{root}/believed"), points), &[believed], "believed");
-            if l["located"].as_bool().unwrap() {
-                located += 1;
-                let centre = mm3(&l["located_centre_mm"]);
-                close(&of(&format!("{root}/located"), points), &[centre], "located");
-                let shift = mm3(&l["shift_mm"]);
-                close(
-                    &of(
-                        &format!("{root}/shift"),
-                        rerun::Arrows3D::descriptor_vectors().component,
-                    ),
-                    &[shift],
-                    "shift arrow",
-                );
-                close(
-                    &of(
-                        &format!("{root}/shift"),
-                        rerun::Arrows3D::descriptor_origins().component,
-                    ),
-                    &[believed],
-                    "shift arrow's origin",
-                );
-                for (i, axis) in ["x", "y", "z"].iter().enumerate() {
-                    let v = scalars_under(&chunks, &format!("{root}/shift_mm/{axis}"));
-                    assert_eq!(v.len(), 1, "{root}/shift_mm/{axis}: {v:?}");
-                    assert!(
-                        (v[0] - shift[i]).abs() <= 1e-15 * shift[i].abs(),
-                        "{v:?} {shift:?}"
-                    );
-                }
-                let r = scalars_under(&chunks, &format!("{root}/max_residual_um"));
-                let want = l["max_residual_um"].as_f64().unwrap();
-                assert!(
-                    r.len() == 1 && (r[0] - want).abs() <= 1e-15 * want,
-                    "{r:?} {want}"
-                );
-            } else {
-                assert!(of(&format!("{root}/located"), points).is_empty());
-            }
-        }
+        located += check_locations_rrd(&chunks, locations, |k| pcmm::viz::location_root(name, k));
     }
     assert!(located > 0, "no sphere was located");
 }
