@@ -185,6 +185,9 @@ pub struct LabTouches {
     /// What the source knew behind each touch (in the order of `touches`; empty when it gave
     /// none): the oracle of a flank compensation.
     pub truth: Vec<crate::source::TouchTruth>,
+    /// The locations of the measurement's spheres before its points (physics mode with
+    /// `[cycle] locate`; empty otherwise), as the source made them.
+    pub locations: Vec<crate::cycle::SphereLocation>,
 }
 
 impl LabTouches {
