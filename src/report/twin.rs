@@ -213,6 +213,111 @@ fn friction_lines(out: &mut String, f: &crate::twin::FrictionCheck) {
     }
 }
 
+/// Check (g)'s lines: per move the largest load turn and ball travel; per case in motion how
+/// many judgements and the one nearest its band; the rest after each move as (e) reports it;
+/// every failure in full.
+fn reversal_lines(out: &mut String, c: &crate::twin::ReversalCheck) {
+    use crate::twin::{FrictionCase, MotionCase, REVERSAL_JERK_SHARE, REVERSAL_LOAD_ABSOLUTE};
+    let mus: Vec<f64> = c.sites.iter().map(|s| s.3).collect();
+    let mu = mus.iter().copied().fold(f64::NAN, f64::max);
+    let _ = writeln!(
+        out,
+        "\n(g) load reversal in motion (μ {mu}), each ball against Coulomb's law at every step on the loads of the equations of motion \
+         (known to {REVERSAL_LOAD_ABSOLUTE} N + {REVERSAL_JERK_SHARE} × moving mass × the step's jump of acceleration), and at rest after each move: {}",
+        verdict(c.passed)
+    );
+    for mv in &c.moves {
+        let (rod, turn) =
+            mv.load_turn_deg.iter().enumerate().fold(
+                (0, 0.0f64),
+                |(k, t), (i, x)| if *x > t { (i, *x) } else { (k, t) },
+            );
+        let travel = mv.travel.iter().copied().fold(0.0, f64::max);
+        let slid = mv.rest.iter().filter(|j| j.case != FrictionCase::Stick).count();
+        let _ = writeln!(
+            out,
+            "    ({:.0}, {:.0}, {:.0}) → ({:.0}, {:.0}, {:.0}) mm, {} steps, |a| ≤ {:.2} m/s²: a load turned by {:.1}° (rod {rod}), a ball travelled {:.2} µm; \
+             at rest {} loaded balls, {} moved after the motion, nearest its band {:.2}{}",
+            mv.from[0] * 1e3,
+            mv.from[1] * 1e3,
+            mv.from[2] * 1e3,
+            mv.to[0] * 1e3,
+            mv.to[1] * 1e3,
+            mv.to[2] * 1e3,
+            mv.steps,
+            mv.max_accel,
+            turn,
+            travel * 1e6,
+            mv.rest.len(),
+            slid,
+            mv.rest
+                .iter()
+                .map(|j| if j.band > 0.0 { j.error / j.band } else { 0.0 })
+                .fold(0.0, f64::max),
+            if mv.rest.iter().all(|j| j.passed) {
+                ""
+            } else {
+                ", FAILED"
+            }
+        );
+        for j in mv.rest.iter().filter(|j| !j.passed) {
+            let _ = writeln!(out, "      FAILED at rest: {j:?}");
+        }
+    }
+    for (case, what, unit, scale) in [
+        (MotionCase::Stick, "load inside the cone: did not move", "nm", 1e9),
+        (
+            MotionCase::Slide,
+            "load outside the cone, pressing: slid along the load's tangential part, not past the edge",
+            "°",
+            1.0,
+        ),
+        (
+            MotionCase::Cross,
+            "off the wall or pulling off it: moved along the load",
+            "°",
+            1.0,
+        ),
+    ] {
+        let Some(s) = c.cases.iter().find(|s| s.case == case) else {
+            continue;
+        };
+        match &s.worst {
+            Some(w) => {
+                let _ = writeln!(
+                    out,
+                    "    {what}: {} steps, nearest its band {:.3} {unit} (band {:.3} {unit}, load {:.2} N)",
+                    s.count,
+                    w.error * scale,
+                    w.band * scale,
+                    w.load
+                );
+            }
+            None => {
+                let _ = writeln!(out, "    {what}: none");
+            }
+        }
+    }
+    if let Some(s) = c.cases.iter().find(|s| s.case == MotionCase::Unclassified) {
+        let _ = writeln!(
+            out,
+            "    not classified (within the margins of the cone's edge or the tangent plane, or under the minimum load): {} steps",
+            s.count
+        );
+    }
+    let _ = writeln!(
+        out,
+        "    bodies against the clearance model's joint anchor in motion (the solver's joint error, not judged): ≤ {:.0} nm",
+        c.joint_error * 1e9
+    );
+    if c.failed > 0 {
+        let _ = writeln!(out, "    {} steps FAILED; the first:", c.failed);
+        for j in &c.failures {
+            let _ = writeln!(out, "      {j:?}");
+        }
+    }
+}
+
 /// The human-readable report of the fidelity checks.
 #[must_use]
 pub fn twin_check_text(r: &FidelityReport) -> String {
@@ -316,6 +421,7 @@ pub fn twin_check_text(r: &FidelityReport) -> String {
     }
     friction_lines(&mut out, &r.friction);
     probe_force_lines(&mut out, &r.probe_force);
+    reversal_lines(&mut out, &r.reversal);
     let _ = writeln!(
         out,
         "\n{}",

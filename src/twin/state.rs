@@ -56,6 +56,9 @@ pub struct Twin {
     pub(super) mass: Option<MassModel>,
     /// Some joint has free play (its joint point moves under the statics' load).
     pub(super) has_play: bool,
+    /// The balls' load includes the inertia of the commanded acceleration (always, but for
+    /// the test that shows check (g) fails without it).
+    pub(super) play_inertia: bool,
     /// The force fed forward at each joint with clearance over the last rapier step (N, world,
     /// on the socket body; zero where none was): part of the joint's load.
     pub(super) fed_forward: Vec<Vector3<f64>>,
@@ -131,6 +134,7 @@ impl Twin {
             screw: [0.0; 3],
             mass: None,
             has_play: false,
+            play_inertia: true,
             fed_forward: Vec::new(),
             rod_of_clearance: Vec::new(),
             effector_mass: 0.0,

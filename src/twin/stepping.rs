@@ -133,7 +133,11 @@ impl Twin {
         let load_of = |k: &Option<usize>| k.and_then(|k| loads.as_ref()?.get(k).copied());
         // The joint points with play move under them.
         if self.has_play {
-            let accel = self.commanded_accel(self.time, ACCEL_WINDOW);
+            let accel = if self.play_inertia {
+                self.commanded_accel(self.time, ACCEL_WINDOW)
+            } else {
+                Vector3::zeros()
+            };
             let moving = self.mass.as_ref().and_then(|mass| {
                 rod_end_forces_accelerating(mass, &self.vl.params, &self.tip(), &self.tip_force, &accel).ok()
             });

@@ -149,20 +149,32 @@ fn landing(m: &nalgebra::Matrix3<f64>, x: &Vector3<f64>, d: &Vector3<f64>) -> Ve
 }
 
 /// What [`judge`] found (angles in rad, `error` and `band` in deg or m as the case has it).
-struct Verdict {
-    case: FrictionCase,
-    angle_before: Option<f64>,
-    angle: f64,
-    moved: f64,
-    error: f64,
-    band: f64,
-    passed: bool,
+pub(super) struct Verdict {
+    pub(super) case: FrictionCase,
+    pub(super) angle_before: Option<f64>,
+    pub(super) angle: f64,
+    pub(super) moved: f64,
+    pub(super) error: f64,
+    pub(super) band: f64,
+    pub(super) passed: bool,
 }
 
 /// Judge one rod end that went from `before` (at rest under the previous load; `None` at a
 /// pose's first load) to `after` (at rest under the new one), against the cone `atan mu`.
 /// `resolution` (N) is how well the load is known: its angle widens the bands.
 fn judge(before: Option<&BallInSocket>, after: &BallInSocket, mu: f64, resolution: f64) -> Option<Verdict> {
+    judge_within(before, after, mu, resolution, FRICTION_ANGLE_BAND)
+}
+
+/// [`judge`] with `angle_floor` (rad) in place of [`FRICTION_ANGLE_BAND`] (check (g) knows its
+/// loads at rest better than (e) knows the impulses).
+pub(super) fn judge_within(
+    before: Option<&BallInSocket>,
+    after: &BallInSocket,
+    mu: f64,
+    resolution: f64,
+    angle_floor: f64,
+) -> Option<Verdict> {
     // A site without play has no wall to judge.
     if after.region.is_point() {
         return None;
@@ -170,7 +182,7 @@ fn judge(before: Option<&BallInSocket>, after: &BallInSocket, mu: f64, resolutio
     let m = quadric(&after.region)?;
     let cone = mu.atan();
     let f = after.load;
-    let angle_band = FRICTION_ANGLE_BAND + (resolution / f.norm()).atan();
+    let angle_band = angle_floor + (resolution / f.norm()).atan();
     let theta = angle(&f, &normal(&m, &after.place));
     // On the wall to the solver's resolution: the level's square root is the distance from
     // the centre relative to the wall's along the same ray.

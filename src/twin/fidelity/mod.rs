@@ -9,7 +9,10 @@
 //! (e) socket friction: under changing tip loads each rod end's ball sticks inside its friction
 //!     cone and slides, or crosses its play, to where Coulomb's law lets it rest;
 //! (f) probe force: a known force on the tip is balanced by the rod-end loads the physics
-//!     carries, and deflects the tip by what the play's statics say (not at all without play).
+//!     carries, and deflects the tip by what the play's statics say (not at all without play);
+//! (g) load reversal in motion: along moves that turn rod ends' loads by more than their
+//!     friction cones each ball sticks, slides or crosses as Coulomb's law says of the loads
+//!     of the equations of motion, and rests after each move where it lets it.
 //!
 //! Every check states its bound and whether it passed ([`FidelityReport::passed`]).
 
@@ -23,6 +26,7 @@ mod clearance;
 mod friction;
 mod preload;
 mod probe_force;
+mod reversal;
 mod zero;
 
 use crate::kinematics::{AXES, Params, forward};
@@ -34,6 +38,7 @@ pub use clearance::*;
 pub use friction::*;
 pub use preload::*;
 pub use probe_force::*;
+pub use reversal::*;
 pub use zero::*;
 
 /// Bound of check (a) (m): tip against FK of the encoders, every imperfection zero.
@@ -176,6 +181,8 @@ pub struct FidelityReport {
     pub friction: FrictionCheck,
     /// Check (f).
     pub probe_force: ProbeForceCheck,
+    /// Check (g).
+    pub reversal: ReversalCheck,
 }
 
 impl FidelityReport {
@@ -189,6 +196,7 @@ impl FidelityReport {
             && self.preload.iter().all(|p| p.passed)
             && self.friction.passed
             && self.probe_force.passed
+            && self.reversal.passed
     }
 }
 
@@ -322,6 +330,11 @@ pub fn fidelity_report(
         poses.len()
     ));
     let probe_force = probe_force_check(&with_c, cfg, &poses)?;
+    notes.push(format!(
+        "(g) the clearances of (c) with the machine's socket friction, {} line moves at the drives' limits",
+        REVERSAL_MOVES.len()
+    ));
+    let reversal = reversal_check(&with_c, cfg)?;
     Ok(FidelityReport {
         urdf: urdf.to_string(),
         nominal: vl.params,
@@ -336,5 +349,6 @@ pub fn fidelity_report(
         preload,
         friction,
         probe_force,
+        reversal,
     })
 }
