@@ -217,13 +217,15 @@ fn friction_lines(out: &mut String, f: &crate::twin::FrictionCheck) {
 /// many judgements and the one nearest its band; the rest after each move as (e) reports it;
 /// every failure in full.
 fn reversal_lines(out: &mut String, c: &crate::twin::ReversalCheck) {
-    use crate::twin::{FrictionCase, MotionCase, REVERSAL_JERK_SHARE, REVERSAL_LOAD_ABSOLUTE};
+    use crate::twin::{
+        FrictionCase, MotionCase, REVERSAL_JERK_SHARE, REVERSAL_JERK_WINDOW, REVERSAL_LOAD_ABSOLUTE,
+    };
     let mus: Vec<f64> = c.sites.iter().map(|s| s.3).collect();
     let mu = mus.iter().copied().fold(f64::NAN, f64::max);
     let _ = writeln!(
         out,
         "\n(g) load reversal in motion (μ {mu}), each ball against Coulomb's law at every step on the loads of the equations of motion \
-         (known to {REVERSAL_LOAD_ABSOLUTE} N + {REVERSAL_JERK_SHARE} × moving mass × the step's jump of acceleration), and at rest after each move: {}",
+         (known to {REVERSAL_LOAD_ABSOLUTE} N + {REVERSAL_JERK_SHARE} × moving mass × the largest change of acceleration within ±{REVERSAL_JERK_WINDOW} steps), and at rest after each move: {}",
         verdict(c.passed)
     );
     for mv in &c.moves {

@@ -38,11 +38,11 @@ pub use fidelity::{
     FRICTION_MIN_LOAD, FRICTION_STICK_BAND, FidelityOptions, FidelityReport, FrictionCase, FrictionCheck,
     FrictionJudgement, MotionCase, MotionCaseSummary, MotionJudgement, PRELOAD_MARGIN, PRELOAD_TOLERANCE,
     PROBE_FORCE_MIN_LOAD, PROBE_FORCES, PreloadAxis, PreloadCheck, ProbeForceCase, ProbeForceCheck,
-    REVERSAL_CONE_MARGIN, REVERSAL_DIRECTION_BAND, REVERSAL_JERK_SHARE, REVERSAL_LOAD_ABSOLUTE,
-    REVERSAL_MIN_LOAD, REVERSAL_MOVES, REVERSAL_REST_ANGLE_BAND, REVERSAL_STICK_BAND, REVERSAL_TAIL_STEPS,
-    RIGID_DEFLECTION_BAND, ReversalCheck, ReversalMove, ZERO_BOUND, ZeroCheck, backlash_check,
-    clearance_check, clearance_prediction, fidelity_poses, fidelity_report, friction_check, preload_check,
-    probe_force_check, reversal_check, with_backlash, with_clearance, zero_check,
+    REVERSAL_CONE_MARGIN, REVERSAL_DIRECTION_BAND, REVERSAL_JERK_SHARE, REVERSAL_JERK_WINDOW,
+    REVERSAL_LOAD_ABSOLUTE, REVERSAL_MIN_LOAD, REVERSAL_MOVES, REVERSAL_REST_ANGLE_BAND, REVERSAL_STICK_BAND,
+    REVERSAL_TAIL_STEPS, RIGID_DEFLECTION_BAND, ReversalCheck, ReversalMove, ZERO_BOUND, ZeroCheck,
+    backlash_check, clearance_check, clearance_prediction, fidelity_poses, fidelity_report, friction_check,
+    preload_check, probe_force_check, reversal_check, with_backlash, with_clearance, zero_check,
 };
 pub use profile::CommandedPath;
 pub use readings::Reading;

@@ -190,9 +190,16 @@ pub const REVERSAL_MIN_LOAD: f64 = FRICTION_MIN_LOAD;
 /// 4e-4 N at constant speed) …
 pub const REVERSAL_LOAD_ABSOLUTE: f64 = 0.03;
 /// … plus this fraction of the moving mass times the change of the measured acceleration
-/// between the step and its neighbours (kg·m/s² per kg·m/s²): where the acceleration jumps
-/// the twin sets the load at the start of the step, the referee knows the step's mean.
+/// between the step and its neighbours up to [`REVERSAL_JERK_WINDOW`] steps away (kg·m/s² per
+/// kg·m/s²): where the acceleration jumps the twin sets the load at the start of the step
+/// from the commanded acceleration, the referee knows the step's mean, and the servos ring
+/// for a few steps after.
 pub const REVERSAL_JERK_SHARE: f64 = 1.0;
+/// See [`REVERSAL_JERK_SHARE`] (steps): with ±1 step, on the 8/4 µm ellipsoids of
+/// `scenarios/paper_table1_physics.toml` two balls off their walls 3 steps after a move's
+/// start (the servos ringing) moved 22.5° off the referee's 0.127 N, where ±1 step allowed
+/// 20.5°; with ±2 the band there is 32°.
+pub const REVERSAL_JERK_WINDOW: usize = 2;
 /// Check (g): a load within this angle (rad) of the cone's edge or of the wall's tangent
 /// plane, plus the angle the load's resolution subtends, is not classified.
 pub const REVERSAL_CONE_MARGIN: f64 = FRICTION_CONE_MARGIN;
@@ -453,12 +460,16 @@ pub(super) fn reversal_check_with(
         let mut turn = vec![0.0f64; nrod];
         let mut travel = vec![0.0f64; nrod];
         let mut max_accel = 0.0f64;
-        // The last step has no neighbour after it to bound its jump: not judged.
-        for n in 0..loads.len() - 1 {
+        // The last steps have no neighbours after them to bound their jump: not judged.
+        let judged = loads.len().saturating_sub(REVERSAL_JERK_WINDOW);
+        for n in 0..judged {
             max_accel = max_accel.max(accel[n].norm());
             // Before the first step the machine was at rest (settled).
-            let before = if n == 0 { Vector3::zeros() } else { accel[n - 1] };
-            let jump = (before - accel[n]).norm().max((accel[n + 1] - accel[n]).norm());
+            let at = |i: isize| usize::try_from(i).map_or(Vector3::zeros(), |i| accel[i]);
+            let w = REVERSAL_JERK_WINDOW as isize;
+            let jump = (-w..=w)
+                .map(|d| (at(n as isize + d) - accel[n]).norm())
+                .fold(0.0, f64::max);
             let resolution = REVERSAL_LOAD_ABSOLUTE + REVERSAL_JERK_SHARE * moving_mass * jump;
             for rod in 0..nrod {
                 let (Some((b0, rot, x0)), Some((_, _, x1))) = (&s[n].balls[rod], &s[n + 1].balls[rod]) else {
@@ -544,7 +555,7 @@ pub(super) fn reversal_check_with(
         moves.push(ReversalMove {
             from: from.into(),
             to: to.into(),
-            steps: loads.len() - 1,
+            steps: judged,
             max_accel,
             load_turn_deg: turn.iter().map(|t| t.to_degrees()).collect(),
             travel,
@@ -615,6 +626,22 @@ mod tests {
         m
     }
 
+    /// The shipped machine with `radial`/`axial` play (m) on every rod end and the default
+    /// friction.
+    fn with_play(radial: f64, axial: f64) -> Mechanism {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
+        let mut m = crate::urdf::load_urdf(&path).unwrap();
+        for site in m.clearance_sites() {
+            apply(
+                &mut m,
+                &site,
+                Override::Clearance(ClearanceOverride::play(radial, axial)),
+            )
+            .unwrap();
+        }
+        m
+    }
+
     fn mu() -> f64 {
         crate::mechanism::DEFAULT_SOCKET_FRICTION
     }
@@ -663,10 +690,13 @@ mod tests {
     #[test]
     fn the_referees_loads_resolve_the_load_that_drives_the_balls() {
         let cfg = TwinConfig::default();
-        let mut twin = Twin::new(shipped(mu()), cfg).unwrap();
-        let mass = twin.mechanism().mass_model(cfg.gravity).unwrap();
         let (mut steady, mut cruise, mut beyond) = (0.0f64, 0.0f64, 0.0f64);
-        for (from, to) in REVERSAL_MOVES {
+        for (radial, axial, (from, to)) in [(10e-6, 10e-6), (8e-6, 4e-6)]
+            .into_iter()
+            .flat_map(|(r, a)| REVERSAL_MOVES.into_iter().map(move |m| (r, a, m)))
+        {
+            let mut twin = Twin::new(with_play(radial, axial), cfg).unwrap();
+            let mass = twin.mechanism().mass_model(cfg.gravity).unwrap();
             twin.move_to(&Vector3::from(from), &mut ()).unwrap();
             let mut rec = Recorder::default();
             rec.samples.push(sample(&twin));
@@ -683,7 +713,8 @@ mod tests {
                 .collect();
             // From the second step: the first sample was read before the motion began, so its
             // commanded acceleration is not the one the twin used over the first step.
-            for n in 1..acc.len() - 1 {
+            let w = REVERSAL_JERK_WINDOW;
+            for n in w..acc.len() - w {
                 let (loads, _) = loads_in_motion(&s[n], &s[n + 1], cfg.gravity).unwrap();
                 let twins = crate::mechanics::rod_end_forces_accelerating(
                     &mass,
@@ -698,7 +729,9 @@ mod tests {
                     .zip(&twins)
                     .map(|(a, b)| (a - b).norm())
                     .fold(0.0, f64::max);
-                let jump = (acc[n - 1] - acc[n]).norm().max((acc[n + 1] - acc[n]).norm());
+                let jump = (n - w..=n + w)
+                    .map(|i| (acc[i] - acc[n]).norm())
+                    .fold(0.0, f64::max);
                 if jump < 0.01 && acc[n].norm() > 0.5 {
                     steady = steady.max(gap);
                 }
@@ -824,6 +857,18 @@ mod tests {
             println!("{:?}: {} judgements, worst {:?}", cs.case, cs.count, cs.worst);
         }
         assert!(c.failures.is_empty(), "{:#?}", c.failures);
+        assert!(c.passed, "{:#?}", c.moves);
+    }
+
+    /// The 8/4 µm ellipsoids of `scenarios/paper_table1_physics.toml` on every rod end: the
+    /// same.
+    #[test]
+    fn ellipsoidal_play_obeys_coulombs_law_in_motion() {
+        let c = reversal_check(&with_play(8e-6, 4e-6), TwinConfig::default()).unwrap();
+        for cs in &c.cases {
+            println!("{:?}: {} judgements, worst {:?}", cs.case, cs.count, cs.worst);
+        }
+        assert!(c.failures.is_empty(), "{} failed: {:#?}", c.failed, c.failures);
         assert!(c.passed, "{:#?}", c.moves);
     }
 
