@@ -372,17 +372,23 @@ fn fit(
     planned: &[PlannedPoint],
     m: &Measured,
 ) -> Result<FitOutcome, SweepError> {
+    // An aware fit compensates the readings after it with its widths only when it determines
+    // them: where b_i and Δq_i are one combination (a carriage that never changes flank over
+    // the plan) the pseudo-inverse's split is arbitrary, and its widths would corrupt every
+    // reading and, through the requalification, the next fit.
     let calibrated = |id: &Identification| Calibrated {
         params: id.model.params,
         flanks: match method {
-            Method::Aware(model) => Some(FlankCompensation {
-                model,
-                physics: p.predictor.clone(),
-                geometry: id.model.params,
-                width: id.model.backlash.width,
-                margin: spec.load_margin,
-            }),
-            Method::Paper => None,
+            Method::Aware(model) if id.statistics.as_ref().is_some_and(|s| s.identifiable) => {
+                Some(FlankCompensation {
+                    model,
+                    physics: p.predictor.clone(),
+                    geometry: id.model.params,
+                    width: id.model.backlash.width,
+                    margin: spec.load_margin,
+                })
+            }
+            Method::Aware(_) | Method::Paper => None,
         },
     };
     let (fs, _) = lab.requalified(&p.scenario, |s| {

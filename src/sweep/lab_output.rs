@@ -99,6 +99,15 @@ impl LabDayRecord {
                  models; E0 is the largest |E| of the gauges (MPE_E = {a} µm + L/{k})"
             ));
         }
+        if self.probing_sphere.is_some() || self.lengths() || self.qualification_sphere.is_some() {
+            parts.push(
+                "a backlash-aware fit whose widths are identifiable reads these readings (its \
+                 requalification's too) compensated by its flank model and widths, as a \
+                 controller with backlash compensation would; the paper's fit, a rank-deficient \
+                 aware fit and the nominal model read them as the machine gives them"
+                    .into(),
+            );
+        }
         format!("Lab day: {}.", parts.join("; "))
     }
 }
