@@ -334,16 +334,7 @@ mod tests {
     use super::*;
 
     fn shipped(friction: f64) -> Mechanism {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
-        let mut m = crate::urdf::load_urdf(&path).unwrap();
-        for site in m.clearance_sites() {
-            let c = ClearanceOverride {
-                friction: Some(friction),
-                ..ClearanceOverride::play(10e-6, 10e-6)
-            };
-            apply(&mut m, &site, Override::Clearance(c)).unwrap();
-        }
-        m
+        shipped_with_play(10e-6, 10e-6, Some(friction))
     }
 
     fn poses() -> Vec<Vector3<f64>> {
@@ -417,15 +408,7 @@ mod tests {
     /// at the pose where a ball crosses 3.8 µm and lands 5.2 nm from the ray: within the band.
     #[test]
     fn the_table1_scenarios_ellipsoids_obey_coulombs_law() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
-        let mut m = crate::urdf::load_urdf(&path).unwrap();
-        for site in m.clearance_sites() {
-            let c = ClearanceOverride {
-                friction: Some(crate::mechanism::DEFAULT_SOCKET_FRICTION),
-                ..ClearanceOverride::play(8e-6, 4e-6)
-            };
-            apply(&mut m, &site, Override::Clearance(c)).unwrap();
-        }
+        let m = shipped_with_play(8e-6, 4e-6, Some(crate::mechanism::DEFAULT_SOCKET_FRICTION));
         let at: Vec<_> = fidelity_poses(&VerificationVolume::default(), 5)
             .into_iter()
             .filter(|p| p.x > 0.04 && p.y.abs() < 1e-3 && (p.z - 0.15).abs() < 1e-3)

@@ -97,6 +97,23 @@ pub fn fidelity_poses(volume: &VerificationVolume, n: usize) -> Vec<Vector3<f64>
     out
 }
 
+/// The shipped machine (`urdf/pcmm.urdf`) with `radial`/`axial` play (m) on every clearance
+/// site and socket friction `friction` (`None`: the default): the machine the checks' tests
+/// judge.
+#[cfg(test)]
+pub(super) fn shipped_with_play(radial: f64, axial: f64, friction: Option<f64>) -> Mechanism {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
+    let mut m = crate::urdf::load_urdf(&path).unwrap();
+    for site in m.clearance_sites() {
+        let c = ClearanceOverride {
+            friction,
+            ..ClearanceOverride::play(radial, axial)
+        };
+        apply(&mut m, &site, Override::Clearance(c)).unwrap();
+    }
+    m
+}
+
 /// [`Mechanism::apply`] with its message as a twin error.
 fn apply(m: &mut Mechanism, name: &str, what: Override) -> Result<(), TwinError> {
     m.apply(name, what).map_err(|message| {

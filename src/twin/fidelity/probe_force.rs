@@ -341,16 +341,7 @@ mod tests {
     /// must take each load at the ball, not at the socket's centre.
     #[test]
     fn an_ellipsoidal_play_balances_at_the_balls() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("urdf/pcmm.urdf");
-        let mut m = crate::urdf::load_urdf(&path).unwrap();
-        for site in m.clearance_sites() {
-            apply(
-                &mut m,
-                &site,
-                Override::Clearance(ClearanceOverride::play(8e-6, 4e-6)),
-            )
-            .unwrap();
-        }
+        let m = shipped_with_play(8e-6, 4e-6, None);
         let c = probe_force_check(&m, TwinConfig::default(), &poses()[..1]).unwrap();
         let failed: Vec<_> = c.cases.iter().filter(|k| !k.passed).collect();
         assert!(failed.is_empty(), "{failed:#?}");
